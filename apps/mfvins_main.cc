@@ -1,0 +1,22 @@
+// The mfvins command line: one binary, one subcommand per task.
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <exception>
+
+#include "apps/calib_command.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"MFVINS: multiple-fisheye visual-inertial SLAM and its simulation harness"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "mfvins 0.1.0");
+  mfvins::app::AddCalibCommand(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,3 @@
+add_executable(camera_bench camera_bench.cc)
+target_link_libraries(camera_bench PRIVATE mfvins_io benchmark::benchmark)
+target_compile_definitions(camera_bench PRIVATE MFVINS_BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -1,0 +1,5 @@
+# The SLAM library. Nothing in here may include or link sim/ or renderer/:
+# it must run unchanged on real datasets.
+add_subdirectory(geometry)
+add_subdirectory(camera)
+add_subdirectory(io)

@@ -1,0 +1,2 @@
+add_library(mfvins_camera camera_model.cc kannala_brandt.cc pinhole_radtan.cc)
+target_link_libraries(mfvins_camera PUBLIC mfvins_geometry)

@@ -1,0 +1,23 @@
+include(GoogleTest)
+
+add_library(mfvins_test_support INTERFACE)
+target_include_directories(mfvins_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/..)
+target_compile_definitions(mfvins_test_support INTERFACE
+  MFVINS_TEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  MFVINS_TEST_SHARED_DIR="${MFVINS_SHARED_DIR}")
+target_link_libraries(mfvins_test_support INTERFACE GTest::gtest GTest::gtest_main Eigen3::Eigen)
+
+# mfvins_test(NAME LABEL <unit|integration|accuracy> SOURCES ... LIBS ...)
+function(mfvins_test name)
+  cmake_parse_arguments(T "" "LABEL" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE mfvins_test_support ${T_LIBS})
+  gtest_discover_tests(${name}
+    DISCOVERY_MODE PRE_TEST
+    PROPERTIES LABELS ${T_LABEL}
+    WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+endfunction()
+
+mfvins_test(geometry_test LABEL unit SOURCES geometry_test.cc LIBS mfvins_geometry)
+mfvins_test(camera_test LABEL unit SOURCES camera_test.cc LIBS mfvins_io opencv_imgcodecs opencv_core)
+mfvins_test(kalibr_yaml_test LABEL unit SOURCES kalibr_yaml_test.cc LIBS mfvins_io)
