@@ -41,10 +41,11 @@ void PrintCamera(const CameraCalibration& c) {
               c.label.c_str(), c.camera_model.c_str(), c.distortion_model.c_str(), c.width,
               c.height, model->ModelName().c_str(), model->MaxIncidenceAngle() * kRadToDeg,
               max_theta * kRadToDeg);
-  std::printf("      axis in body (%+.3f %+.3f %+.3f)  position (%+.3f %+.3f %+.3f) m  "
-              "timeshift %+.4f s  round trip %.1e px on %d/%d pixels\n",
-              axis_b.x(), axis_b.y(), axis_b.z(), t_b_c.x(), t_b_c.y(), t_b_c.z(),
-              c.timeshift_cam_imu, worst_px, valid, total);
+  std::printf(
+      "      axis in body (%+.3f %+.3f %+.3f)  position (%+.3f %+.3f %+.3f) m  "
+      "timeshift %+.4f s  round trip %.1e px on %d/%d pixels\n",
+      axis_b.x(), axis_b.y(), axis_b.z(), t_b_c.x(), t_b_c.y(), t_b_c.z(), c.timeshift_cam_imu,
+      worst_px, valid, total);
 }
 
 }  // namespace
@@ -52,7 +53,8 @@ void PrintCamera(const CameraCalibration& c) {
 void AddCalibCommand(CLI::App& app) {
   auto opts = std::make_shared<CalibOptions>();
   CLI::App* cmd = app.add_subcommand("calib", "Validate and summarize Kalibr calibration files");
-  cmd->add_option("--camchain", opts->camchain, "Kalibr camchain-imucam.yaml")->capture_default_str();
+  cmd->add_option("--camchain", opts->camchain, "Kalibr camchain-imucam.yaml")
+      ->capture_default_str();
   cmd->add_option("--imu", opts->imu, "Kalibr imu.yaml (optional)");
   cmd->callback([opts]() {
     const CameraRig rig = LoadCamchain(opts->camchain);
@@ -60,11 +62,12 @@ void AddCalibCommand(CLI::App& app) {
     for (const CameraCalibration& c : rig.cameras) PrintCamera(c);
     if (!opts->imu.empty()) {
       const ImuCalibration imu = LoadImuCalibration(opts->imu);
-      std::printf("%s: %.0f Hz  gyro %.3e rad/s/sqrt(Hz) (rw %.3e)  accel %.3e m/s^2/sqrt(Hz) "
-                  "(rw %.3e)\n",
-                  opts->imu.c_str(), imu.update_rate, imu.gyroscope_noise_density,
-                  imu.gyroscope_random_walk, imu.accelerometer_noise_density,
-                  imu.accelerometer_random_walk);
+      std::printf(
+          "%s: %.0f Hz  gyro %.3e rad/s/sqrt(Hz) (rw %.3e)  accel %.3e m/s^2/sqrt(Hz) "
+          "(rw %.3e)\n",
+          opts->imu.c_str(), imu.update_rate, imu.gyroscope_noise_density,
+          imu.gyroscope_random_walk, imu.accelerometer_noise_density,
+          imu.accelerometer_random_walk);
     }
   });
 }

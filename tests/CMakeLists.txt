@@ -21,3 +21,7 @@ endfunction()
 mfvins_test(geometry_test LABEL unit SOURCES geometry_test.cc LIBS mfvins_geometry)
 mfvins_test(camera_test LABEL unit SOURCES camera_test.cc LIBS mfvins_io opencv_imgcodecs opencv_core)
 mfvins_test(kalibr_yaml_test LABEL unit SOURCES kalibr_yaml_test.cc LIBS mfvins_io)
+
+# Formatting is part of the suite so CI keeps the code in the repository's style.
+add_test(NAME clang_format COMMAND bash ${PROJECT_SOURCE_DIR}/ci/lint.sh)
+set_tests_properties(clang_format PROPERTIES LABELS lint)

@@ -141,8 +141,8 @@ TEST(KannalaBrandt4, ProjectionJacobianMatchesNumericDifferentiation) {
   int checked = 0;
   for (int i = 0; i < 2000; ++i) {
     const double th = i == 0 ? 0.0 : theta_dist(rng), ph = phi_dist(rng);
-    const Vec3 p = range(rng) * Vec3(std::sin(th) * std::cos(ph), std::sin(th) * std::sin(ph),
-                                     std::cos(th));
+    const Vec3 p =
+        range(rng) * Vec3(std::sin(th) * std::cos(ph), std::sin(th) * std::sin(ph), std::cos(th));
     Mat23 J;
     const auto px = cam.Project(p, &J);
     ASSERT_TRUE(px.has_value());
@@ -181,9 +181,10 @@ TEST(KannalaBrandt4, RealTumViLensSeesBeyond90DegAtTheBorder) {
     for (Kb4Solver s : {Kb4Solver::kNewton, Kb4Solver::kCompanionSchur}) {
       EXPECT_LT((*cam.Unproject(px, s) - *bearing).norm(), 1e-9);
     }
-    const double value = image.depth() == CV_16U
-                             ? image.at<uint16_t>(static_cast<int>(px.y()), static_cast<int>(px.x()))
-                             : image.at<uint8_t>(static_cast<int>(px.y()), static_cast<int>(px.x()));
+    const double value =
+        image.depth() == CV_16U
+            ? image.at<uint16_t>(static_cast<int>(px.y()), static_cast<int>(px.x()))
+            : image.at<uint8_t>(static_cast<int>(px.y()), static_cast<int>(px.x()));
     const double theta = IncidenceAngle(*bearing);
     if (theta > 90.0 * kDeg && value > 0.1 * max_val) {
       ++seen_beyond_90;

@@ -81,8 +81,7 @@ TEST(So3, RightJacobianMatchesNumericDifferentiation) {
     };
     const Mat3 J_num = test::NumericJacobian<3, 3>(f, phi);
     EXPECT_LT((RightJacobianSO3(phi) - J_num).norm(), 1e-7) << phi.transpose();
-    EXPECT_LT((RightJacobianInvSO3(phi) * RightJacobianSO3(phi) - Mat3::Identity()).norm(),
-              1e-10);
+    EXPECT_LT((RightJacobianInvSO3(phi) * RightJacobianSO3(phi) - Mat3::Identity()).norm(), 1e-10);
     EXPECT_LT((LeftJacobianSO3(phi) - ExpSO3(phi) * RightJacobianSO3(phi)).norm(), 1e-12);
   }
 }

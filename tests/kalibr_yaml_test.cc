@@ -1,5 +1,7 @@
 // Kalibr camchain-imucam.yaml and imu.yaml: round trips, the real TUM VI files, the default
 // rig's frames, and one-line errors that name the file and the key.
+#include "mfvins/io/kalibr_yaml.h"
+
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -7,7 +9,6 @@
 #include <regex>
 
 #include "mfvins/io/config_error.h"
-#include "mfvins/io/kalibr_yaml.h"
 #include "support/test_paths.h"
 
 namespace mfvins {
@@ -141,14 +142,14 @@ TEST_F(KalibrYaml, MissingKeyIsNamed) {
 }
 
 TEST_F(KalibrYaml, WrongMatrixSizeIsNamed) {
-  const std::string text = std::regex_replace(
-      DefaultCamchainText(), std::regex("    - \\[0.0, 0.0, -1.0, 0.05\\]\n"), "    - [0.0, 0.0, -1.0]\n",
-      std::regex_constants::format_first_only);
+  const std::string text =
+      std::regex_replace(DefaultCamchainText(), std::regex("    - \\[0.0, 0.0, -1.0, 0.05\\]\n"),
+                         "    - [0.0, 0.0, -1.0]\n", std::regex_constants::format_first_only);
   const std::string path = Write("matrix.yaml", text);
   ExpectError(LoadCamchain, path, "cam0/T_cam_imu", "4x4");
-  const std::string rows = std::regex_replace(
-      DefaultCamchainText(), std::regex("    - \\[0.0, 0.0, 0.0, 1.0\\]\n"), "",
-      std::regex_constants::format_first_only);
+  const std::string rows =
+      std::regex_replace(DefaultCamchainText(), std::regex("    - \\[0.0, 0.0, 0.0, 1.0\\]\n"), "",
+                         std::regex_constants::format_first_only);
   ExpectError(LoadCamchain, Write("rows.yaml", rows), "cam0/T_cam_imu", "4x4");
 }
 
@@ -160,35 +161,40 @@ TEST_F(KalibrYaml, BadValuesAreNamed) {
                                                    std::regex_constants::format_first_only)),
               "cam0/T_cam_imu", "not a rotation");
   ExpectError(LoadCamchain,
-              Write("coef.yaml", std::regex_replace(base, std::regex("\\[0.015, -0.004, 0.0006, -0.00004\\]"),
-                                                    "[0.015, -0.004]",
-                                                    std::regex_constants::format_first_only)),
+              Write("coef.yaml",
+                    std::regex_replace(base, std::regex("\\[0.015, -0.004, 0.0006, -0.00004\\]"),
+                                       "[0.015, -0.004]", std::regex_constants::format_first_only)),
               "cam0/distortion_coeffs", "expected 4 numbers");
-  ExpectError(LoadCamchain,
-              Write("type.yaml", std::regex_replace(base, std::regex("\\[640, 360\\]"), "[640, abc]",
-                                                    std::regex_constants::format_first_only)),
-              "cam0/resolution", "expected 2 numbers");
-  ExpectError(LoadCamchain,
-              Write("model.yaml", std::regex_replace(base, std::regex("distortion_model: equidistant"),
-                                                     "distortion_model: fov",
-                                                     std::regex_constants::format_first_only)),
-              "cam0/distortion_model", "unsupported");
+  ExpectError(
+      LoadCamchain,
+      Write("type.yaml", std::regex_replace(base, std::regex("\\[640, 360\\]"), "[640, abc]",
+                                            std::regex_constants::format_first_only)),
+      "cam0/resolution", "expected 2 numbers");
+  ExpectError(
+      LoadCamchain,
+      Write("model.yaml",
+            std::regex_replace(base, std::regex("distortion_model: equidistant"),
+                               "distortion_model: fov", std::regex_constants::format_first_only)),
+      "cam0/distortion_model", "unsupported");
 }
 
 TEST_F(KalibrYaml, ImuErrorsAreNamed) {
   ExpectError(LoadImuCalibration,
-              Write("imu1.yaml", "accelerometer_noise_density: 1e-3\naccelerometer_random_walk: 1e-4\n"
-                                 "gyroscope_noise_density: 1e-4\nupdate_rate: 200\n"),
+              Write("imu1.yaml",
+                    "accelerometer_noise_density: 1e-3\naccelerometer_random_walk: 1e-4\n"
+                    "gyroscope_noise_density: 1e-4\nupdate_rate: 200\n"),
               "gyroscope_random_walk", "missing");
   ExpectError(LoadImuCalibration,
-              Write("imu2.yaml", "accelerometer_noise_density: 1e-3\naccelerometer_random_walk: 1e-4\n"
-                                 "gyroscope_noise_density: 1e-4\ngyroscope_randomwalk: 1e-5\n"
-                                 "update_rate: 200\n"),
+              Write("imu2.yaml",
+                    "accelerometer_noise_density: 1e-3\naccelerometer_random_walk: 1e-4\n"
+                    "gyroscope_noise_density: 1e-4\ngyroscope_randomwalk: 1e-5\n"
+                    "update_rate: 200\n"),
               "gyroscope_randomwalk", "did you mean 'gyroscope_random_walk'");
   ExpectError(LoadImuCalibration,
-              Write("imu3.yaml", "accelerometer_noise_density: -1\naccelerometer_random_walk: 1e-4\n"
-                                 "gyroscope_noise_density: 1e-4\ngyroscope_random_walk: 1e-5\n"
-                                 "update_rate: 200\n"),
+              Write("imu3.yaml",
+                    "accelerometer_noise_density: -1\naccelerometer_random_walk: 1e-4\n"
+                    "gyroscope_noise_density: 1e-4\ngyroscope_random_walk: 1e-5\n"
+                    "update_rate: 200\n"),
               "accelerometer_noise_density", "positive");
 }
 

@@ -122,7 +122,10 @@ std::optional<double> SolveThetaNewton(double r_d, const std::array<double, 4>& 
   double theta = std::min(r_d, theta_max);
   for (int it = 0; it < 50; ++it) {
     const double f = Kb4ThetaD(theta, k) - r_d;
-    if (f > 0.0) hi = theta; else lo = theta;
+    if (f > 0.0)
+      hi = theta;
+    else
+      lo = theta;
     const double df = Kb4ThetaDDerivative(theta, k);
     double next = theta - f / df;
     if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);
@@ -150,8 +153,8 @@ KannalaBrandt4::KannalaBrandt4(int width, int height, const Kb4Intrinsics& intri
       break;
     }
   }
-  theta_max_ = max_incidence_angle > 0.0 ? std::min(max_incidence_angle, monotonic_limit)
-                                         : monotonic_limit;
+  theta_max_ =
+      max_incidence_angle > 0.0 ? std::min(max_incidence_angle, monotonic_limit) : monotonic_limit;
   theta_d_max_ = Kb4ThetaD(theta_max_, intr_.k);
 }
 

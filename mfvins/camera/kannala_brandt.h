@@ -49,8 +49,7 @@ class KannalaBrandt4 final : public CameraModel {
  public:
   // max_incidence_angle <= 0 means "as far as theta_d stays monotonic" (capped at pi).
   KannalaBrandt4(int width, int height, const Kb4Intrinsics& intrinsics,
-                 double max_incidence_angle = 0.0,
-                 Kb4Solver solver = Kb4Solver::kNewton);
+                 double max_incidence_angle = 0.0, Kb4Solver solver = Kb4Solver::kNewton);
 
   std::optional<Vec2> Project(const Vec3& p_c, Mat23* d_px_d_p = nullptr) const override;
   std::optional<Vec3> Unproject(const Vec2& px) const override { return Unproject(px, solver_); }

@@ -45,7 +45,7 @@ std::optional<Vec2> PinholeRadtan::Project(const Vec3& p_c, Mat23* d_px_d_p) con
   Eigen::Matrix2d J_dist;
   const Vec2 md = Distort(m, d_px_d_p ? &J_dist : nullptr);
   if (d_px_d_p) {
-    Mat23 J_m;  // d m / d p
+    Mat23 J_m;                          // d m / d p
     J_m << inv_z, 0.0, -m.x() * inv_z,  //
         0.0, inv_z, -m.y() * inv_z;
     const Eigen::Matrix2d F = Eigen::Vector2d(intr_.fx, intr_.fy).asDiagonal();

@@ -17,9 +17,9 @@ namespace {
 const std::vector<std::string> kCameraKeys = {
     "camera_model", "intrinsics",        "distortion_model", "distortion_coeffs", "resolution",
     "T_cam_imu",    "timeshift_cam_imu", "rostopic",         "cam_overlaps",      "T_cn_cnm1"};
-const std::vector<std::string> kImuKeys = {
-    "accelerometer_noise_density", "accelerometer_random_walk", "gyroscope_noise_density",
-    "gyroscope_random_walk", "update_rate"};
+const std::vector<std::string> kImuKeys = {"accelerometer_noise_density",
+                                           "accelerometer_random_walk", "gyroscope_noise_density",
+                                           "gyroscope_random_walk", "update_rate"};
 
 // Reads a file into a YAML node. OpenCV-style "%YAML:1.0" headers (as TUM VI ships them)
 // are not YAML directives, so that first line is dropped before parsing.
@@ -38,8 +38,8 @@ YAML::Node LoadYamlFile(const std::string& path) {
     if (!node.IsMap()) throw ConfigError(path, "", "expected a mapping at the top level");
     return node;
   } catch (const YAML::Exception& e) {
-    throw ConfigError(path, "", "not valid YAML (line " + std::to_string(e.mark.line + 1) +
-                                    "): " + e.msg);
+    throw ConfigError(path, "",
+                      "not valid YAML (line " + std::to_string(e.mark.line + 1) + "): " + e.msg);
   }
 }
 
@@ -98,8 +98,9 @@ SE3 ReadTransform(const YAML::Node& node, const std::string& file, const std::st
   Mat4 T;
   for (int r = 0; r < 4; ++r) {
     if (!node[r].IsSequence() || node[r].size() != 4) {
-      throw ConfigError(file, key, "expected a 4x4 matrix, row " + std::to_string(r) +
-                                       " has " + std::to_string(node[r].size()) + " entries");
+      throw ConfigError(file, key,
+                        "expected a 4x4 matrix, row " + std::to_string(r) + " has " +
+                            std::to_string(node[r].size()) + " entries");
     }
     const std::vector<double> row = Numbers(node[r], 4, file, key);
     for (int c = 0; c < 4; ++c) T(r, c) = row[c];
@@ -163,7 +164,8 @@ CameraRig LoadCamchain(const std::string& path) {
       c.timeshift_cam_imu =
           As<double>(cam["timeshift_cam_imu"], path, p + "timeshift_cam_imu", "a number");
     }
-    if (cam["rostopic"]) c.rostopic = As<std::string>(cam["rostopic"], path, p + "rostopic", "a string");
+    if (cam["rostopic"])
+      c.rostopic = As<std::string>(cam["rostopic"], path, p + "rostopic", "a string");
     if (cam["cam_overlaps"]) {
       c.cam_overlaps = As<std::vector<int>>(cam["cam_overlaps"], path, p + "cam_overlaps",
                                             "a list of camera indices");
@@ -213,17 +215,17 @@ ImuCalibration LoadImuCalibration(const std::string& path) {
   CheckKeys(node, kImuKeys, path, p);
   ImuCalibration imu;
   double* fields[] = {&imu.accelerometer_noise_density, &imu.accelerometer_random_walk,
-                      &imu.gyroscope_noise_density, &imu.gyroscope_random_walk,
-                      &imu.update_rate};
+                      &imu.gyroscope_noise_density, &imu.gyroscope_random_walk, &imu.update_rate};
   for (size_t i = 0; i < kImuKeys.size(); ++i) {
-    const double v = As<double>(Require(node, kImuKeys[i], path, p), path, p + kImuKeys[i],
-                                "a number");
+    const double v =
+        As<double>(Require(node, kImuKeys[i], path, p), path, p + kImuKeys[i], "a number");
     if (!std::isfinite(v) || v <= 0.0) {
       throw ConfigError(path, p + kImuKeys[i], "must be a positive number");
     }
     *fields[i] = v;
   }
-  if (node["rostopic"]) imu.rostopic = As<std::string>(node["rostopic"], path, p + "rostopic", "a string");
+  if (node["rostopic"])
+    imu.rostopic = As<std::string>(node["rostopic"], path, p + "rostopic", "a string");
   return imu;
 }
 
@@ -231,7 +233,8 @@ void SaveImuCalibration(const ImuCalibration& imu, const std::string& path) {
   YAML::Emitter out;
   out.SetDoublePrecision(17);
   out << YAML::BeginMap;
-  out << YAML::Key << "accelerometer_noise_density" << YAML::Value << imu.accelerometer_noise_density;
+  out << YAML::Key << "accelerometer_noise_density" << YAML::Value
+      << imu.accelerometer_noise_density;
   out << YAML::Key << "accelerometer_random_walk" << YAML::Value << imu.accelerometer_random_walk;
   out << YAML::Key << "gyroscope_noise_density" << YAML::Value << imu.gyroscope_noise_density;
   out << YAML::Key << "gyroscope_random_walk" << YAML::Value << imu.gyroscope_random_walk;
@@ -272,9 +275,9 @@ std::unique_ptr<CameraModel> MakeCameraModel(const CameraCalibration& c, const s
     for (int i = 0; i < 4; ++i) k.d[i] = c.distortion_coeffs[i];
     return std::make_unique<PinholeRadtan>(c.width, c.height, k);
   }
-  throw ConfigError(where, p + "distortion_model",
-                    "unsupported model '" + c.distortion_model +
-                        "' (supported: equidistant, radtan)");
+  throw ConfigError(
+      where, p + "distortion_model",
+      "unsupported model '" + c.distortion_model + "' (supported: equidistant, radtan)");
 }
 
 }  // namespace mfvins

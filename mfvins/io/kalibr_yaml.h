@@ -18,15 +18,15 @@
 namespace mfvins {
 
 struct CameraCalibration {
-  std::string label;                  // "cam0", ...
+  std::string label;  // "cam0", ...
   std::string camera_model = "pinhole";
-  std::vector<double> intrinsics;     // fx, fy, cx, cy
-  std::string distortion_model;       // "equidistant" (KB4) or "radtan"
+  std::vector<double> intrinsics;  // fx, fy, cx, cy
+  std::string distortion_model;    // "equidistant" (KB4) or "radtan"
   std::vector<double> distortion_coeffs;
   int width = 0;
   int height = 0;
-  SE3 T_c_b;                          // Kalibr's T_cam_imu
-  double timeshift_cam_imu = 0.0;     // [s], t_imu = t_cam + timeshift_cam_imu
+  SE3 T_c_b;                       // Kalibr's T_cam_imu
+  double timeshift_cam_imu = 0.0;  // [s], t_imu = t_cam + timeshift_cam_imu
   std::string rostopic;
   std::vector<int> cam_overlaps;
 

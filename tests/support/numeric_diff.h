@@ -32,7 +32,13 @@ Eigen::Matrix<double, Rows, Cols> NumericJacobian(
     const std::function<Eigen::Matrix<double, Rows, 1>(const Eigen::Matrix<double, Cols, 1>&)>& f,
     const Eigen::Matrix<double, Cols, 1>& x, double h = 1e-6) {
   using V = Eigen::Matrix<double, Cols, 1>;
-  return NumericJacobian<Rows, Cols, V>(f, x, [](const V& a, const V& d) { V r = a + d; return r; }, h);
+  return NumericJacobian<Rows, Cols, V>(
+      f, x,
+      [](const V& a, const V& d) {
+        V r = a + d;
+        return r;
+      },
+      h);
 }
 
 }  // namespace mfvins::test
