@@ -4,12 +4,14 @@
 #include <exception>
 
 #include "apps/calib_command.h"
+#include "apps/render_command.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"MFVINS: multiple-fisheye visual-inertial SLAM and its simulation harness"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "mfvins 0.1.0");
   mfvins::app::AddCalibCommand(app);
+  mfvins::app::AddRenderCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -1,2 +1,4 @@
-# Simulator: world, trajectories, IMU, LiDAR, scenarios and EuRoC export.
-# May use mfvins camera models and geometry; never the estimator.
+# Simulator: the parking garage world, trajectories, IMU, LiDAR, scenarios, EuRoC export.
+# Uses mfvins camera models and geometry and the renderer; never the estimator.
+add_library(mfvins_sim procedural_textures.cc parking_garage.cc trajectory.cc scenario.cc)
+target_link_libraries(mfvins_sim PUBLIC mfvins_renderer mfvins_io PRIVATE opencv_imgproc yaml-cpp)

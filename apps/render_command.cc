@@ -1,0 +1,69 @@
+#include "apps/render_command.h"
+
+#include <chrono>
+#include <cstdio>
+#include <opencv2/imgcodecs.hpp>
+
+#include "renderer/render_rig.h"
+#include "sim/scenario.h"
+
+namespace mfvins::app {
+namespace {
+
+struct RenderOptions {
+  std::string scenario;
+  double time = 0.0;
+  std::string out = "frame.png";
+  std::string renderer = "embree";
+  std::string root = ".";
+};
+
+}  // namespace
+
+void AddRenderCommand(CLI::App& app) {
+  auto o = std::make_shared<RenderOptions>();
+  CLI::App* cmd =
+      app.add_subcommand("render", "Render one frame of a scenario as a 2x2 camera + range mosaic");
+  cmd->add_option("--scenario", o->scenario, "Scenario YAML (scenarios/*.yaml)")->required();
+  cmd->add_option("--time", o->time, "Time along the scenario's trajectory [s]")
+      ->capture_default_str();
+  cmd->add_option("--out", o->out, "Output PNG")->capture_default_str();
+  cmd->add_option("--renderer", o->renderer, "embree or osmesa")
+      ->check(CLI::IsMember({"embree", "osmesa"}))
+      ->capture_default_str();
+  cmd->add_option("--root", o->root, "Folder the scenario's rig paths are relative to")
+      ->capture_default_str();
+  cmd->callback([o]() {
+    const sim::Scenario sc = sim::LoadScenario(o->scenario, o->root);
+    const sim::Trajectory trajectory(sc.trajectory);
+    const auto t0 = std::chrono::steady_clock::now();
+    const render::Scene scene = sim::BuildParkingGarage(sc.world);
+    const CameraRig rig = LoadCamchain(sc.camchain);
+    render::SensorOptions sensor;
+    sensor.noise_std_dn = sc.sensor.noise_std_dn;
+    sensor.vignetting = sc.sensor.vignetting;
+    sensor.exposure = sc.sensor.exposure;
+    sensor.noise_seed = sc.world.seed;
+    auto renderer = render::MakeRenderer(render::ParseBackend(o->renderer), scene,
+                                         render::MakeRenderRig(rig), sensor);
+    const auto t1 = std::chrono::steady_clock::now();
+    const double t = std::clamp(o->time, 0.0, trajectory.duration());
+    const SE3 T_w_b = trajectory.Pose(t);
+    const auto frames = renderer->Render(T_w_b, t);
+    const auto t2 = std::chrono::steady_clock::now();
+    std::vector<std::string> labels;
+    for (const auto& c : renderer->rig()) labels.push_back(c.name);
+    if (!cv::imwrite(o->out, render::MakeMosaic(frames, labels))) {
+      throw std::runtime_error(o->out + ": cannot write image");
+    }
+    const Vec3 p = T_w_b.translation();
+    std::printf(
+        "%s: %s t=%.2f s of %.1f s (path %.1f m), body at (%.2f, %.2f, %.2f), %zu triangles; "
+        "setup %.2f s, frame %.1f ms -> %s\n",
+        sc.name.c_str(), renderer->name().c_str(), t, trajectory.duration(), trajectory.length(),
+        p.x(), p.y(), p.z(), scene.TriangleCount(), std::chrono::duration<double>(t1 - t0).count(),
+        std::chrono::duration<double, std::milli>(t2 - t1).count(), o->out.c_str());
+  });
+}
+
+}  // namespace mfvins::app

@@ -1,0 +1,38 @@
+#pragma once
+// Embree 3 ray tracer: one primary ray per pixel along the precomputed bearing of the true
+// lens, traced in 16-wide coherent packets over 4x4 pixel blocks, tiles in parallel (TBB).
+// Hits are shaded with the scene's model (trilinear texture, mip level from the ray's
+// footprint, barycentric vertex light); the range is the hit distance along the ray.
+
+#include <embree3/rtcore.h>
+
+#include "renderer/renderer.h"
+
+namespace mfvins::render {
+
+class EmbreeRenderer final : public Renderer {
+ public:
+  EmbreeRenderer(const Scene& scene, std::vector<RigCamera> rig, SensorOptions sensor = {});
+  ~EmbreeRenderer() override;
+  EmbreeRenderer(const EmbreeRenderer&) = delete;
+  EmbreeRenderer& operator=(const EmbreeRenderer&) = delete;
+  std::string name() const override { return "embree"; }
+
+ protected:
+  void Trace(const SE3& T_w_b, double t, std::vector<CameraFrame>& frames) override;
+
+ private:
+  unsigned AddMesh(const Mesh& mesh, bool dynamic);
+  void UpdateDynamic(double t);
+  void TraceCamera(size_t cam, const SE3& T_w_c, CameraFrame& frame) const;
+
+  RTCDevice device_ = nullptr;
+  RTCScene rtc_scene_ = nullptr;
+  std::vector<const Mesh*> meshes_by_geometry_;  // shading data, indexed by geomID
+  std::vector<unsigned> dynamic_geometry_ids_;
+  std::vector<Mesh> dynamic_meshes_;  // current frame's dynamic meshes (world)
+  double dynamic_time_ = -1e300;
+  float light_scale_ = 1.0f;
+};
+
+}  // namespace mfvins::render

@@ -1,0 +1,44 @@
+#pragma once
+// OSMesa rasterizer (OpenGL 4.5 core on llvmpipe, no display): each camera's surroundings
+// are rendered into the faces of a cube map (only the faces its lens sees), storing
+// radiance and range per texel, then resampled into the fisheye image through the true
+// lens's bearing of every pixel. Same scene, materials, lights and mip chains as the
+// Embree backend: it is the ray tracer's independent cross-check.
+
+#include <array>
+#include <memory>
+
+#include "renderer/renderer.h"
+
+namespace mfvins::render {
+
+struct OsmesaOptions {
+  int face_size = 0;  // cube face resolution; 0 = about 2 fx (one texel per fisheye pixel)
+};
+
+class OsmesaRenderer final : public Renderer {
+ public:
+  OsmesaRenderer(const Scene& scene, std::vector<RigCamera> rig, SensorOptions sensor = {},
+                 OsmesaOptions options = {});
+  ~OsmesaRenderer() override;
+  OsmesaRenderer(const OsmesaRenderer&) = delete;
+  OsmesaRenderer& operator=(const OsmesaRenderer&) = delete;
+  std::string name() const override { return "osmesa"; }
+
+ protected:
+  void Trace(const SE3& T_w_b, double t, std::vector<CameraFrame>& frames) override;
+
+ private:
+  struct Gl;  // GL objects, kept out of this header
+  std::unique_ptr<Gl> gl_;
+  int face_size_ = 0;
+  // Per camera and pixel: cube face (or -1) and the texel coordinates on it.
+  struct Lookup {
+    std::vector<signed char> face;
+    std::vector<float> col, row;
+    std::array<bool, 6> face_used{};
+  };
+  std::vector<Lookup> lookups_;
+};
+
+}  // namespace mfvins::render

@@ -1,0 +1,69 @@
+#pragma once
+// The renderer interface shared by the Embree ray tracer and the OSMesa rasterizer: given
+// the rig, the body pose and the time, every camera gets an 8-bit grayscale image, a range
+// image (metres along the ray, 0 = nothing) and a validity mask.
+
+#include <memory>
+#include <opencv2/core.hpp>
+#include <string>
+#include <vector>
+
+#include "mfvins/geometry/se3.h"
+#include "renderer/scene.h"
+#include "renderer/true_lens.h"
+
+namespace mfvins::render {
+
+struct RigCamera {
+  std::string name;
+  TrueFisheyeLens lens;
+  SE3 T_b_c;  // camera in body
+};
+
+// Per-camera sensor: exposure and gain, vignetting, read noise. Applied identically after
+// either backend, so the backends differ only in what they trace or rasterize.
+struct SensorOptions {
+  std::vector<float> exposure;  // per camera, multiplies radiance (default 1)
+  float gain = 1.0f;            // global gain
+  float vignetting = 0.0f;      // brightness falls by this fraction at 90 deg (cos^4-like)
+  float noise_std_dn = 0.0f;    // Gaussian read noise [digital numbers]
+  uint64_t noise_seed = 1;      // noise is a function of (seed, camera, time): reproducible
+};
+
+struct CameraFrame {
+  cv::Mat radiance;  // CV_32F, linear, before the sensor
+  cv::Mat gray;      // CV_8U
+  cv::Mat range;     // CV_32F metres along the ray, 0 where nothing was hit
+  cv::Mat valid;     // CV_8U, 255 where the lens sees a surface
+};
+
+class Renderer {
+ public:
+  virtual ~Renderer() = default;
+  // Every camera of the rig at body pose T_w_b and time t [s].
+  std::vector<CameraFrame> Render(const SE3& T_w_b, double t);
+  virtual std::string name() const = 0;
+  const std::vector<RigCamera>& rig() const { return rig_; }
+  SensorOptions& sensor() { return sensor_; }
+
+ protected:
+  Renderer(const Scene& scene, std::vector<RigCamera> rig, SensorOptions sensor);
+  // Fills radiance, range and valid for every camera.
+  virtual void Trace(const SE3& T_w_b, double t, std::vector<CameraFrame>& frames) = 0;
+
+  const Scene& scene_;
+  std::vector<RigCamera> rig_;
+  std::vector<BearingTable> bearings_;
+  SensorOptions sensor_;
+};
+
+// Radiance to 8-bit through exposure, gain, vignetting and noise.
+void ApplySensorModel(const SensorOptions& sensor, int camera_index, double t,
+                      const BearingTable& bearings, CameraFrame& frame);
+
+enum class Backend { kEmbree, kOsmesa };
+Backend ParseBackend(const std::string& name);  // "embree" | "osmesa", throws otherwise
+std::unique_ptr<Renderer> MakeRenderer(Backend backend, const Scene& scene,
+                                       std::vector<RigCamera> rig, SensorOptions sensor = {});
+
+}  // namespace mfvins::render

@@ -1,0 +1,131 @@
+#include "sim/scenario.h"
+
+#include <yaml-cpp/yaml.h>
+
+#include <filesystem>
+
+#include "mfvins/io/config_error.h"
+
+namespace mfvins::sim {
+namespace {
+
+void CheckKnown(const YAML::Node& node, const std::vector<std::string>& known,
+                const std::string& file, const std::string& prefix) {
+  if (!node.IsMap())
+    throw ConfigError(file, prefix.empty() ? "(top)" : prefix, "expected a mapping");
+  for (const auto& kv : node) {
+    const std::string key = kv.first.as<std::string>();
+    if (std::find(known.begin(), known.end(), key) != known.end()) continue;
+    std::string hint;
+    for (const auto& k : known)
+      if (EditDistance(key, k) <= 2) hint = ", did you mean '" + k + "'?";
+    throw ConfigError(file, prefix + key, "unknown key" + hint);
+  }
+}
+
+template <typename T>
+void Get(const YAML::Node& node, const std::string& key, T* out, const std::string& file,
+         const std::string& prefix) {
+  if (!node[key]) return;
+  try {
+    *out = node[key].as<T>();
+  } catch (const YAML::Exception&) {
+    throw ConfigError(file, prefix + key, "wrong type");
+  }
+}
+
+std::string Resolve(const std::string& root, const std::string& p) {
+  return std::filesystem::path(p).is_absolute() ? p : (std::filesystem::path(root) / p).string();
+}
+
+}  // namespace
+
+Scenario LoadScenario(const std::string& path, const std::string& root) {
+  YAML::Node doc;
+  try {
+    doc = YAML::LoadFile(path);
+  } catch (const YAML::BadFile&) {
+    throw ConfigError(path, "", "cannot open file");
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(path, "",
+                      "not valid YAML (line " + std::to_string(e.mark.line + 1) + "): " + e.msg);
+  }
+  CheckKnown(doc, {"name", "description", "world", "trajectory", "duration", "rig", "sensor"}, path,
+             "");
+  Scenario sc;
+  sc.file = path;
+  if (!doc["name"]) throw ConfigError(path, "name", "missing");
+  Get(doc, "name", &sc.name, path, "");
+  Get(doc, "description", &sc.description, path, "");
+  Get(doc, "duration", &sc.duration, path, "");
+  if (sc.duration < 0) throw ConfigError(path, "duration", "must be >= 0");
+
+  if (doc["world"]) {
+    const YAML::Node w = doc["world"];
+    CheckKnown(w,
+               {"seed", "length", "width", "height", "pedestrians", "moving_vehicle",
+                "bay_occupancy", "plain_wall_fraction", "pillar_spacing", "lamp_spacing"},
+               path, "world/");
+    GarageOptions& g = sc.world;
+    Get(w, "seed", &g.seed, path, "world/");
+    Get(w, "length", &g.length, path, "world/");
+    Get(w, "width", &g.width, path, "world/");
+    Get(w, "height", &g.height, path, "world/");
+    Get(w, "pedestrians", &g.pedestrians, path, "world/");
+    Get(w, "moving_vehicle", &g.moving_vehicle, path, "world/");
+    Get(w, "bay_occupancy", &g.bay_occupancy, path, "world/");
+    Get(w, "plain_wall_fraction", &g.plain_wall_fraction, path, "world/");
+    Get(w, "pillar_spacing", &g.pillar_spacing, path, "world/");
+    Get(w, "lamp_spacing", &g.lamp_spacing, path, "world/");
+    if (g.length < 20 || g.width < 20)
+      throw ConfigError(path, "world/length", "garage must be at least 20 x 20 m");
+  }
+
+  if (!doc["trajectory"]) throw ConfigError(path, "trajectory", "missing");
+  const YAML::Node tr = doc["trajectory"];
+  CheckKnown(tr, {"waypoints", "speed", "lateral_accel", "body_height", "seed", "control_spacing"},
+             path, "trajectory/");
+  TrajectoryOptions& t = sc.trajectory;
+  if (!tr["waypoints"] || !tr["waypoints"].IsSequence() || tr["waypoints"].size() < 2) {
+    throw ConfigError(path, "trajectory/waypoints",
+                      "expected a list of at least two [x, y] points");
+  }
+  for (const auto& p : tr["waypoints"]) {
+    if (!p.IsSequence() || p.size() != 2) {
+      throw ConfigError(path, "trajectory/waypoints", "every waypoint must be [x, y]");
+    }
+    try {
+      t.waypoints.emplace_back(p[0].as<double>(), p[1].as<double>());
+    } catch (const YAML::Exception&) {
+      throw ConfigError(path, "trajectory/waypoints", "waypoint coordinates must be numbers");
+    }
+    const auto& q = t.waypoints.back();
+    if (q.x() < 0.5 || q.y() < 0.5 || q.x() > sc.world.length - 0.5 ||
+        q.y() > sc.world.width - 0.5) {
+      throw ConfigError(path, "trajectory/waypoints", "waypoint outside the garage");
+    }
+  }
+  Get(tr, "speed", &t.speed, path, "trajectory/");
+  Get(tr, "lateral_accel", &t.lateral_accel, path, "trajectory/");
+  Get(tr, "body_height", &t.body_height, path, "trajectory/");
+  Get(tr, "seed", &t.seed, path, "trajectory/");
+  Get(tr, "control_spacing", &t.control_spacing, path, "trajectory/");
+  if (!(t.speed > 0)) throw ConfigError(path, "trajectory/speed", "must be positive");
+
+  if (doc["rig"]) {
+    CheckKnown(doc["rig"], {"camchain", "imu"}, path, "rig/");
+    Get(doc["rig"], "camchain", &sc.camchain, path, "rig/");
+    Get(doc["rig"], "imu", &sc.imu, path, "rig/");
+  }
+  sc.camchain = Resolve(root, sc.camchain);
+  sc.imu = Resolve(root, sc.imu);
+  if (doc["sensor"]) {
+    CheckKnown(doc["sensor"], {"noise_std_dn", "vignetting", "exposure"}, path, "sensor/");
+    Get(doc["sensor"], "noise_std_dn", &sc.sensor.noise_std_dn, path, "sensor/");
+    Get(doc["sensor"], "vignetting", &sc.sensor.vignetting, path, "sensor/");
+    Get(doc["sensor"], "exposure", &sc.sensor.exposure, path, "sensor/");
+  }
+  return sc;
+}
+
+}  // namespace mfvins::sim

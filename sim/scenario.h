@@ -1,0 +1,60 @@
+#pragma once
+// Scenario files (scenarios/*.yaml): the world, the path, the rig and the sensor settings of
+// one simulated sequence. Schema (every key is checked; errors name the file and key):
+//
+//   name: driving_case1
+//   description: free text
+//   world:            # GarageOptions; all optional
+//     seed: 101
+//     length: 64      # [m] along x
+//     width: 40       # [m] along y
+//     height: 2.8
+//     pedestrians: 2
+//     moving_vehicle: true
+//     bay_occupancy: 0.6
+//     plain_wall_fraction: 0.35
+//   trajectory:       # TrajectoryOptions
+//     waypoints: [[x, y], ...]   # [m], required, at least two
+//     speed: 1.3                 # [m/s]
+//     lateral_accel: 0.5         # [m/s^2]
+//     body_height: 0.45          # [m]
+//     seed: 7                    # vibration phases
+//   duration: 40      # [s], optional: cut the path short (smoke variants)
+//   rig:              # paths relative to the repository root (or absolute)
+//     camchain: config/camchain-imucam.yaml
+//     imu: config/imu.yaml
+//   sensor:
+//     noise_std_dn: 1.5
+//     vignetting: 0.2
+//     exposure: [1.0, 1.0, 1.0, 1.0]
+
+#include <string>
+#include <vector>
+
+#include "sim/parking_garage.h"
+#include "sim/trajectory.h"
+
+namespace mfvins::sim {
+
+struct SensorSettings {
+  float noise_std_dn = 1.5f;
+  float vignetting = 0.2f;
+  std::vector<float> exposure;
+};
+
+struct Scenario {
+  std::string name;
+  std::string description;
+  std::string file;
+  GarageOptions world;
+  TrajectoryOptions trajectory;
+  double duration = 0.0;  // 0: the whole path
+  std::string camchain = "config/camchain-imucam.yaml";
+  std::string imu = "config/imu.yaml";
+  SensorSettings sensor;
+};
+
+// Loads and validates a scenario; relative rig paths are resolved against `root`.
+Scenario LoadScenario(const std::string& path, const std::string& root = ".");
+
+}  // namespace mfvins::sim
