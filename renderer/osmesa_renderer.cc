@@ -37,13 +37,14 @@ in vec2 v_uv;
 in float v_light;
 in vec3 v_position_w;
 uniform sampler2D albedo_tex;
-uniform vec3 camera_w;
 uniform float emissive;
 uniform float light_scale;
-layout(location = 0) out vec2 radiance_range;
+layout(location = 0) out vec2 radiance_inverse_depth;
 void main() {
   float albedo = emissive > 0.0 ? 1.0 : texture(albedo_tex, v_uv).r;
-  radiance_range = vec2(albedo * v_light * light_scale, length(v_position_w - camera_w));
+  // gl_FragCoord.w = 1 / w_clip = 1 / depth along the face axis: affine in screen space on
+  // every plane, so the resampling can interpolate it exactly.
+  radiance_inverse_depth = vec2(albedo * v_light * light_scale, gl_FragCoord.w);
 })";
 
 constexpr float kNear = 0.01f;
@@ -105,7 +106,7 @@ struct OsmesaRenderer::Gl {
   OSMesaContext context = nullptr;
   std::vector<unsigned char> dummy_buffer = std::vector<unsigned char>(4 * 16 * 16);
   GLuint program = 0, fbo = 0, color = 0, depth = 0;
-  GLint loc_view_proj = -1, loc_camera = -1, loc_emissive = -1, loc_scale = -1, loc_tex = -1;
+  GLint loc_view_proj = -1, loc_emissive = -1, loc_scale = -1, loc_tex = -1;
   struct GpuMesh {
     GLuint vao = 0, vbo = 0, ebo = 0;
     GLsizei index_count = 0;
@@ -165,6 +166,7 @@ OsmesaRenderer::OsmesaRenderer(const Scene& scene, std::vector<RigCamera> rig, S
     lk.face.assign(n, -1);
     lk.col.assign(n, 0.0f);
     lk.row.assign(n, 0.0f);
+    lk.range_per_depth.assign(n, 0.0f);
     for (size_t i = 0; i < n; ++i) {
       if (!table.valid[i]) continue;
       const Eigen::Vector3f& b = table.bearings[i];
@@ -181,6 +183,8 @@ OsmesaRenderer::OsmesaRenderer(const Scene& scene, std::vector<RigCamera> rig, S
       lk.face[i] = static_cast<signed char>(f);
       lk.col[i] = static_cast<float>((s + 1.0) * 0.5 * face_size_ - 0.5);
       lk.row[i] = static_cast<float>((tt + 1.0) * 0.5 * face_size_ - 0.5);
+      // range = depth along the face axis * |(x/z, y/z, 1)|
+      lk.range_per_depth[i] = static_cast<float>(p_f.norm() / p_f.z());
       lk.face_used[f] = true;
     }
     lookups_.push_back(std::move(lk));
@@ -199,7 +203,6 @@ OsmesaRenderer::OsmesaRenderer(const Scene& scene, std::vector<RigCamera> rig, S
   glDeleteShader(vs);
   glDeleteShader(fs);
   gl_->loc_view_proj = glGetUniformLocation(gl_->program, "view_proj");
-  gl_->loc_camera = glGetUniformLocation(gl_->program, "camera_w");
   gl_->loc_emissive = glGetUniformLocation(gl_->program, "emissive");
   gl_->loc_scale = glGetUniformLocation(gl_->program, "light_scale");
   gl_->loc_tex = glGetUniformLocation(gl_->program, "albedo_tex");
@@ -316,9 +319,6 @@ void OsmesaRenderer::Trace(const SE3& T_w_b, double t, std::vector<CameraFrame>&
   for (size_t c = 0; c < rig_.size(); ++c) {
     const SE3 T_w_c = T_w_b * rig_[c].T_b_c;
     const SE3 T_c_w = T_w_c.Inverse();
-    const Vec3 cam_w = T_w_c.translation();
-    glUniform3f(gl_->loc_camera, static_cast<float>(cam_w.x()), static_cast<float>(cam_w.y()),
-                static_cast<float>(cam_w.z()));
     const Lookup& lk = lookups_[c];
     for (int f = 0; f < 6; ++f) {
       if (!lk.face_used[f]) continue;
@@ -360,21 +360,23 @@ void OsmesaRenderer::Trace(const SE3& T_w_b, double t, std::vector<CameraFrame>&
       const cv::Vec2f s00 = face.at<cv::Vec2f>(y0, x0), s10 = face.at<cv::Vec2f>(y0, x0 + 1);
       const cv::Vec2f s01 = face.at<cv::Vec2f>(y0 + 1, x0),
                       s11 = face.at<cv::Vec2f>(y0 + 1, x0 + 1);
-      const float rmin = std::min({s00[1], s10[1], s01[1], s11[1]});
-      const float rmax = std::max({s00[1], s10[1], s01[1], s11[1]});
       const int v = static_cast<int>(i) / W, u = static_cast<int>(i) % W;
+      // Inverse depth is affine over a plane: when the four texels lie on one plane
+      // (s00 + s11 = s10 + s01) bilinear interpolation is exact; across a depth edge or
+      // background take the nearest texel rather than blend two surfaces.
+      const float dmin = std::min({s00[1], s10[1], s01[1], s11[1]});
+      const float dmax = std::max({s00[1], s10[1], s01[1], s11[1]});
+      const bool planar = dmin > 0.0f && std::abs(s00[1] + s11[1] - s10[1] - s01[1]) < 1e-3f * dmax;
       cv::Vec2f value;
-      if (rmin > 0.0f && rmax < 1.02f * rmin) {
+      if (planar) {
         value = (1 - ay) * ((1 - ax) * s00 + ax * s10) + ay * ((1 - ax) * s01 + ax * s11);
       } else {
-        // A depth edge (or background) among the four texels: take the nearest one rather
-        // than blending two surfaces.
         const int nx = ax < 0.5f ? x0 : x0 + 1, ny = ay < 0.5f ? y0 : y0 + 1;
         value = face.at<cv::Vec2f>(ny, nx);
       }
       if (value[1] <= 0.0f) continue;
       frame.radiance.at<float>(v, u) = value[0];
-      frame.range.at<float>(v, u) = value[1];
+      frame.range.at<float>(v, u) = lk.range_per_depth[i] / value[1];
       frame.valid.at<unsigned char>(v, u) = 255;
     }
   }

@@ -1,7 +1,7 @@
 #pragma once
 // OSMesa rasterizer (OpenGL 4.5 core on llvmpipe, no display): each camera's surroundings
 // are rendered into the faces of a cube map (only the faces its lens sees), storing
-// radiance and range per texel, then resampled into the fisheye image through the true
+// radiance and inverse depth per texel, then resampled into the fisheye image through the true
 // lens's bearing of every pixel. Same scene, materials, lights and mip chains as the
 // Embree backend: it is the ray tracer's independent cross-check.
 
@@ -36,6 +36,7 @@ class OsmesaRenderer final : public Renderer {
   struct Lookup {
     std::vector<signed char> face;
     std::vector<float> col, row;
+    std::vector<float> range_per_depth;
     std::array<bool, 6> face_used{};
   };
   std::vector<Lookup> lookups_;

@@ -25,3 +25,6 @@ mfvins_test(kalibr_yaml_test LABEL unit SOURCES kalibr_yaml_test.cc LIBS mfvins_
 # Formatting is part of the suite so CI keeps the code in the repository's style.
 add_test(NAME clang_format COMMAND bash ${PROJECT_SOURCE_DIR}/ci/lint.sh)
 set_tests_properties(clang_format PROPERTIES LABELS lint)
+
+mfvins_test(renderer_test LABEL integration SOURCES renderer_test.cc
+            LIBS mfvins_sim mfvins_renderer opencv_features2d opencv_imgproc)
