@@ -278,11 +278,7 @@ OsmesaRenderer::OsmesaRenderer(const Scene& scene, std::vector<RigCamera> rig, S
   if (glGetError() != GL_NO_ERROR) throw std::runtime_error("osmesa: OpenGL error during setup");
 }
 
-OsmesaRenderer::~OsmesaRenderer() {
-  if (gl_ && gl_->context) OSMesaDestroyContext(gl_->context);
-}
-
-void OsmesaRenderer::Trace(const SE3& T_w_b, double t, std::vector<CameraFrame>& frames) {
+void OsmesaRenderer::UpdateDynamic(double t) {
   if (!OSMesaMakeCurrent(gl_->context, gl_->dummy_buffer.data(), GL_UNSIGNED_BYTE, 16, 16)) {
     throw std::runtime_error("osmesa: cannot make the context current");
   }
@@ -291,18 +287,97 @@ void OsmesaRenderer::Trace(const SE3& T_w_b, double t, std::vector<CameraFrame>&
     glBindBuffer(GL_ARRAY_BUFFER, gl_->dynamic_meshes[i].vbo);
     glBufferSubData(GL_ARRAY_BUFFER, 0, data.size() * sizeof(float), data.data());
   }
-  const float light_scale = scene_.light_scale(t);
-  const float half_extent = static_cast<float>(face_size_) / (face_size_ - 4);
-  const int N = face_size_;
+}
 
-  glBindFramebuffer(GL_FRAMEBUFFER, gl_->fbo);
-  glViewport(0, 0, N, N);
+void OsmesaRenderer::DrawScene(const Eigen::Matrix4f& clip_from_world, double t, int width,
+                               int height) {
+  glViewport(0, 0, width, height);
   glEnable(GL_DEPTH_TEST);
   glDisable(GL_CULL_FACE);
   glUseProgram(gl_->program);
   glUniform1i(gl_->loc_tex, 0);
-  glUniform1f(gl_->loc_scale, light_scale);
+  glUniform1f(gl_->loc_scale, scene_.light_scale(t));
   glActiveTexture(GL_TEXTURE0);
+  glUniformMatrix4fv(gl_->loc_view_proj, 1, GL_FALSE, clip_from_world.data());
+  glClearColor(0, 0, 0, 0);
+  glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+  auto draw = [&](const Gl::GpuMesh& g) {
+    glBindTexture(GL_TEXTURE_2D, gl_->textures[g.texture]);
+    glUniform1f(gl_->loc_emissive, g.emissive);
+    glBindVertexArray(g.vao);
+    glDrawElements(GL_TRIANGLES, g.index_count, GL_UNSIGNED_INT, nullptr);
+  };
+  for (const auto& g : gl_->static_meshes) draw(g);
+  for (const auto& g : gl_->dynamic_meshes) draw(g);
+}
+
+CameraFrame OsmesaRenderer::RenderPinhole(const SE3& T_w_c, const PinholeView& view, double t) {
+  UpdateDynamic(t);
+  const int W = view.width, H = view.height;
+  // A framebuffer of the view's size.
+  GLuint fbo, color, depth;
+  glGenFramebuffers(1, &fbo);
+  glBindFramebuffer(GL_FRAMEBUFFER, fbo);
+  glGenTextures(1, &color);
+  glBindTexture(GL_TEXTURE_2D, color);
+  glTexImage2D(GL_TEXTURE_2D, 0, GL_RG32F, W, H, 0, GL_RG, GL_FLOAT, nullptr);
+  glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, color, 0);
+  glGenRenderbuffers(1, &depth);
+  glBindRenderbuffer(GL_RENDERBUFFER, depth);
+  glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT32F, W, H);
+  glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, depth);
+
+  // Projection that puts the pixel centre (u, v) at u = fx x/z + cx, v = fy y/z + cy
+  // (camera y down; GL rows bottom-up, flipped on readback).
+  Eigen::Matrix4f P = Eigen::Matrix4f::Zero();
+  P(0, 0) = static_cast<float>(2.0 * view.fx / W);
+  P(0, 2) = static_cast<float>(1.0 - 2.0 * (view.cx + 0.5) / W);
+  P(1, 1) = static_cast<float>(2.0 * view.fy / H);
+  P(1, 2) = static_cast<float>(2.0 * (view.cy + 0.5) / H - 1.0);
+  P(2, 2) = -(kFar + kNear) / (kFar - kNear);
+  P(2, 3) = -2.0f * kFar * kNear / (kFar - kNear);
+  P(3, 2) = -1.0f;
+  Eigen::Matrix4f gl_from_cam = Eigen::Matrix4f::Identity();
+  gl_from_cam(1, 1) = -1.0f;
+  gl_from_cam(2, 2) = -1.0f;
+  DrawScene(P * gl_from_cam * T_w_c.Inverse().Matrix().cast<float>(), t, W, H);
+  std::vector<float> buf(static_cast<size_t>(W) * H * 2);
+  glReadPixels(0, 0, W, H, GL_RG, GL_FLOAT, buf.data());
+  glBindFramebuffer(GL_FRAMEBUFFER, 0);
+  glDeleteFramebuffers(1, &fbo);
+  glDeleteTextures(1, &color);
+  glDeleteRenderbuffers(1, &depth);
+
+  CameraFrame frame;
+  frame.radiance = cv::Mat::zeros(H, W, CV_32F);
+  frame.range = cv::Mat::zeros(H, W, CV_32F);
+  frame.valid = cv::Mat::zeros(H, W, CV_8U);
+  frame.gray = cv::Mat::zeros(H, W, CV_8U);
+  const float scale = 255.0f * sensor_.gain;
+  for (int r = 0; r < H; ++r) {
+    const int v = H - 1 - r;
+    for (int u = 0; u < W; ++u) {
+      const float* px = &buf[2 * (static_cast<size_t>(r) * W + u)];
+      if (px[1] <= 0.0f) continue;
+      frame.radiance.at<float>(v, u) = px[0];
+      frame.range.at<float>(v, u) = 1.0f / px[1];
+      frame.valid.at<uchar>(v, u) = 255;
+      frame.gray.at<uchar>(v, u) =
+          static_cast<uchar>(std::clamp(px[0] * scale + 0.5f, 0.0f, 255.0f));
+    }
+  }
+  return frame;
+}
+
+OsmesaRenderer::~OsmesaRenderer() {
+  if (gl_ && gl_->context) OSMesaDestroyContext(gl_->context);
+}
+
+void OsmesaRenderer::Trace(const SE3& T_w_b, double t, std::vector<CameraFrame>& frames) {
+  UpdateDynamic(t);
+  const float half_extent = static_cast<float>(face_size_) / (face_size_ - 4);
+  const int N = face_size_;
+  glBindFramebuffer(GL_FRAMEBUFFER, gl_->fbo);
 
   // Perspective projection of a face: eye looks down -z, frustum half-width half_extent * near.
   Eigen::Matrix4f P = Eigen::Matrix4f::Zero();
@@ -327,17 +402,7 @@ void OsmesaRenderer::Trace(const SE3& T_w_b, double t, std::vector<CameraFrame>&
       T_f_w.topLeftCorner<3, 3>() = R_f_c * T_c_w.R();
       T_f_w.topRightCorner<3, 1>() = R_f_c * T_c_w.translation();
       const Eigen::Matrix4f view_proj = P * gl_from_face * T_f_w.cast<float>();
-      glUniformMatrix4fv(gl_->loc_view_proj, 1, GL_FALSE, view_proj.data());
-      glClearColor(0, 0, 0, 0);
-      glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
-      auto draw = [&](const Gl::GpuMesh& g) {
-        glBindTexture(GL_TEXTURE_2D, gl_->textures[g.texture]);
-        glUniform1f(gl_->loc_emissive, g.emissive);
-        glBindVertexArray(g.vao);
-        glDrawElements(GL_TRIANGLES, g.index_count, GL_UNSIGNED_INT, nullptr);
-      };
-      for (const auto& g : gl_->static_meshes) draw(g);
-      for (const auto& g : gl_->dynamic_meshes) draw(g);
+      DrawScene(view_proj, t, N, N);
       glReadPixels(0, 0, N, N, GL_RG, GL_FLOAT, gl_->readback.data());
       // Rows come bottom-up: flip so row 0 is the top (camera y down).
       faces[f].create(N, N, CV_32FC2);

@@ -12,6 +12,12 @@
 
 namespace mfvins::render {
 
+// An ideal pinhole view (the RGB-D baseline's colour/depth camera, D455 class).
+struct PinholeView {
+  int width = 848, height = 480;
+  double fx = 446.8, fy = 432.9, cx = 423.5, cy = 239.5;  // 87 x 58 deg
+};
+
 struct OsmesaOptions {
   int face_size = 0;  // cube face resolution; 0 = about 2 fx (one texel per fisheye pixel)
 };
@@ -25,11 +31,19 @@ class OsmesaRenderer final : public Renderer {
   OsmesaRenderer& operator=(const OsmesaRenderer&) = delete;
   std::string name() const override { return "osmesa"; }
 
+  // Renders a pinhole camera at T_w_c directly (no cube map). The frame's `range` holds
+  // z-depth along the optical axis [m], as an RGB-D sensor reports it; gray is 8-bit
+  // through the sensor model's gain (no vignetting, no noise).
+  CameraFrame RenderPinhole(const SE3& T_w_c, const PinholeView& view, double t);
+
  protected:
   void Trace(const SE3& T_w_b, double t, std::vector<CameraFrame>& frames) override;
 
  private:
   struct Gl;  // GL objects, kept out of this header
+  // Draws every mesh of the scene with the given clip-from-world matrix into the bound FBO.
+  void UpdateDynamic(double t);
+  void DrawScene(const Eigen::Matrix4f& clip_from_world, double t, int width, int height);
   std::unique_ptr<Gl> gl_;
   int face_size_ = 0;
   // Per camera and pixel: cube face (or -1) and the texel coordinates on it.

@@ -239,3 +239,44 @@ TEST(Determinism, ObjectsDrawFromTheirOwnStreams) {
 
 }  // namespace
 }  // namespace mfvins
+
+namespace mfvins {
+namespace {
+
+TEST(OsmesaPinhole, RgbdDepthOfTheFloorIsExact) {
+  render::Scene scene;
+  scene.textures.push_back(
+      render::Texture::FromImage("flat", cv::Mat(64, 64, CV_8U, cv::Scalar(128))));
+  render::Mesh floor;
+  floor.AddQuad(render::Vec3f(-200, -200, 0), render::Vec3f(400, 0, 0), render::Vec3f(0, 400, 0),
+                1.0f, 2.0f);
+  scene.static_meshes.push_back(floor);
+  scene.BakeLighting();
+  render::OsmesaRenderer renderer(scene, render::MakeRenderRig(DefaultRig()));
+  // A pinhole 0.5 m above the floor looking forward and 20 deg down (camera z forward).
+  const Mat3 R_w_c = (Eigen::AngleAxisd(-M_PI / 2, Vec3::UnitZ()) *
+                      Eigen::AngleAxisd(-M_PI / 2 - 20 * kDeg, Vec3::UnitX()))
+                         .toRotationMatrix();
+  const SE3 T_w_c(R_w_c, Vec3(0, 0, 0.5));
+  const render::PinholeView view;
+  const render::CameraFrame f = renderer.RenderPinhole(T_w_c, view, 0.0);
+  double worst = 0;
+  int checked = 0;
+  for (int v = 0; v < view.height; v += 2)
+    for (int u = 0; u < view.width; u += 2) {
+      const Vec3 ray_c((u - view.cx) / view.fx, (v - view.cy) / view.fy, 1.0);  // z = 1
+      const Vec3 d_w = R_w_c * ray_c;
+      if (d_w.z() > -1e-3) continue;
+      const double z_expected = 0.5 / -d_w.z();  // depth along the optical axis
+      if (z_expected > 6.0) continue;            // the D455's range
+      ASSERT_GT(f.valid.at<uchar>(v, u), 0);
+      worst = std::max(worst, std::abs(f.range.at<float>(v, u) - z_expected));
+      ++checked;
+    }
+  EXPECT_GT(checked, 10000);
+  EXPECT_LT(worst, 1e-3);
+  std::printf("pinhole z-depth worst error %.2e m over %d pixels\n", worst, checked);
+}
+
+}  // namespace
+}  // namespace mfvins
