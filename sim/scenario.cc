@@ -83,7 +83,9 @@ Scenario LoadScenario(const std::string& path, const std::string& root) {
 
   if (!doc["trajectory"]) throw ConfigError(path, "trajectory", "missing");
   const YAML::Node tr = doc["trajectory"];
-  CheckKnown(tr, {"waypoints", "speed", "lateral_accel", "body_height", "seed", "control_spacing"},
+  CheckKnown(tr,
+             {"waypoints", "stops", "speed", "lateral_accel", "body_height", "seed",
+              "control_spacing", "length", "turn_rate", "ramp_distance", "vibration_deg"},
              path, "trajectory/");
   TrajectoryOptions& t = sc.trajectory;
   if (!tr["waypoints"] || !tr["waypoints"].IsSequence() || tr["waypoints"].size() < 2) {
@@ -110,6 +112,17 @@ Scenario LoadScenario(const std::string& path, const std::string& root) {
   Get(tr, "body_height", &t.body_height, path, "trajectory/");
   Get(tr, "seed", &t.seed, path, "trajectory/");
   Get(tr, "control_spacing", &t.control_spacing, path, "trajectory/");
+  Get(tr, "stops", &t.stops, path, "trajectory/");
+  Get(tr, "length", &t.length, path, "trajectory/");
+  Get(tr, "turn_rate", &t.turn_rate, path, "trajectory/");
+  Get(tr, "ramp_distance", &t.ramp_distance, path, "trajectory/");
+  Get(tr, "vibration_deg", &t.vibration_deg, path, "trajectory/");
+  for (int i : t.stops) {
+    if (i <= 0 || i >= static_cast<int>(t.waypoints.size()) - 1) {
+      throw ConfigError(path, "trajectory/stops", "stop indices must name inner waypoints");
+    }
+  }
+  if (t.length < 0) throw ConfigError(path, "trajectory/length", "must be >= 0");
   if (!(t.speed > 0)) throw ConfigError(path, "trajectory/speed", "must be positive");
 
   if (doc["rig"]) {

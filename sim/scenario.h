@@ -15,6 +15,9 @@
 //     plain_wall_fraction: 0.35
 //   trajectory:       # TrajectoryOptions
 //     waypoints: [[x, y], ...]   # [m], required, at least two
+//     stops: [3, 5]              # waypoint indices where the robot stops and turns in place
+//     length: 136.391            # [m] optional: end after this distance (the paper's length)
+//     turn_rate: 0.9             # [rad/s] peak yaw rate of turns in place
 //     speed: 1.3                 # [m/s]
 //     lateral_accel: 0.5         # [m/s^2]
 //     body_height: 0.45          # [m]
