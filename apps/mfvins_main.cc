@@ -5,6 +5,7 @@
 
 #include "apps/calib_command.h"
 #include "apps/render_command.h"
+#include "apps/sim_command.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"MFVINS: multiple-fisheye visual-inertial SLAM and its simulation harness"};
@@ -12,6 +13,7 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", "mfvins 0.1.0");
   mfvins::app::AddCalibCommand(app);
   mfvins::app::AddRenderCommand(app);
+  mfvins::app::AddSimCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

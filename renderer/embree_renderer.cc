@@ -1,5 +1,6 @@
 #include "renderer/embree_renderer.h"
 
+#include <tbb/blocked_range.h>
 #include <tbb/blocked_range2d.h>
 #include <tbb/parallel_for.h>
 
@@ -88,10 +89,44 @@ void EmbreeRenderer::UpdateDynamic(double t) {
   dynamic_time_ = t;
 }
 
-void EmbreeRenderer::Trace(const SE3& T_w_b, double t, std::vector<CameraFrame>& frames) {
+void EmbreeRenderer::Trace(const std::vector<SE3>& T_w_c, double t,
+                           std::vector<CameraFrame>& frames) {
   UpdateDynamic(t);
   light_scale_ = scene_.light_scale(t);
-  for (size_t c = 0; c < rig_.size(); ++c) TraceCamera(c, T_w_b * rig_[c].T_b_c, frames[c]);
+  for (size_t c = 0; c < rig_.size(); ++c) TraceCamera(c, T_w_c[c], frames[c]);
+}
+
+std::vector<float> EmbreeRenderer::CastRays(const std::vector<Eigen::Vector3f>& origins_w,
+                                            const std::vector<Eigen::Vector3f>& directions_w,
+                                            float min_range, float max_range, double t) {
+  UpdateDynamic(t);
+  std::vector<float> ranges(directions_w.size(), 0.0f);
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, directions_w.size(), 256),
+                    [&](const tbb::blocked_range<size_t>& r) {
+                      RTCIntersectContext context;
+                      rtcInitIntersectContext(&context);
+                      for (size_t i = r.begin(); i < r.end(); ++i) {
+                        RTCRayHit rh;
+                        const Eigen::Vector3f& o = origins_w[i];
+                        const Eigen::Vector3f d = directions_w[i].normalized();
+                        rh.ray.org_x = o.x();
+                        rh.ray.org_y = o.y();
+                        rh.ray.org_z = o.z();
+                        rh.ray.dir_x = d.x();
+                        rh.ray.dir_y = d.y();
+                        rh.ray.dir_z = d.z();
+                        rh.ray.tnear = min_range;
+                        rh.ray.tfar = max_range;
+                        rh.ray.time = 0.0f;
+                        rh.ray.mask = 0xFFFFFFFFu;
+                        rh.ray.id = 0;
+                        rh.ray.flags = 0;
+                        rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+                        rtcIntersect1(rtc_scene_, &context, &rh);
+                        if (rh.hit.geomID != RTC_INVALID_GEOMETRY_ID) ranges[i] = rh.ray.tfar;
+                      }
+                    });
+  return ranges;
 }
 
 void EmbreeRenderer::TraceCamera(size_t cam, const SE3& T_w_c, CameraFrame& frame) const {

@@ -18,8 +18,14 @@ class EmbreeRenderer final : public Renderer {
   EmbreeRenderer& operator=(const EmbreeRenderer&) = delete;
   std::string name() const override { return "embree"; }
 
+  // Ranges along world rays (0 where nothing lies within [min_range, max_range]), with the
+  // moving objects at time t: the LiDAR's ray caster.
+  std::vector<float> CastRays(const std::vector<Eigen::Vector3f>& origins_w,
+                              const std::vector<Eigen::Vector3f>& directions_w, float min_range,
+                              float max_range, double t);
+
  protected:
-  void Trace(const SE3& T_w_b, double t, std::vector<CameraFrame>& frames) override;
+  void Trace(const std::vector<SE3>& T_w_c, double t, std::vector<CameraFrame>& frames) override;
 
  private:
   unsigned AddMesh(const Mesh& mesh, bool dynamic);

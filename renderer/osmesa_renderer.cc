@@ -373,7 +373,8 @@ OsmesaRenderer::~OsmesaRenderer() {
   if (gl_ && gl_->context) OSMesaDestroyContext(gl_->context);
 }
 
-void OsmesaRenderer::Trace(const SE3& T_w_b, double t, std::vector<CameraFrame>& frames) {
+void OsmesaRenderer::Trace(const std::vector<SE3>& T_w_c_all, double t,
+                           std::vector<CameraFrame>& frames) {
   UpdateDynamic(t);
   const float half_extent = static_cast<float>(face_size_) / (face_size_ - 4);
   const int N = face_size_;
@@ -392,8 +393,7 @@ void OsmesaRenderer::Trace(const SE3& T_w_b, double t, std::vector<CameraFrame>&
 
   std::vector<cv::Mat> faces(6);
   for (size_t c = 0; c < rig_.size(); ++c) {
-    const SE3 T_w_c = T_w_b * rig_[c].T_b_c;
-    const SE3 T_c_w = T_w_c.Inverse();
+    const SE3 T_c_w = T_w_c_all[c].Inverse();
     const Lookup& lk = lookups_[c];
     for (int f = 0; f < 6; ++f) {
       if (!lk.face_used[f]) continue;

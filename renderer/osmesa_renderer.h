@@ -37,7 +37,7 @@ class OsmesaRenderer final : public Renderer {
   CameraFrame RenderPinhole(const SE3& T_w_c, const PinholeView& view, double t);
 
  protected:
-  void Trace(const SE3& T_w_b, double t, std::vector<CameraFrame>& frames) override;
+  void Trace(const std::vector<SE3>& T_w_c, double t, std::vector<CameraFrame>& frames) override;
 
  private:
   struct Gl;  // GL objects, kept out of this header

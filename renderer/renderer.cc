@@ -17,6 +17,14 @@ Renderer::Renderer(const Scene& scene, std::vector<RigCamera> rig, SensorOptions
 }
 
 std::vector<CameraFrame> Renderer::Render(const SE3& T_w_b, double t) {
+  std::vector<SE3> T_w_c;
+  for (const RigCamera& cam : rig_) T_w_c.push_back(T_w_b * cam.T_b_c);
+  return RenderCameras(T_w_c, t);
+}
+
+std::vector<CameraFrame> Renderer::RenderCameras(const std::vector<SE3>& T_w_c, double t) {
+  if (T_w_c.size() != rig_.size())
+    throw std::invalid_argument("RenderCameras: one pose per camera");
   std::vector<CameraFrame> frames(rig_.size());
   for (size_t i = 0; i < rig_.size(); ++i) {
     const int w = rig_[i].lens.width(), h = rig_[i].lens.height();
@@ -24,7 +32,7 @@ std::vector<CameraFrame> Renderer::Render(const SE3& T_w_b, double t) {
     frames[i].range = cv::Mat::zeros(h, w, CV_32F);
     frames[i].valid = cv::Mat::zeros(h, w, CV_8U);
   }
-  Trace(T_w_b, t, frames);
+  Trace(T_w_c, t, frames);
   for (size_t i = 0; i < rig_.size(); ++i) {
     ApplySensorModel(sensor_, static_cast<int>(i), t, bearings_[i], frames[i]);
   }

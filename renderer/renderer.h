@@ -42,6 +42,9 @@ class Renderer {
   virtual ~Renderer() = default;
   // Every camera of the rig at body pose T_w_b and time t [s].
   std::vector<CameraFrame> Render(const SE3& T_w_b, double t);
+  // Every camera at its own pose T_w_c (cameras with time offsets see the body at different
+  // times); moving objects are placed at time t.
+  std::vector<CameraFrame> RenderCameras(const std::vector<SE3>& T_w_c, double t);
   virtual std::string name() const = 0;
   const std::vector<RigCamera>& rig() const { return rig_; }
   SensorOptions& sensor() { return sensor_; }
@@ -49,7 +52,7 @@ class Renderer {
  protected:
   Renderer(const Scene& scene, std::vector<RigCamera> rig, SensorOptions sensor);
   // Fills radiance, range and valid for every camera.
-  virtual void Trace(const SE3& T_w_b, double t, std::vector<CameraFrame>& frames) = 0;
+  virtual void Trace(const std::vector<SE3>& T_w_c, double t, std::vector<CameraFrame>& frames) = 0;
 
   const Scene& scene_;
   std::vector<RigCamera> rig_;

@@ -331,7 +331,10 @@ render::Scene BuildParkingGarage(const GarageOptions& o,
     };
     scene.dynamic_objects.push_back(std::move(vehicle));
   }
-  for (auto& d : extra_dynamic) scene.dynamic_objects.push_back(std::move(d));
+  for (auto& d : extra_dynamic) {
+    if (d.mesh.texture < 0) d.mesh.texture = t.clothing[1 % t.clothing.size()];
+    scene.dynamic_objects.push_back(std::move(d));
+  }
 
   // Light drifts slowly (+-4 %, 30 s period) and flickers slightly (1 %, 7.3 Hz).
   scene.light_scale = [](double time) {

@@ -41,7 +41,8 @@ struct GarageLanes {
 GarageLanes LanesOf(const GarageOptions& options);
 
 // Builds the scene with its lighting baked. `extra_dynamic` objects (a scenario's
-// occluder, for instance) are added as they are.
+// occluder, for instance) are added as they are; those with texture < 0 get a clothing
+// texture of the garage.
 render::Scene BuildParkingGarage(const GarageOptions& options,
                                  std::vector<render::DynamicObject> extra_dynamic = {});
 

@@ -50,15 +50,48 @@ Scenario LoadScenario(const std::string& path, const std::string& root) {
     throw ConfigError(path, "",
                       "not valid YAML (line " + std::to_string(e.mark.line + 1) + "): " + e.msg);
   }
-  CheckKnown(doc, {"name", "description", "world", "trajectory", "duration", "rig", "sensor"}, path,
-             "");
+  CheckKnown(doc,
+             {"name", "description", "world", "trajectory", "duration", "rig", "sensor", "extends",
+              "occluder"},
+             path, "");
   Scenario sc;
+  if (doc["extends"]) {
+    // A variant: everything from the base, then this file's few overrides.
+    for (const char* key : {"world", "trajectory", "rig", "occluder"}) {
+      if (doc[key]) throw ConfigError(path, key, "not allowed in a file that extends another");
+    }
+    std::string base;
+    Get(doc, "extends", &base, path, "");
+    const auto base_path = std::filesystem::path(path).parent_path() / base;
+    if (!std::filesystem::exists(base_path)) {
+      throw ConfigError(path, "extends", "no such file " + base_path.string());
+    }
+    sc = LoadScenario(base_path.string(), root);
+  }
   sc.file = path;
   if (!doc["name"]) throw ConfigError(path, "name", "missing");
   Get(doc, "name", &sc.name, path, "");
   Get(doc, "description", &sc.description, path, "");
   Get(doc, "duration", &sc.duration, path, "");
   if (sc.duration < 0) throw ConfigError(path, "duration", "must be >= 0");
+  if (doc["extends"]) {
+    if (doc["sensor"]) {
+      CheckKnown(doc["sensor"], {"noise_std_dn", "vignetting", "exposure"}, path, "sensor/");
+      Get(doc["sensor"], "noise_std_dn", &sc.sensor.noise_std_dn, path, "sensor/");
+      Get(doc["sensor"], "vignetting", &sc.sensor.vignetting, path, "sensor/");
+      Get(doc["sensor"], "exposure", &sc.sensor.exposure, path, "sensor/");
+    }
+    return sc;
+  }
+  if (doc["occluder"]) {
+    CheckKnown(doc["occluder"], {"distance", "lateral"}, path, "occluder/");
+    sc.occluder.enabled = true;
+    Get(doc["occluder"], "distance", &sc.occluder.distance, path, "occluder/");
+    Get(doc["occluder"], "lateral", &sc.occluder.lateral, path, "occluder/");
+    if (!(sc.occluder.distance > 0.3)) {
+      throw ConfigError(path, "occluder/distance", "must be more than 0.3 m");
+    }
+  }
 
   if (doc["world"]) {
     const YAML::Node w = doc["world"];

@@ -23,6 +23,11 @@
 //     body_height: 0.45          # [m]
 //     seed: 7                    # vibration phases
 //   duration: 40      # [s], optional: cut the path short (smoke variants)
+//   extends: driving_case1.yaml   # optional: start from another scenario (relative to
+//                                 # this file) and override name/description/duration/sensor
+//   occluder:         # optional: a person walking ahead of the robot the whole way
+//     distance: 1.0   # [m] ahead of the IMU, along the heading
+//     lateral: 0.0    # [m] to the left
 //   rig:              # paths relative to the repository root (or absolute)
 //     camchain: config/camchain-imucam.yaml
 //     imu: config/imu.yaml
@@ -45,6 +50,12 @@ struct SensorSettings {
   std::vector<float> exposure;
 };
 
+struct OccluderOptions {
+  bool enabled = false;
+  double distance = 1.0;
+  double lateral = 0.0;
+};
+
 struct Scenario {
   std::string name;
   std::string description;
@@ -55,6 +66,7 @@ struct Scenario {
   std::string camchain = "config/camchain-imucam.yaml";
   std::string imu = "config/imu.yaml";
   SensorSettings sensor;
+  OccluderOptions occluder;
 };
 
 // Loads and validates a scenario; relative rig paths are resolved against `root`.

@@ -1,0 +1,3 @@
+name: driving_case2_smoke
+extends: driving_case2.yaml
+duration: 30

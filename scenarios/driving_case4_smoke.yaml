@@ -1,0 +1,3 @@
+name: driving_case4_smoke
+extends: driving_case4.yaml
+duration: 30

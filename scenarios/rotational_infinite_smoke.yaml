@@ -1,0 +1,3 @@
+name: rotational_infinite_smoke
+extends: rotational_infinite.yaml
+duration: 30

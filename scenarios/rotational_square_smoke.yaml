@@ -1,0 +1,3 @@
+name: rotational_square_smoke
+extends: rotational_square.yaml
+duration: 30

@@ -1,0 +1,3 @@
+name: rotational_triangle_smoke
+extends: rotational_triangle.yaml
+duration: 30

@@ -1,0 +1,237 @@
+#include "sim/euroc_writer.h"
+
+#include <tbb/parallel_for.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+#include <stdexcept>
+
+namespace mfvins::sim {
+namespace fs = std::filesystem;
+namespace {
+
+FILE* OpenCsv(const fs::path& path, const char* header) {
+  fs::create_directories(path.parent_path());
+  FILE* f = std::fopen(path.c_str(), "w");
+  if (!f) throw std::runtime_error(path.string() + ": cannot write");
+  std::fprintf(f, "%s\n", header);
+  return f;
+}
+
+void WriteText(const fs::path& path, const std::string& text) {
+  fs::create_directories(path.parent_path());
+  std::ofstream out(path);
+  out << text;
+  if (!out) throw std::runtime_error(path.string() + ": cannot write");
+}
+
+std::string MatrixRows(const Mat4& T) {
+  char buf[512];
+  std::string s;
+  for (int r = 0; r < 4; ++r) {
+    std::snprintf(buf, sizeof(buf), "%s%.17g, %.17g, %.17g, %.17g", r ? ",\n         " : "",
+                  T(r, 0), T(r, 1), T(r, 2), T(r, 3));
+    s += buf;
+  }
+  return s;
+}
+
+class Progress {
+ public:
+  Progress(int total, bool enabled)
+      : total_(total), enabled_(enabled), start_(std::chrono::steady_clock::now()) {}
+  // Redraws at most twice a second (and at the end), so logs stay short.
+  void Update(int done) {
+    if (!enabled_ || total_ <= 0) return;
+    const double el =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+    if (done < total_ && el - last_ < 0.5) return;
+    last_ = el;
+    const double eta = done > 0 ? el / done * (total_ - done) : 0.0;
+    const int width = 30, filled = width * done / total_;
+    std::fprintf(stderr, "\r[sim] [%s%s] %d/%d frames  %.0f s elapsed  ETA %.0f s ",
+                 std::string(filled, '#').c_str(), std::string(width - filled, '.').c_str(), done,
+                 total_, el, eta);
+    if (done == total_) std::fprintf(stderr, "\n");
+  }
+
+ private:
+  int total_;
+  bool enabled_;
+  double last_ = -1.0;
+  std::chrono::steady_clock::time_point start_;
+};
+
+}  // namespace
+
+ExportSummary ExportEuroc(Simulation& sim, const ExportOptions& o) {
+  const auto t_start = std::chrono::steady_clock::now();
+  const fs::path root(o.out), mav0 = root / "mav0";
+  fs::create_directories(mav0);
+  ExportSummary summary;
+
+  // Calibration as the estimator will read it.
+  SaveCamchain(sim.rig(), (root / "camchain-imucam.yaml").string());
+  SaveImuCalibration(sim.imu_calibration(), (root / "imu.yaml").string());
+  {
+    char buf[1024];
+    std::snprintf(
+        buf, sizeof(buf),
+        "scenario: %s\nscenario_file: %s\nworld_seed: %llu\nduration: %.6f\npath_length: %.4f\n"
+        "time_base_ns: %lld\ndepth: range_along_ray_mm\n",
+        sim.scenario().name.c_str(), sim.scenario().file.c_str(),
+        static_cast<unsigned long long>(sim.scenario().world.seed), sim.duration(),
+        sim.trajectory().DistanceAt(sim.duration()), static_cast<long long>(sim.ToNs(0.0)));
+    WriteText(root / "sim_info.yaml", buf);
+  }
+
+  // IMU and ground truth at the IMU rate.
+  FILE* imu = OpenCsv(mav0 / "imu0" / "data.csv",
+                      "#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1],"
+                      "a_RS_S_x [m s^-2],a_RS_S_y [m s^-2],a_RS_S_z [m s^-2]");
+  FILE* gt = OpenCsv(
+      mav0 / "state_groundtruth_estimate0" / "data.csv",
+      "#timestamp, p_RS_R_x [m], p_RS_R_y [m], p_RS_R_z [m], q_RS_w [], q_RS_x [], q_RS_y [], "
+      "q_RS_z [], v_RS_R_x [m s^-1], v_RS_R_y [m s^-1], v_RS_R_z [m s^-1], b_w_RS_S_x [rad s^-1], "
+      "b_w_RS_S_y [rad s^-1], b_w_RS_S_z [rad s^-1], b_a_RS_S_x [m s^-2], b_a_RS_S_y [m s^-2], "
+      "b_a_RS_S_z [m s^-2]");
+  std::ofstream tum(root / "groundtruth.tum");
+  tum.precision(9);
+  for (const ImuMeasurement& m : sim.imu()) {
+    const long long ns = static_cast<long long>(sim.ToNs(m.t));
+    std::fprintf(imu, "%lld,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n", ns, m.gyro.x(), m.gyro.y(),
+                 m.gyro.z(), m.accel.x(), m.accel.y(), m.accel.z());
+    const BodyState s = sim.trajectory().StateAt(m.t);
+    const Quat& q = s.T_w_b.rotation();
+    const Vec3& p = s.T_w_b.translation();
+    std::fprintf(gt,
+                 "%lld,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%."
+                 "17g,%.17g,%.17g,%.17g\n",
+                 ns, p.x(), p.y(), p.z(), q.w(), q.x(), q.y(), q.z(), s.v_w.x(), s.v_w.y(),
+                 s.v_w.z(), m.gyro_bias.x(), m.gyro_bias.y(), m.gyro_bias.z(), m.accel_bias.x(),
+                 m.accel_bias.y(), m.accel_bias.z());
+    // TUM: t x y z qx qy qz qw, seconds.
+    tum << std::fixed << ns * 1e-9 << ' ' << p.x() << ' ' << p.y() << ' ' << p.z() << ' ' << q.x()
+        << ' ' << q.y() << ' ' << q.z() << ' ' << q.w() << '\n';
+    ++summary.imu_samples;
+  }
+  std::fclose(imu);
+  std::fclose(gt);
+  {
+    const ImuCalibration& c = sim.imu_calibration();
+    char buf[1024];
+    std::snprintf(buf, sizeof(buf),
+                  "sensor_type: imu\ncomment: simulated IMU (Kalibr densities in ../../imu.yaml)\n"
+                  "T_BS:\n  cols: 4\n  rows: 4\n  data: [1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, "
+                  "0.0, 0.0, 1.0, "
+                  "0.0, 0.0, 0.0, 0.0, 1.0]\nrate_hz: %.17g\ngyroscope_noise_density: %.17g\n"
+                  "gyroscope_random_walk: %.17g\naccelerometer_noise_density: %.17g\n"
+                  "accelerometer_random_walk: %.17g\n",
+                  c.update_rate, c.gyroscope_noise_density, c.gyroscope_random_walk,
+                  c.accelerometer_noise_density, c.accelerometer_random_walk);
+    WriteText(mav0 / "imu0" / "sensor.yaml", buf);
+  }
+
+  if (!o.images) {
+    summary.seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+    return summary;
+  }
+
+  // Cameras (and their range images).
+  const size_t ncam = sim.rig().cameras.size();
+  std::vector<FILE*> cam_csv, depth_csv;
+  for (size_t i = 0; i < ncam; ++i) {
+    const CameraCalibration& c = sim.rig().cameras[i];
+    const fs::path cam = mav0 / ("cam" + std::to_string(i));
+    fs::create_directories(cam / "data");
+    cam_csv.push_back(OpenCsv(cam / "data.csv", "#timestamp [ns],filename"));
+    char buf[2048];
+    std::snprintf(
+        buf, sizeof(buf),
+        "sensor_type: camera\ncomment: simulated %s fisheye (Kalibr calibration in "
+        "../../camchain-imucam.yaml)\nT_BS:\n  cols: 4\n  rows: 4\n  data: [%s]\nrate_hz: 20\n"
+        "resolution: [%d, %d]\ncamera_model: pinhole\nintrinsics: [%.17g, %.17g, %.17g, %.17g]\n"
+        "distortion_model: equidistant\ndistortion_coefficients: [%.17g, %.17g, %.17g, %.17g]\n"
+        "timeshift_cam_imu: %.17g\n",
+        c.rostopic.c_str(), MatrixRows(c.T_b_c().Matrix()).c_str(), c.width, c.height,
+        c.intrinsics[0], c.intrinsics[1], c.intrinsics[2], c.intrinsics[3], c.distortion_coeffs[0],
+        c.distortion_coeffs[1], c.distortion_coeffs[2], c.distortion_coeffs[3],
+        c.timeshift_cam_imu);
+    WriteText(cam / "sensor.yaml", buf);
+    if (o.depth) {
+      const fs::path d = mav0 / ("depth" + std::to_string(i));
+      fs::create_directories(d / "data");
+      depth_csv.push_back(OpenCsv(d / "data.csv", "#timestamp [ns],filename"));
+      WriteText(d / "sensor.yaml",
+                "sensor_type: depth\ncomment: range along each pixel's ray of cam" +
+                    std::to_string(i) +
+                    " (not z-depth), 16-bit PNG, millimetres, 0 = no surface\ndepth_type: "
+                    "range_along_ray\n"
+                    "depth_scale: 0.001\n");
+    }
+  }
+  const std::vector<double> frames = sim.FrameTimes();
+  Progress progress(static_cast<int>(frames.size()), o.progress);
+  for (size_t k = 0; k < frames.size(); ++k) {
+    const long long ns = static_cast<long long>(sim.ToNs(frames[k]));
+    const std::string name = std::to_string(ns) + ".png";
+    const std::vector<render::CameraFrame> f = sim.RenderFrame(frames[k]);
+    tbb::parallel_for(size_t(0), 2 * ncam, [&](size_t job) {
+      const size_t i = job / 2;
+      if (job % 2 == 0) {
+        const fs::path p = mav0 / ("cam" + std::to_string(i)) / "data" / name;
+        if (!cv::imwrite(p.string(), f[i].gray))
+          throw std::runtime_error(p.string() + ": cannot write");
+      } else if (o.depth) {
+        cv::Mat mm;
+        f[i].range.convertTo(mm, CV_16U, 1000.0);  // saturates beyond 65.5 m; rounds to nearest
+        const fs::path p = mav0 / ("depth" + std::to_string(i)) / "data" / name;
+        if (!cv::imwrite(p.string(), mm)) throw std::runtime_error(p.string() + ": cannot write");
+      }
+    });
+    for (size_t i = 0; i < ncam; ++i) {
+      std::fprintf(cam_csv[i], "%lld,%s\n", ns, name.c_str());
+      if (o.depth) std::fprintf(depth_csv[i], "%lld,%s\n", ns, name.c_str());
+    }
+    ++summary.frames;
+    progress.Update(static_cast<int>(k + 1));
+  }
+  for (FILE* f : cam_csv) std::fclose(f);
+  for (FILE* f : depth_csv) std::fclose(f);
+
+  if (o.lidar) {
+    const fs::path l = mav0 / "lidar0";
+    fs::create_directories(l / "data");
+    FILE* csv = OpenCsv(l / "data.csv", "#timestamp [ns],filename");
+    for (double t : sim.LidarTimes()) {
+      const LidarScan scan = sim.ScanLidar(t);
+      const std::string name = std::to_string(static_cast<long long>(sim.ToNs(t))) + ".bin";
+      std::ofstream bin(l / "data" / name, std::ios::binary);
+      bin.write(reinterpret_cast<const char*>(scan.points.data()),
+                static_cast<std::streamsize>(scan.points.size() * sizeof(Eigen::Vector4f)));
+      std::fprintf(csv, "%lld,%s\n", static_cast<long long>(sim.ToNs(t)), name.c_str());
+      ++summary.lidar_scans;
+    }
+    std::fclose(csv);
+    const LidarOptions& lo = sim.lidar();
+    char buf[1024];
+    std::snprintf(buf, sizeof(buf),
+                  "sensor_type: lidar\ncomment: %d beams over %.1f deg, %d columns, ray cast at "
+                  "the scan stamp "
+                  "(no motion distortion); points float32 x y z range in the LiDAR frame\nT_BS:\n  "
+                  "cols: 4\n  "
+                  "rows: 4\n  data: [%s]\nrate_hz: %.17g\nmin_range: %.17g\nmax_range: %.17g\n",
+                  lo.beams, lo.vertical_fov_deg, lo.columns, MatrixRows(lo.T_b_l.Matrix()).c_str(),
+                  lo.rate_hz, lo.min_range, lo.max_range);
+    WriteText(l / "sensor.yaml", buf);
+  }
+  summary.seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+  return summary;
+}
+
+}  // namespace mfvins::sim

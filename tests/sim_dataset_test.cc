@@ -1,0 +1,291 @@
+// Scenarios, the occluder, the LiDAR, and the dataset round trip: simulator -> EuRoC folder
+// -> mfvins reader, plus the reader on the real EuRoC excerpt.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <regex>
+
+#include "mfvins/io/config_error.h"
+#include "mfvins/io/euroc_dataset.h"
+#include "renderer/render_rig.h"
+#include "sim/euroc_writer.h"
+#include "support/test_paths.h"
+
+namespace mfvins {
+namespace {
+namespace fs = std::filesystem;
+
+sim::Scenario Load(const std::string& name) {
+  return sim::LoadScenario(test::SourceDir() + "/scenarios/" + name + ".yaml", test::SourceDir());
+}
+
+TEST(Scenarios, LengthsMatchThePaperAndSmokeVariantsAreShort) {
+  const std::vector<std::pair<std::string, double>> paper = {
+      {"driving_case1", 136.391},    {"driving_case2", 295.630},
+      {"driving_case3", 232.400},    {"driving_case4", 196.798},
+      {"driving_case5", 345.779},    {"occlusion_case1", 192.586},
+      {"occlusion_case2", 132.192},  {"rotational_triangle", 119.51},
+      {"rotational_square", 139.77}, {"rotational_infinite", 157.56}};
+  for (const auto& [name, length] : paper) {
+    const sim::Scenario sc = Load(name);
+    const sim::Trajectory traj(sc.trajectory);
+    // The path as driven (not just the configured cut) must reach the paper's length.
+    EXPECT_NEAR(traj.length(), length, 0.01 * length) << name;
+    EXPECT_NEAR(traj.DistanceAt(traj.duration()), length, 0.01 * length) << name;
+    const sim::Scenario smoke = Load(name + "_smoke");
+    EXPECT_EQ(smoke.name, name + "_smoke");
+    EXPECT_GT(smoke.duration, 0.0);
+    EXPECT_LE(smoke.duration, 40.0);
+    EXPECT_EQ(smoke.world.seed, sc.world.seed);
+  }
+}
+
+TEST(Scenarios, RotationalScenariosTurnInPlace) {
+  for (const char* name : {"rotational_triangle", "rotational_square"}) {
+    const sim::Trajectory traj(Load(name).trajectory);
+    double max_rate_at_rest = 0;
+    for (double t = 0; t < traj.duration(); t += 0.05) {
+      const sim::BodyState s = traj.StateAt(t);
+      if (s.v_w.norm() < 0.02)
+        max_rate_at_rest = std::max(max_rate_at_rest, std::abs(s.omega_b.z()));
+    }
+    EXPECT_GT(max_rate_at_rest, 0.8) << name;
+  }
+}
+
+TEST(Scenarios, BadFilesGiveOneLineErrors) {
+  const fs::path dir = fs::temp_directory_path() / ("mfvins_bad_scenario_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  auto expect_error = [&](const std::string& text, const std::string& key) {
+    std::ofstream(dir / "s.yaml") << text;
+    try {
+      sim::LoadScenario((dir / "s.yaml").string());
+      ADD_FAILURE() << "no error for " << key;
+    } catch (const ConfigError& e) {
+      EXPECT_EQ(e.key(), key) << e.what();
+      EXPECT_EQ(std::string(e.what()).find('\n'), std::string::npos);
+    }
+  };
+  expect_error("name: x\ntrajectory: {waypoint: [[1, 1], [5, 5]]}\n", "trajectory/waypoint");
+  expect_error("name: x\ntrajectory: {waypoints: [[1, 1]]}\n", "trajectory/waypoints");
+  expect_error("name: x\ntrajectory: {waypoints: [[1, 1], [500, 5]]}\n", "trajectory/waypoints");
+  expect_error("name: x\ntrajectory: {waypoints: [[1, 1], [5, 5]], speed: -1}\n",
+               "trajectory/speed");
+  expect_error("name: x\nwrold: {seed: 1}\ntrajectory: {waypoints: [[1, 1], [5, 5]]}\n", "wrold");
+  fs::remove_all(dir);
+}
+
+TEST(Occluder, CoversAFifthOfTheFrontCamerasCentralView) {
+  // Render the occluder alone: every valid front-camera pixel within 60 deg is covered.
+  for (const char* name : {"occlusion_case1", "occlusion_case2"}) {
+    const sim::Scenario sc = Load(name);
+    ASSERT_TRUE(sc.occluder.enabled);
+    auto traj = std::make_shared<sim::Trajectory>(sc.trajectory);
+    render::Scene scene;
+    scene.textures.push_back(
+        render::Texture::FromImage("flat", cv::Mat(64, 64, CV_8U, cv::Scalar(128))));
+    scene.dynamic_objects.push_back(sim::MakeOccluder(traj, sc.occluder, 0));
+    const CameraRig rig = LoadCamchain(sc.camchain);
+    render::EmbreeRenderer renderer(scene, render::MakeRenderRig(rig));
+    cv::Mat central(360, 640, CV_8U, cv::Scalar(0));
+    const auto lens = render::MakeRenderRig(rig)[0].lens;
+    for (int v = 0; v < 360; ++v)
+      for (int u = 0; u < 640; ++u) {
+        const auto b = lens.Unproject(Vec2(u, v));
+        if (b && std::acos(b->z()) < 60.0 * M_PI / 180.0) central.at<uchar>(v, u) = 255;
+      }
+    const int n_central = cv::countNonZero(central);
+    double sum = 0;
+    int samples = 0;
+    for (double t = 2.0; t < traj->duration() - 2.0; t += traj->duration() / 25.0) {
+      const auto frames = renderer.Render(traj->Pose(t), t);
+      sum += cv::countNonZero(frames[0].valid & central) / double(n_central);
+      ++samples;
+    }
+    const double coverage = sum / samples;
+    EXPECT_GE(coverage, 0.20) << name;
+    std::printf(
+        "%s: occluder covers %.1f %% of the front camera within 60 deg (mean of %d frames)\n", name,
+        100 * coverage, samples);
+  }
+}
+
+class Exported : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new fs::path(fs::temp_directory_path() / ("mfvins_export_test_" + std::to_string(::getpid())));
+    fs::remove_all(*dir_);
+    sim::SimulationOptions so;
+    so.duration = 1.0;
+    so.lidar_config = test::SourceDir() + "/config/lidar.yaml";
+    sim_ = new sim::Simulation(Load("occlusion_case1_smoke"), so);
+    sim::ExportOptions eo;
+    eo.out = dir_->string();
+    eo.progress = false;
+    summary_ = sim::ExportEuroc(*sim_, eo);
+  }
+  static void TearDownTestSuite() {
+    fs::remove_all(*dir_);
+    delete sim_;
+    delete dir_;
+  }
+  static fs::path* dir_;
+  static sim::Simulation* sim_;
+  static sim::ExportSummary summary_;
+};
+fs::path* Exported::dir_ = nullptr;
+sim::Simulation* Exported::sim_ = nullptr;
+sim::ExportSummary Exported::summary_;
+
+TEST_F(Exported, ReaderRoundTripIsExact) {
+  const EurocDataset ds = LoadEurocDataset(dir_->string());
+  ASSERT_EQ(ds.cameras.size(), 4u);
+  ASSERT_EQ(ds.depth.size(), 4u);
+  ASSERT_TRUE(ds.has_imu_calibration);
+  EXPECT_EQ(ds.imu_calibration.gyroscope_noise_density,
+            sim_->imu_calibration().gyroscope_noise_density);
+  // IMU: every value as simulated, to the bit.
+  ASSERT_EQ(ds.imu.size(), sim_->imu().size());
+  for (size_t k = 0; k < ds.imu.size(); ++k) {
+    ASSERT_EQ(ds.imu[k].t_ns, sim_->ToNs(sim_->imu()[k].t));
+    ASSERT_EQ(ds.imu[k].gyro, sim_->imu()[k].gyro);
+    ASSERT_EQ(ds.imu[k].accel, sim_->imu()[k].accel);
+  }
+  // Ground truth: poses and biases as the simulator has them.
+  ASSERT_EQ(ds.ground_truth.size(), sim_->imu().size());
+  for (size_t k = 0; k < ds.ground_truth.size(); k += 7) {
+    const sim::BodyState s = sim_->trajectory().StateAt(sim_->imu()[k].t);
+    EXPECT_LT((ds.ground_truth[k].T_w_b.Matrix() - s.T_w_b.Matrix()).norm(), 1e-14);
+    EXPECT_EQ(ds.ground_truth[k].v_w, s.v_w);
+    EXPECT_EQ(ds.ground_truth[k].gyro_bias, sim_->imu()[k].gyro_bias);
+  }
+  // Calibration.
+  for (size_t i = 0; i < 4; ++i) {
+    EXPECT_EQ(ds.rig.cameras[i].intrinsics, sim_->rig().cameras[i].intrinsics);
+    EXPECT_EQ(ds.rig.cameras[i].timeshift_cam_imu, sim_->rig().cameras[i].timeshift_cam_imu);
+    EXPECT_LT((ds.rig.cameras[i].T_c_b.Matrix() - sim_->rig().cameras[i].T_c_b.Matrix()).norm(),
+              1e-15);
+  }
+  // Images identical to the in-memory stream's, depth to the millimetre.
+  const std::vector<double> frames = sim_->FrameTimes();
+  ASSERT_EQ(ds.cameras[0].frames.size(), frames.size());
+  ASSERT_EQ(summary_.frames, static_cast<int>(frames.size()));
+  for (size_t k : {size_t(0), frames.size() - 1}) {
+    const auto rendered = sim_->RenderFrame(frames[k]);
+    for (size_t c = 0; c < 4; ++c) {
+      EXPECT_EQ(ds.cameras[c].frames[k].first, sim_->ToNs(frames[k]));
+      EXPECT_EQ(cv::norm(ds.LoadImage(c, k), rendered[c].gray, cv::NORM_INF), 0.0);
+      cv::Mat diff;
+      cv::absdiff(ds.LoadDepth(c, k), rendered[c].range, diff);
+      double worst;
+      cv::minMaxLoc(diff, nullptr, &worst, nullptr, nullptr, rendered[c].range < 65.0f);
+      EXPECT_LE(worst, 0.0005 + 5e-6);  // millimetre rounding plus float precision
+    }
+  }
+}
+
+TEST_F(Exported, InMemoryStreamMatchesTheFolder) {
+  EurocStream disk(LoadEurocDataset(dir_->string()));
+  sim::SimulatedStream memory(*sim_);
+  int imu = 0, frames = 0;
+  while (true) {
+    const auto a = disk.Next();
+    const auto b = memory.Next();
+    ASSERT_EQ(a.has_value(), b.has_value());
+    if (!a) break;
+    ASSERT_EQ(a->type, b->type);
+    if (a->type == SensorEvent::Type::kImu) {
+      ASSERT_EQ(a->imu.t_ns, b->imu.t_ns);
+      ASSERT_EQ(a->imu.gyro, b->imu.gyro);
+      ++imu;
+    } else {
+      ASSERT_EQ(a->frame.t_ns, b->frame.t_ns);
+      ASSERT_EQ(a->frame.images.size(), 4u);
+      for (size_t c = 0; c < 4; ++c)
+        ASSERT_EQ(cv::norm(a->frame.images[c], b->frame.images[c], cv::NORM_INF), 0.0);
+      ++frames;
+    }
+  }
+  EXPECT_EQ(imu, 201);
+  EXPECT_GT(frames, 15);
+}
+
+TEST_F(Exported, LidarSeesTheFloorWhereItIs) {
+  EXPECT_EQ(summary_.lidar_scans, 11);
+  const sim::LidarScan scan = sim_->ScanLidar(0.5);
+  ASSERT_GT(scan.points.size(), 20000u);
+  const SE3 T_w_l = sim_->trajectory().Pose(0.5) * sim_->lidar().T_b_l;
+  int floor_points = 0;
+  for (const auto& p : scan.points) {
+    const Vec3 p_w = T_w_l * p.head<3>().cast<double>();
+    EXPECT_NEAR(p.head<3>().norm(), p.w(), 1e-4);
+    EXPECT_GT(p_w.z(), -1e-4) << "a point below the floor";
+    // Downward beams land on the floor at z = 0 or on a painted marking 2 mm above it.
+    if (p.z() < -0.5 && std::min(std::abs(p_w.z()), std::abs(p_w.z() - 0.002)) < 1e-4)
+      ++floor_points;
+  }
+  EXPECT_GT(floor_points, 3000);
+}
+
+TEST(EurocReader, ReadsTheRealEurocExcerpt) {
+  const EurocDataset ds = LoadEurocDataset(test::SharedDataDir() + "/euroc_V1_01_micro");
+  ASSERT_EQ(ds.cameras.size(), 2u);
+  EXPECT_EQ(ds.cameras[0].frames.size(), 95u);
+  EXPECT_EQ(ds.cameras[0].frames.front().first, 1403715273262142976);
+  EXPECT_EQ(ds.rig.cameras[0].distortion_model, "radtan");
+  EXPECT_NEAR(ds.rig.cameras[0].intrinsics[0], 458.654, 1e-9);
+  // T_BS of cam0 is the camera in the body: T_b_c.
+  EXPECT_NEAR(ds.rig.cameras[0].T_b_c().translation().x(), -0.0216401454975, 1e-12);
+  // cam1's data.csv lists 99 frames, 4 of whose images are not in the excerpt.
+  EXPECT_EQ(ds.cameras[1].frames.size(), 99u);
+  EXPECT_EQ(ds.imu.size(), 1048u);
+  EXPECT_EQ(ds.ground_truth.size(), 105u);
+  EXPECT_NEAR(ds.ground_truth[0].T_w_b.rotation().norm(), 1.0, 1e-9);
+  const cv::Mat img = ds.LoadImage(0, 0);
+  EXPECT_EQ(img.cols, 752);
+  EXPECT_EQ(img.type(), CV_8U);
+  // Stream order: IMU samples and frames interleaved by time.
+  EurocStream stream(ds);
+  int64_t last = 0;
+  int frames = 0, with_cam0 = 0;
+  while (auto e = stream.Next()) {
+    const int64_t t = e->type == SensorEvent::Type::kImu ? e->imu.t_ns : e->frame.t_ns;
+    EXPECT_GE(t, last);
+    last = t;
+    if (e->type == SensorEvent::Type::kFrame) {
+      ++frames;
+      if (!e->frame.images[0].empty()) ++with_cam0;
+    }
+  }
+  EXPECT_EQ(frames, 99);  // union of both cameras' stamps
+  EXPECT_EQ(with_cam0, 95);
+  ASSERT_EQ(stream.warnings().size(), 4u);
+  EXPECT_NE(stream.warnings()[0].find("cam1/data/"), std::string::npos) << stream.warnings()[0];
+}
+
+TEST(EurocReader, BrokenFilesAreNamedWithTheirLine) {
+  const fs::path dir = fs::temp_directory_path() / ("mfvins_bad_euroc_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir / "mav0" / "cam0" / "data");
+  fs::create_directories(dir / "mav0" / "imu0");
+  fs::copy_file(test::SourceDir() + "/config/camchain-imucam.yaml", dir / "camchain-imucam.yaml");
+  std::ofstream(dir / "mav0" / "cam0" / "data.csv") << "#timestamp [ns],filename\n100,100.png\n";
+  std::ofstream(dir / "mav0" / "imu0" / "data.csv") << "#t\n100,0,0,0,0,0,9.8\n105,0,0,x,0,0,9.8\n";
+  try {
+    LoadEurocDataset(dir.string());
+    ADD_FAILURE();
+  } catch (const ConfigError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("imu0/data.csv"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("line 3"), std::string::npos) << msg;
+  }
+  std::ofstream(dir / "mav0" / "imu0" / "data.csv") << "#t\n100,0,0,0,0,0,9.8\n";
+  const EurocDataset ds = LoadEurocDataset(dir.string());
+  EXPECT_THROW(ds.LoadImage(0, 0), ConfigError);  // listed but missing
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace mfvins
