@@ -56,7 +56,8 @@ TEST(Scenarios, RotationalScenariosTurnInPlace) {
 }
 
 TEST(Scenarios, BadFilesGiveOneLineErrors) {
-  const fs::path dir = fs::temp_directory_path() / ("mfvins_bad_scenario_" + std::to_string(::getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("mfvins_bad_scenario_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   auto expect_error = [&](const std::string& text, const std::string& key) {
     std::ofstream(dir / "s.yaml") << text;
@@ -115,7 +116,8 @@ TEST(Occluder, CoversAFifthOfTheFrontCamerasCentralView) {
 class Exported : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = new fs::path(fs::temp_directory_path() / ("mfvins_export_test_" + std::to_string(::getpid())));
+    dir_ = new fs::path(fs::temp_directory_path() /
+                        ("mfvins_export_test_" + std::to_string(::getpid())));
     fs::remove_all(*dir_);
     sim::SimulationOptions so;
     so.duration = 1.0;
@@ -266,7 +268,8 @@ TEST(EurocReader, ReadsTheRealEurocExcerpt) {
 }
 
 TEST(EurocReader, BrokenFilesAreNamedWithTheirLine) {
-  const fs::path dir = fs::temp_directory_path() / ("mfvins_bad_euroc_" + std::to_string(::getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("mfvins_bad_euroc_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir / "mav0" / "cam0" / "data");
   fs::create_directories(dir / "mav0" / "imu0");
