@@ -16,6 +16,7 @@ struct RenderOptions {
   std::string out = "frame.png";
   std::string renderer = "embree";
   std::string root = ".";
+  int supersample = 1;
 };
 
 }  // namespace
@@ -31,6 +32,9 @@ void AddRenderCommand(CLI::App& app) {
   cmd->add_option("--renderer", o->renderer, "embree or osmesa")
       ->check(CLI::IsMember({"embree", "osmesa"}))
       ->capture_default_str();
+  cmd->add_option("--supersample", o->supersample, "Embree: N x N rays per pixel")
+      ->check(CLI::Range(1, 4))
+      ->capture_default_str();
   cmd->add_option("--root", o->root, "Folder the scenario's rig paths are relative to")
       ->capture_default_str();
   cmd->callback([o]() {
@@ -45,7 +49,7 @@ void AddRenderCommand(CLI::App& app) {
     sensor.exposure = sc.sensor.exposure;
     sensor.noise_seed = sc.world.seed;
     auto renderer = render::MakeRenderer(render::ParseBackend(o->renderer), scene,
-                                         render::MakeRenderRig(rig), sensor);
+                                         render::MakeRenderRig(rig), sensor, o->supersample);
     const auto t1 = std::chrono::steady_clock::now();
     const double t = std::clamp(o->time, 0.0, trajectory.duration());
     const SE3 T_w_b = trajectory.Pose(t);

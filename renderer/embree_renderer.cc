@@ -23,8 +23,20 @@ inline float MipLog2(float x) {
 }
 }  // namespace
 
-EmbreeRenderer::EmbreeRenderer(const Scene& scene, std::vector<RigCamera> rig, SensorOptions sensor)
-    : Renderer(scene, std::move(rig), std::move(sensor)) {
+EmbreeRenderer::EmbreeRenderer(const Scene& scene, std::vector<RigCamera> rig, SensorOptions sensor,
+                               EmbreeOptions options)
+    : Renderer(scene, std::move(rig), std::move(sensor)), options_(options) {
+  const int n = std::max(1, options_.supersample);
+  if (n > 1) {
+    for (const RigCamera& cam : rig_) {
+      std::vector<BearingTable> tables;
+      for (int j = 0; j < n; ++j)
+        for (int i = 0; i < n; ++i)
+          tables.push_back(
+              BearingTable::Compute(cam.lens, (i + 0.5) / n - 0.5, (j + 0.5) / n - 0.5));
+      subpixel_bearings_.push_back(std::move(tables));
+    }
+  }
   device_ = rtcNewDevice(nullptr);
   if (!device_) throw std::runtime_error("embree: cannot create device");
   rtc_scene_ = rtcNewScene(device_);
@@ -93,7 +105,18 @@ void EmbreeRenderer::Trace(const std::vector<SE3>& T_w_c, double t,
                            std::vector<CameraFrame>& frames) {
   UpdateDynamic(t);
   light_scale_ = scene_.light_scale(t);
-  for (size_t c = 0; c < rig_.size(); ++c) TraceCamera(c, T_w_c[c], frames[c]);
+  for (size_t c = 0; c < rig_.size(); ++c) {
+    if (subpixel_bearings_.empty()) {
+      TraceCamera(c, bearings_[c], T_w_c[c], true, 1.0f, frames[c]);
+      continue;
+    }
+    // The centre ray gives range and validity; the sub-pixel rays the averaged radiance.
+    TraceCamera(c, bearings_[c], T_w_c[c], true, 0.0f, frames[c]);
+    const auto& tables = subpixel_bearings_[c];
+    for (const BearingTable& table : tables) {
+      TraceCamera(c, table, T_w_c[c], false, 1.0f / tables.size(), frames[c]);
+    }
+  }
 }
 
 std::vector<float> EmbreeRenderer::CastRays(const std::vector<Eigen::Vector3f>& origins_w,
@@ -129,8 +152,8 @@ std::vector<float> EmbreeRenderer::CastRays(const std::vector<Eigen::Vector3f>& 
   return ranges;
 }
 
-void EmbreeRenderer::TraceCamera(size_t cam, const SE3& T_w_c, CameraFrame& frame) const {
-  const BearingTable& table = bearings_[cam];
+void EmbreeRenderer::TraceCamera(size_t cam, const BearingTable& table, const SE3& T_w_c,
+                                 bool primary, float weight, CameraFrame& frame) const {
   const Eigen::Matrix3f R_w_c = T_w_c.R().cast<float>();
   const Eigen::Vector3f origin = T_w_c.translation().cast<float>();
   // Angle subtended by one pixel, for the texture footprint of a hit.
@@ -213,9 +236,11 @@ void EmbreeRenderer::TraceCamera(size_t cam, const SE3& T_w_c, CameraFrame& fram
                   const float albedo =
                       mesh.emissive > 0.0f ? 1.0f : tex.Sample(uv.x(), uv.y(), lod);
                   const int v = pixel[k] / W, u = pixel[k] % W;
-                  frame.radiance.at<float>(v, u) = albedo * light * light_scale_;
-                  frame.range.at<float>(v, u) = range;
-                  frame.valid.at<unsigned char>(v, u) = 255;
+                  frame.radiance.at<float>(v, u) += weight * albedo * light * light_scale_;
+                  if (primary) {
+                    frame.range.at<float>(v, u) = range;
+                    frame.valid.at<unsigned char>(v, u) = 255;
+                  }
                 }
               }
             }

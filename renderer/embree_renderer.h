@@ -10,9 +10,16 @@
 
 namespace mfvins::render {
 
+struct EmbreeOptions {
+  // n > 1: n x n rays per pixel on a regular sub-pixel grid, radiance averaged (antialiasing);
+  // the range and validity stay those of the pixel centre's ray.
+  int supersample = 1;
+};
+
 class EmbreeRenderer final : public Renderer {
  public:
-  EmbreeRenderer(const Scene& scene, std::vector<RigCamera> rig, SensorOptions sensor = {});
+  EmbreeRenderer(const Scene& scene, std::vector<RigCamera> rig, SensorOptions sensor = {},
+                 EmbreeOptions options = {});
   ~EmbreeRenderer() override;
   EmbreeRenderer(const EmbreeRenderer&) = delete;
   EmbreeRenderer& operator=(const EmbreeRenderer&) = delete;
@@ -30,7 +37,13 @@ class EmbreeRenderer final : public Renderer {
  private:
   unsigned AddMesh(const Mesh& mesh, bool dynamic);
   void UpdateDynamic(double t);
-  void TraceCamera(size_t cam, const SE3& T_w_c, CameraFrame& frame) const;
+  // Traces one bearing table; writes range and validity only when `primary`, and adds
+  // weight * radiance.
+  void TraceCamera(size_t cam, const BearingTable& table, const SE3& T_w_c, bool primary,
+                   float weight, CameraFrame& frame) const;
+
+  EmbreeOptions options_;
+  std::vector<std::vector<BearingTable>> subpixel_bearings_;  // per camera, when supersampling
 
   RTCDevice device_ = nullptr;
   RTCScene rtc_scene_ = nullptr;

@@ -78,9 +78,11 @@ Backend ParseBackend(const std::string& name) {
 }
 
 std::unique_ptr<Renderer> MakeRenderer(Backend backend, const Scene& scene,
-                                       std::vector<RigCamera> rig, SensorOptions sensor) {
+                                       std::vector<RigCamera> rig, SensorOptions sensor,
+                                       int supersample) {
   if (backend == Backend::kEmbree) {
-    return std::make_unique<EmbreeRenderer>(scene, std::move(rig), std::move(sensor));
+    return std::make_unique<EmbreeRenderer>(scene, std::move(rig), std::move(sensor),
+                                            EmbreeOptions{supersample});
   }
   return std::make_unique<OsmesaRenderer>(scene, std::move(rig), std::move(sensor));
 }

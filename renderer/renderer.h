@@ -66,7 +66,9 @@ void ApplySensorModel(const SensorOptions& sensor, int camera_index, double t,
 
 enum class Backend { kEmbree, kOsmesa };
 Backend ParseBackend(const std::string& name);  // "embree" | "osmesa", throws otherwise
+// `supersample` (Embree only): n x n rays per pixel.
 std::unique_ptr<Renderer> MakeRenderer(Backend backend, const Scene& scene,
-                                       std::vector<RigCamera> rig, SensorOptions sensor = {});
+                                       std::vector<RigCamera> rig, SensorOptions sensor = {},
+                                       int supersample = 1);
 
 }  // namespace mfvins::render

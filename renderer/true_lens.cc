@@ -50,7 +50,7 @@ std::optional<Vec3> TrueFisheyeLens::Unproject(const Vec2& px) const {
   return Vec3(st * mx / r_d, st * my / r_d, std::cos(theta));
 }
 
-BearingTable BearingTable::Compute(const TrueFisheyeLens& lens) {
+BearingTable BearingTable::Compute(const TrueFisheyeLens& lens, double du, double dv) {
   BearingTable t;
   t.width = lens.width();
   t.height = lens.height();
@@ -58,7 +58,7 @@ BearingTable BearingTable::Compute(const TrueFisheyeLens& lens) {
   t.valid.assign(t.bearings.size(), 0);
   for (int v = 0; v < t.height; ++v) {
     for (int u = 0; u < t.width; ++u) {
-      const auto b = lens.Unproject(Vec2(u, v));
+      const auto b = lens.Unproject(Vec2(u + du, v + dv));
       if (!b) continue;
       const size_t i = static_cast<size_t>(v) * t.width + u;
       t.bearings[i] = b->cast<float>();

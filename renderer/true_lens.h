@@ -45,7 +45,8 @@ struct BearingTable {
   int width = 0, height = 0;
   std::vector<Eigen::Vector3f> bearings;
   std::vector<unsigned char> valid;
-  static BearingTable Compute(const TrueFisheyeLens& lens);
+  // (du, dv): offset from the pixel centre, for supersampling.
+  static BearingTable Compute(const TrueFisheyeLens& lens, double du = 0.0, double dv = 0.0);
 };
 
 }  // namespace mfvins::render

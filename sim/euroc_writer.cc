@@ -1,6 +1,7 @@
 #include "sim/euroc_writer.h"
 
 #include <tbb/parallel_for.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <cstdio>
@@ -48,6 +49,15 @@ class Progress {
     if (!enabled_ || total_ <= 0) return;
     const double el =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+    if (!tty_) {
+      // Logs: a line every 10 %.
+      const int decile = 10 * done / total_;
+      if (decile == last_decile_ && done < total_) return;
+      last_decile_ = decile;
+      std::fprintf(stderr, "[sim] %d/%d frames (%d %%)  %.0f s elapsed  ETA %.0f s\n", done, total_,
+                   100 * done / total_, el, done > 0 ? el / done * (total_ - done) : 0.0);
+      return;
+    }
     if (done < total_ && el - last_ < 0.5) return;
     last_ = el;
     const double eta = done > 0 ? el / done * (total_ - done) : 0.0;
@@ -62,6 +72,8 @@ class Progress {
   int total_;
   bool enabled_;
   double last_ = -1.0;
+  int last_decile_ = -1;
+  bool tty_ = isatty(fileno(stderr)) != 0;
   std::chrono::steady_clock::time_point start_;
 };
 

@@ -4,7 +4,9 @@
 #include <gtest/gtest.h>
 
 #include <opencv2/features2d.hpp>
+#include <opencv2/imgproc.hpp>
 
+#include "renderer/embree_renderer.h"
 #include "renderer/osmesa_renderer.h"
 #include "renderer/render_rig.h"
 #include "sim/scenario.h"
@@ -115,6 +117,23 @@ TEST_F(GarageRender, BackendsAgreeOnTheSamePose) {
       std::printf("t=%.0f cam%zu: NCC %.3f, range within 2%% on %.1f%% of %d pixels\n", t, c, ncc,
                   100.0 * close / n, n);
     }
+  }
+}
+
+TEST_F(GarageRender, SupersamplingSmoothsButKeepsGeometry) {
+  auto rig = render::MakeRenderRig(DefaultRig());
+  render::EmbreeRenderer plain(*scene_, rig), smooth(*scene_, rig, {}, render::EmbreeOptions{2});
+  const double t = 15.0;
+  const auto a = plain.Render(trajectory_->Pose(t), t), b = smooth.Render(trajectory_->Pose(t), t);
+  for (size_t c = 0; c < a.size(); ++c) {
+    EXPECT_EQ(cv::norm(a[c].range, b[c].range, cv::NORM_INF), 0.0);
+    EXPECT_EQ(cv::norm(a[c].valid, b[c].valid, cv::NORM_INF), 0.0);
+    EXPECT_GT(Ncc(a[c].gray, b[c].gray, a[c].valid), 0.95);
+    // Antialiasing removes high frequencies: the Laplacian's energy drops.
+    cv::Mat la, lb;
+    cv::Laplacian(a[c].gray, la, CV_32F);
+    cv::Laplacian(b[c].gray, lb, CV_32F);
+    EXPECT_LT(cv::norm(lb), cv::norm(la));
   }
 }
 
