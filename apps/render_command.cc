@@ -5,7 +5,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "renderer/render_rig.h"
-#include "sim/scenario.h"
+#include "sim/simulation.h"
 
 namespace mfvins::app {
 namespace {
@@ -38,34 +38,29 @@ void AddRenderCommand(CLI::App& app) {
   cmd->add_option("--root", o->root, "Folder the scenario's rig paths are relative to")
       ->capture_default_str();
   cmd->callback([o]() {
-    const sim::Scenario sc = sim::LoadScenario(o->scenario, o->root);
-    const sim::Trajectory trajectory(sc.trajectory);
     const auto t0 = std::chrono::steady_clock::now();
-    const render::Scene scene = sim::BuildParkingGarage(sc.world);
-    const CameraRig rig = LoadCamchain(sc.camchain);
-    render::SensorOptions sensor;
-    sensor.noise_std_dn = sc.sensor.noise_std_dn;
-    sensor.vignetting = sc.sensor.vignetting;
-    sensor.exposure = sc.sensor.exposure;
-    sensor.noise_seed = sc.world.seed;
-    auto renderer = render::MakeRenderer(render::ParseBackend(o->renderer), scene,
-                                         render::MakeRenderRig(rig), sensor, o->supersample);
+    sim::SimulationOptions so;
+    so.backend = render::ParseBackend(o->renderer);
+    so.imu = false;
+    so.supersample = o->supersample;
+    sim::Simulation sim(sim::LoadScenario(o->scenario, o->root), so);
     const auto t1 = std::chrono::steady_clock::now();
-    const double t = std::clamp(o->time, 0.0, trajectory.duration());
-    const SE3 T_w_b = trajectory.Pose(t);
-    const auto frames = renderer->Render(T_w_b, t);
+    // The frame stamped t (each camera sees the world at t + its time shift).
+    const double t = std::clamp(o->time, 0.0, sim.trajectory().duration());
+    const auto frames = sim.RenderFrame(t);
     const auto t2 = std::chrono::steady_clock::now();
     std::vector<std::string> labels;
-    for (const auto& c : renderer->rig()) labels.push_back(c.name);
+    for (const auto& c : sim.renderer().rig()) labels.push_back(c.name);
     if (!cv::imwrite(o->out, render::MakeMosaic(frames, labels))) {
       throw std::runtime_error(o->out + ": cannot write image");
     }
-    const Vec3 p = T_w_b.translation();
+    const Vec3 p = sim.trajectory().Pose(t).translation();
     std::printf(
         "%s: %s t=%.2f s of %.1f s (path %.1f m), body at (%.2f, %.2f, %.2f), %zu triangles; "
         "setup %.2f s, frame %.1f ms -> %s\n",
-        sc.name.c_str(), renderer->name().c_str(), t, trajectory.duration(), trajectory.length(),
-        p.x(), p.y(), p.z(), scene.TriangleCount(), std::chrono::duration<double>(t1 - t0).count(),
+        sim.scenario().name.c_str(), sim.renderer().name().c_str(), t, sim.trajectory().duration(),
+        sim.trajectory().length(), p.x(), p.y(), p.z(), sim.scene().TriangleCount(),
+        std::chrono::duration<double>(t1 - t0).count(),
         std::chrono::duration<double, std::milli>(t2 - t1).count(), o->out.c_str());
   });
 }

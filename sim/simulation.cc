@@ -84,7 +84,7 @@ Simulation::Simulation(Scenario scenario, SimulationOptions options)
   std::normal_distribution<double> n(0.0, 1.0);
   imu.initial_gyro_bias = 0.002 * Vec3(n(bias_rng), n(bias_rng), n(bias_rng));
   imu.initial_accel_bias = 0.03 * Vec3(n(bias_rng), n(bias_rng), n(bias_rng));
-  imu_ = SimulateImu(*trajectory_, imu, duration_);
+  if (options_.imu) imu_ = SimulateImu(*trajectory_, imu, duration_);
 
   if (options_.render) {
     render::SensorOptions sensor;

@@ -36,6 +36,8 @@ struct LidarScan {
 struct SimulationOptions {
   render::Backend backend = render::Backend::kEmbree;
   bool render = true;
+  bool imu = true;            // false: no IMU samples (single renders)
+  int supersample = 1;        // Embree rays per pixel (n x n)
   double camera_rate = 20.0;  // [Hz]
   double duration = 0.0;      // > 0 overrides the scenario's
   int64_t base_ns = 1700000000000000000;
