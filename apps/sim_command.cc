@@ -9,7 +9,7 @@ namespace {
 
 struct SimOptions {
   std::string scenario, out, renderer = "embree", root = ".", lidar = "config/lidar.yaml";
-  double duration = 0.0;
+  double duration = 0.0, camera_rate = 20.0;
   bool no_render = false, no_depth = false, no_lidar = false, quiet = false;
 };
 
@@ -24,6 +24,9 @@ void AddSimCommand(CLI::App& app) {
   cmd->add_option("--renderer", o->renderer, "embree or osmesa")
       ->check(CLI::IsMember({"embree", "osmesa"}))
       ->capture_default_str();
+  cmd->add_option("--camera-rate", o->camera_rate, "Camera frame rate [Hz]")
+      ->check(CLI::Range(1.0, 200.0))
+      ->capture_default_str();
   cmd->add_flag("--no-render", o->no_render, "IMU and ground truth only (fast)");
   cmd->add_flag("--no-depth", o->no_depth, "Skip the per-camera range images");
   cmd->add_flag("--no-lidar", o->no_lidar, "Skip the LiDAR scans");
@@ -36,6 +39,7 @@ void AddSimCommand(CLI::App& app) {
     so.backend = render::ParseBackend(o->renderer);
     so.render = !o->no_render;
     so.duration = o->duration;
+    so.camera_rate = o->camera_rate;
     so.lidar_config = o->lidar;
     sim::Simulation sim(sim::LoadScenario(o->scenario, o->root), so);
     sim::ExportOptions eo;

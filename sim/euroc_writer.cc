@@ -165,14 +165,14 @@ ExportSummary ExportEuroc(Simulation& sim, const ExportOptions& o) {
     std::snprintf(
         buf, sizeof(buf),
         "sensor_type: camera\ncomment: simulated %s fisheye (Kalibr calibration in "
-        "../../camchain-imucam.yaml)\nT_BS:\n  cols: 4\n  rows: 4\n  data: [%s]\nrate_hz: 20\n"
+        "../../camchain-imucam.yaml)\nT_BS:\n  cols: 4\n  rows: 4\n  data: [%s]\nrate_hz: %.17g\n"
         "resolution: [%d, %d]\ncamera_model: pinhole\nintrinsics: [%.17g, %.17g, %.17g, %.17g]\n"
         "distortion_model: equidistant\ndistortion_coefficients: [%.17g, %.17g, %.17g, %.17g]\n"
         "timeshift_cam_imu: %.17g\n",
-        c.rostopic.c_str(), MatrixRows(c.T_b_c().Matrix()).c_str(), c.width, c.height,
-        c.intrinsics[0], c.intrinsics[1], c.intrinsics[2], c.intrinsics[3], c.distortion_coeffs[0],
-        c.distortion_coeffs[1], c.distortion_coeffs[2], c.distortion_coeffs[3],
-        c.timeshift_cam_imu);
+        c.rostopic.c_str(), MatrixRows(c.T_b_c().Matrix()).c_str(), sim.camera_rate(), c.width,
+        c.height, c.intrinsics[0], c.intrinsics[1], c.intrinsics[2], c.intrinsics[3],
+        c.distortion_coeffs[0], c.distortion_coeffs[1], c.distortion_coeffs[2],
+        c.distortion_coeffs[3], c.timeshift_cam_imu);
     WriteText(cam / "sensor.yaml", buf);
     if (o.depth) {
       const fs::path d = mav0 / ("depth" + std::to_string(i));

@@ -54,6 +54,7 @@ class Simulation {
   const ImuCalibration& imu_calibration() const { return imu_calibration_; }
   const LidarOptions& lidar() const { return lidar_; }
   double duration() const { return duration_; }
+  double camera_rate() const { return options_.camera_rate; }
   int64_t ToNs(double t) const {
     return options_.base_ns + static_cast<int64_t>(std::llround(t * 1e9));
   }
