@@ -3,3 +3,4 @@
 add_subdirectory(geometry)
 add_subdirectory(camera)
 add_subdirectory(io)
+add_subdirectory(frontend)

@@ -1,0 +1,133 @@
+#include "mfvins/frontend/feature_detector.h"
+
+#include <algorithm>
+#include <opencv2/features2d.hpp>
+#include <opencv2/imgproc.hpp>
+#include <stdexcept>
+
+namespace mfvins {
+
+DetectorType ParseDetectorType(const std::string& name) {
+  if (name == "grid_fast" || name == "fast") return DetectorType::kGridFast;
+  if (name == "shi_tomasi") return DetectorType::kShiTomasi;
+  if (name == "harris") return DetectorType::kHarris;
+  throw std::invalid_argument("unknown detector '" + name + "' (grid_fast, shi_tomasi, harris)");
+}
+
+std::string DetectorName(DetectorType type) {
+  switch (type) {
+    case DetectorType::kGridFast:
+      return "grid_fast";
+    case DetectorType::kShiTomasi:
+      return "shi_tomasi";
+    default:
+      return "harris";
+  }
+}
+
+namespace {
+
+class GridFastDetector final : public FeatureDetector {
+ public:
+  explicit GridFastDetector(const DetectorOptions& o) : o_(o) {}
+  void Detect(const cv::Mat& gray, const cv::Mat& mask, const std::vector<cv::Point2f>& existing,
+              int max_total, std::vector<cv::Point2f>* corners) const override {
+    const int max_new = max_total - static_cast<int>(existing.size());
+    if (max_new <= 0) return;
+    const int rows = o_.grid_rows, cols = o_.grid_cols, cells = rows * cols;
+    const int W = gray.cols, H = gray.rows;
+    auto cell_of = [&](float x, float y) {
+      const int cx = std::clamp(static_cast<int>(x * cols / W), 0, cols - 1);
+      const int cy = std::clamp(static_cast<int>(y * rows / H), 0, rows - 1);
+      return cy * cols + cx;
+    };
+    std::vector<int> have(cells, 0);
+    for (const auto& p : existing) ++have[cell_of(p.x, p.y)];
+    const int quota = std::max(1, (max_total + cells - 1) / cells);
+    int needing = 0;
+    for (int c = 0; c < cells; ++c) needing += have[c] < quota;
+    // Candidates per cell. When most cells need corners one whole-image pass is cheaper;
+    // when few do (steady tracking), FAST runs on those cells only, grown by the 3-pixel
+    // ring the segment test needs.
+    std::vector<std::vector<cv::KeyPoint>> bucket(cells);
+    auto keep = [&](const cv::KeyPoint& k) {
+      const int c = cell_of(k.pt.x, k.pt.y);
+      if (have[c] >= quota) return;
+      if (!mask.empty() && !mask.at<uchar>(static_cast<int>(k.pt.y), static_cast<int>(k.pt.x)))
+        return;
+      bucket[c].push_back(k);
+    };
+    if (2 * needing >= cells) {
+      std::vector<cv::KeyPoint> kps;
+      cv::FAST(gray, kps, o_.fast_threshold, true);
+      for (const auto& k : kps) keep(k);
+    } else {
+      for (int c = 0; c < cells; ++c) {
+        if (have[c] >= quota) continue;
+        const int cx = c % cols, cy = c / cols;
+        const int x0 = cx * W / cols, x1 = (cx + 1) * W / cols, y0 = cy * H / rows,
+                  y1 = (cy + 1) * H / rows;
+        const int gx0 = std::max(0, x0 - 3), gy0 = std::max(0, y0 - 3);
+        const int gx1 = std::min(W, x1 + 3), gy1 = std::min(H, y1 + 3);
+        std::vector<cv::KeyPoint> kps;
+        cv::FAST(gray(cv::Rect(gx0, gy0, gx1 - gx0, gy1 - gy0)), kps, o_.fast_threshold, true);
+        for (cv::KeyPoint k : kps) {
+          k.pt.x += gx0;
+          k.pt.y += gy0;
+          if (k.pt.x >= x0 && k.pt.x < x1 && k.pt.y >= y0 && k.pt.y < y1) keep(k);
+        }
+      }
+    }
+    std::vector<cv::KeyPoint> spare;
+    int taken = 0;
+    for (int c = 0; c < cells; ++c) {
+      auto& b = bucket[c];
+      const int need = quota - have[c];
+      std::sort(b.begin(), b.end(),
+                [](const auto& a, const auto& d) { return a.response > d.response; });
+      for (size_t i = 0; i < b.size(); ++i) {
+        if (static_cast<int>(i) < need && taken < max_new) {
+          corners->push_back(b[i].pt);
+          ++taken;
+        } else {
+          spare.push_back(b[i]);
+        }
+      }
+    }
+    // Budget a cell could not use goes to the strongest spare corners elsewhere.
+    std::sort(spare.begin(), spare.end(),
+              [](const auto& a, const auto& b) { return a.response > b.response; });
+    for (size_t i = 0; i < spare.size() && taken < max_new; ++i, ++taken)
+      corners->push_back(spare[i].pt);
+  }
+
+ private:
+  DetectorOptions o_;
+};
+
+class GoodFeaturesDetector final : public FeatureDetector {
+ public:
+  GoodFeaturesDetector(const DetectorOptions& o, bool harris) : o_(o), harris_(harris) {}
+  void Detect(const cv::Mat& gray, const cv::Mat& mask, const std::vector<cv::Point2f>& existing,
+              int max_total, std::vector<cv::Point2f>* corners) const override {
+    const int max_new = max_total - static_cast<int>(existing.size());
+    if (max_new <= 0) return;
+    std::vector<cv::Point2f> found;
+    cv::goodFeaturesToTrack(gray, found, max_new, o_.quality_level, o_.min_distance, mask, 3,
+                            harris_, 0.04);
+    corners->insert(corners->end(), found.begin(), found.end());
+  }
+
+ private:
+  DetectorOptions o_;
+  bool harris_;
+};
+
+}  // namespace
+
+std::unique_ptr<FeatureDetector> MakeFeatureDetector(const DetectorOptions& o) {
+  if (o.type == DetectorType::kGridFast) return std::make_unique<GridFastDetector>(o);
+  return std::make_unique<GoodFeaturesDetector>(o, o.type == DetectorType::kHarris);
+}
+
+}  // namespace mfvins

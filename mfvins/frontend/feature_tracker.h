@@ -1,0 +1,111 @@
+#pragma once
+// The multi-camera frontend (paper section 4.1): per camera, IMU-aided pyramidal KLT of the
+// existing features, a forward-backward check, the normalized-plane filter and RANSAC on
+// bearings, then new corners from the configured detector where tracks are missing.
+// Cameras are processed in parallel (TBB) or one after another; the results are the same
+// either way (feature ids are assigned in camera order after the parallel part).
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "mfvins/camera/camera_model.h"
+#include "mfvins/frontend/feature_detector.h"
+#include "mfvins/frontend/outlier_filter.h"
+#include "mfvins/io/sensor_stream.h"
+
+namespace mfvins {
+
+struct FrontendOptions {
+  DetectorOptions detector;
+  int max_features = 150;      // per camera
+  double mask_radius = 20.0;   // [px] no new corner this close to a track
+  bool imu_prediction = true;  // IMU-aided initial flow (off: previous position)
+  bool forward_backward = true;
+  double fb_threshold_px = 1.0;
+  bool ransac = true;
+  RansacOptions ransac_options;
+  bool normalized_plane_filter = true;
+  double tau = 6.0;             // ||p_n|| threshold of the filter
+  double lens_fov_deg = 183.0;  // detection and tracking only inside the lens circle
+  int border_px = 8;            // and this far from the image edge
+  int lk_window = 21;
+  int lk_levels = 3;
+  bool parallel = true;
+};
+
+struct FeatureObservation {
+  uint64_t id = 0;
+  int camera = 0;
+  Vec2 px = Vec2::Zero();
+  Vec3 bearing = Vec3::UnitZ();  // calibrated model, unit
+  Vec2 velocity = Vec2::Zero();  // [px/s], zero on a feature's first frame
+  int track_length = 1;          // frames this feature has been seen in, this one included
+};
+
+// What one camera did on one frame: the debugging view of the frontend.
+struct CameraFrontendDebug {
+  std::vector<Vec2> detected;   // new corners (blue)
+  std::vector<Vec2> tracked;    // tracked features after all checks (red)
+  std::vector<Vec2> predicted;  // where the IMU predicted the tracked ones (green)
+  double detection_ms = 0.0;
+  int rejected_fb = 0, rejected_tau = 0, rejected_ransac = 0, lost_klt = 0;
+};
+
+struct FeatureFrame {
+  int64_t t_ns = 0;
+  std::vector<FeatureObservation> features;
+  std::vector<CameraFrontendDebug> cameras;
+};
+
+// The paper's metrics (Table 3): detection time per camera, features detected but never
+// tracked into a second frame, and the average number of frames per tracked feature.
+struct FrontendMetrics {
+  int frames = 0;
+  std::vector<double> detection_ms_total;  // per camera
+  std::vector<int> detection_calls;        // per camera
+  int64_t detected = 0;
+  int64_t untracked = 0;
+  int64_t tracked_features = 0;    // features seen in >= 2 frames
+  int64_t tracked_frames_sum = 0;  // sum of their track lengths
+  double duration_s = 0.0;         // time spanned by the frames
+  double MeanDetectionMs() const;
+  double UntrackedPercent() const { return detected ? 100.0 * untracked / detected : 0.0; }
+  double UntrackedPer100s() const { return duration_s > 0 ? untracked * 100.0 / duration_s : 0.0; }
+  double AverageTrackedFrames() const {
+    return tracked_features ? static_cast<double>(tracked_frames_sum) / tracked_features : 0.0;
+  }
+};
+
+class Frontend {
+ public:
+  Frontend(const CameraRig& rig, const FrontendOptions& options);
+  ~Frontend();
+
+  // One multi-camera frame. `imu` holds the samples received so far (it must cover the
+  // interval since the previous frame, offsets included); gyro_bias is the estimator's
+  // latest estimate (zero before it has one).
+  FeatureFrame Process(const FrameBundle& frame, const std::vector<ImuSample>& imu,
+                       const Vec3& gyro_bias = Vec3::Zero());
+  // Metrics so far; live tracks count with their current length.
+  FrontendMetrics Metrics() const;
+  const FrontendOptions& options() const { return options_; }
+  const CameraModel& camera(size_t i) const;
+
+ private:
+  struct CameraState;
+  FrontendOptions options_;
+  CameraRig rig_;
+  std::vector<std::unique_ptr<CameraState>> cams_;
+  std::unique_ptr<FeatureDetector> detector_;
+  uint64_t next_id_ = 0;
+  FrontendMetrics metrics_;
+  int64_t first_t_ns_ = -1, last_t_ns_ = -1;
+};
+
+// 8-bit grayscale from 8- or 16-bit input (16-bit is scaled by its own range so dim
+// 16-bit frames keep their contrast).
+cv::Mat ToGray8(const cv::Mat& image);
+
+}  // namespace mfvins

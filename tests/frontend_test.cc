@@ -1,0 +1,240 @@
+// The frontend: the tau filter, RANSAC on bearings past 90 deg, IMU-aided prediction on a
+// rotational scenario against the rendered truth, and KLT on real 16-bit TUM VI frames.
+#include <gtest/gtest.h>
+
+#include <opencv2/features2d.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <random>
+
+#include "mfvins/frontend/feature_tracker.h"
+#include "mfvins/frontend/imu_rotation_predictor.h"
+#include "renderer/render_rig.h"
+#include "sim/simulation.h"
+#include "support/test_paths.h"
+
+namespace mfvins {
+namespace {
+
+Vec3 RandomUnit(std::mt19937& rng) {
+  std::normal_distribution<double> n;
+  return Vec3(n(rng), n(rng), n(rng)).normalized();
+}
+
+TEST(NormalizedPlaneFilter, RemovesExactlyTheFeaturesBeyondTau) {
+  std::mt19937 rng(3);
+  std::vector<Vec3> bearings;
+  for (int i = 0; i < 5000; ++i) bearings.push_back(RandomUnit(rng));
+  // On both sides of the boundary ||p_n|| = 6, and exactly on it.
+  const double th = std::atan(6.0);
+  for (double d : {-1e-9, 0.0, 1e-9})
+    bearings.push_back(Vec3(std::sin(th + d), 0, std::cos(th + d)));
+  const auto keep = NormalizedPlaneFilter(bearings, 6.0);
+  int removed = 0;
+  for (size_t i = 0; i < bearings.size(); ++i) {
+    const Vec3& b = bearings[i];
+    const bool beyond = b.z() <= 0 || std::hypot(b.x() / b.z(), b.y() / b.z()) > 6.0;
+    EXPECT_EQ(keep[i] == 0, beyond) << i;
+    removed += keep[i] == 0;
+  }
+  EXPECT_EQ(keep[bearings.size() - 3], 1);  // just inside
+  EXPECT_EQ(keep[bearings.size() - 1], 0);  // just outside
+  EXPECT_GT(removed, 2000);                 // every ray at or behind 90 deg, and more
+}
+
+struct TwoViews {
+  std::vector<Vec3> b0, b1;
+  std::vector<int> is_outlier;
+};
+
+// Points all around a camera (rays up to 180 deg), seen from two poses; a share of the
+// second-view bearings replaced by wrong ones at least 3 deg off.
+TwoViews MakeTwoViews(const Mat3& R_0_1, const Vec3& t_0_1, double outlier_share, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> depth(1.0, 8.0), uni(0.0, 1.0);
+  std::normal_distribution<double> noise(0.0, 0.0005);
+  TwoViews v;
+  for (int i = 0; i < 300; ++i) {
+    const Vec3 p0 = RandomUnit(rng) * depth(rng);
+    const Vec3 p1 = R_0_1.transpose() * (p0 - t_0_1);
+    const Vec3 f0 = (p0.normalized() + Vec3(noise(rng), noise(rng), noise(rng))).normalized();
+    Vec3 f1 = (p1.normalized() + Vec3(noise(rng), noise(rng), noise(rng))).normalized();
+    const bool outlier = uni(rng) < outlier_share;
+    if (outlier) {
+      Vec3 wrong;
+      do {
+        wrong = (f1 + 0.3 * RandomUnit(rng)).normalized();
+      } while (std::acos(std::clamp(wrong.dot(f1), -1.0, 1.0)) < 3.0 * M_PI / 180.0);
+      f1 = wrong;
+    }
+    v.b0.push_back(f0);
+    v.b1.push_back(f1);
+    v.is_outlier.push_back(outlier);
+  }
+  return v;
+}
+
+void ExpectRansacSeparates(const TwoViews& v) {
+  RansacOptions o;
+  o.threshold_rad = 0.004;
+  o.max_iterations = 300;
+  const auto keep = BearingRansac(v.b0, v.b1, o);
+  int outliers = 0, outliers_removed = 0, inliers = 0, inliers_kept = 0, beyond_90_kept = 0;
+  for (size_t i = 0; i < keep.size(); ++i) {
+    if (v.is_outlier[i]) {
+      ++outliers;
+      outliers_removed += !keep[i];
+    } else {
+      ++inliers;
+      inliers_kept += keep[i];
+      beyond_90_kept += keep[i] && (v.b0[i].z() < 0 || v.b1[i].z() < 0);
+    }
+  }
+  EXPECT_GE(outliers_removed, 0.95 * outliers);
+  EXPECT_GE(inliers_kept, 0.95 * inliers);
+  EXPECT_GT(beyond_90_kept, 50);  // rays behind the image plane are kept too
+}
+
+TEST(BearingRansac, RemovesMismatchesAndKeepsTrueMatchesPast90Deg) {
+  // A general motion, and a pure rotation (a turn in place).
+  ExpectRansacSeparates(
+      MakeTwoViews(ExpSO3(Vec3(0.02, -0.05, 0.1)), Vec3(0.3, 0.05, -0.1), 0.2, 1));
+  ExpectRansacSeparates(MakeTwoViews(ExpSO3(Vec3(0.0, 0.0, 0.08)), Vec3::Zero(), 0.25, 2));
+}
+
+TEST(ImuRotationPredictor, IntegratesConstantRateWithBiasRemoved) {
+  std::vector<ImuSample> imu;
+  const Vec3 w(0.1, -0.2, 0.9), bias(0.01, 0.02, -0.03);
+  for (int k = 0; k <= 100; ++k)
+    imu.push_back(ImuSample{k * 5000000LL, w + bias, Vec3(0, 0, 9.81)});
+  // From 12 ms to 262 ms: both ends between samples.
+  const Mat3 R = IntegrateGyro(imu, 12000000, 262000000, bias);
+  EXPECT_LT((R - ExpSO3(w * 0.25)).norm(), 1e-12);
+}
+
+TEST(ImuAidedTracking, PredictionBeatsNoPredictionOnARotationalScenario) {
+  const std::string root = test::SourceDir();
+  sim::SimulationOptions so;
+  sim::Simulation sim(sim::LoadScenario(root + "/scenarios/rotational_square.yaml", root), so);
+  // The fastest moment of the first turn in place.
+  double t_peak = 0, rate = 0;
+  for (double t = 0; t < sim.trajectory().duration(); t += 0.01) {
+    const double w = std::abs(sim.trajectory().StateAt(t).omega_b.z());
+    if (w > rate) {
+      rate = w;
+      t_peak = t;
+    }
+  }
+  ASSERT_GT(rate, 1.4);
+  const double dt = 1.0 / 20.0;
+  const double tk = std::round(t_peak * 20.0) / 20.0;
+  std::vector<ImuSample> imu;
+  for (const auto& m : sim.imu()) imu.push_back(ImuSample{sim.ToNs(m.t), m.gyro, m.accel});
+  const auto fk = sim.RenderFrame(tk), fk1 = sim.RenderFrame(tk + dt);
+  const auto rig = render::MakeRenderRig(sim.rig());
+  std::vector<double> err_pred, err_none;
+  for (size_t c = 0; c < rig.size(); ++c) {
+    const auto model = MakeCameraModel(sim.rig().cameras[c]);
+    const double shift = sim.rig().cameras[c].timeshift_cam_imu;
+    const SE3 T_w_ck = sim.trajectory().Pose(tk + shift) * rig[c].T_b_c;
+    const SE3 T_w_ck1 = sim.trajectory().Pose(tk + dt + shift) * rig[c].T_b_c;
+    const Mat3 R = CameraRotation(
+        IntegrateGyro(imu, sim.ToNs(tk + shift), sim.ToNs(tk + dt + shift), Vec3::Zero()),
+        rig[c].T_b_c);
+    std::vector<cv::KeyPoint> kps;
+    cv::FAST(fk[c].gray, kps, 20, true);
+    std::vector<Vec2> px;
+    for (const auto& k : kps) px.emplace_back(k.pt.x, k.pt.y);
+    const std::vector<Vec2> pred = PredictPixels(*model, px, R);
+    for (size_t i = 0; i < px.size(); ++i) {
+      // Truth: lift the pixel with its rendered range through the true lens, move it with
+      // the true poses, project it through the true lens.
+      const int u = static_cast<int>(std::lround(px[i].x())),
+                v = static_cast<int>(std::lround(px[i].y()));
+      const float range = fk[c].range.at<float>(v, u);
+      const auto ray = rig[c].lens.Unproject(Vec2(u, v));
+      if (range <= 0 || !ray) continue;
+      const Vec3 p_w = T_w_ck * (*ray * range);
+      const auto truth = rig[c].lens.Project(T_w_ck1.Inverse() * p_w);
+      if (!truth) continue;
+      const Vec2 offset = px[i] - Vec2(u, v);  // corner positions are sub-pixel in principle
+      err_pred.push_back((pred[i] - (*truth + offset)).norm());
+      err_none.push_back((px[i] - (*truth + offset)).norm());
+    }
+  }
+  ASSERT_GT(err_pred.size(), 500u);
+  auto median = [](std::vector<double> v) {
+    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+    return v[v.size() / 2];
+  };
+  const double mp = median(err_pred), mn = median(err_none);
+  std::printf(
+      "turn at %.2f rad/s: median error with IMU prediction %.3f px, without %.3f px (%zu "
+      "corners)\n",
+      rate, mp, mn, err_pred.size());
+  EXPECT_LT(mp, 0.2 * mn);
+
+  // Tracking through the turn, with and without the prediction. The frames are rendered
+  // once and replayed. With a one-level pyramid (a search range of a few pixels, the cheap
+  // tracker the prediction makes possible) features live much longer with it; with the
+  // default three-level pyramid LK also finds 15 px jumps alone, and the two must be even.
+  std::vector<FrameBundle> frames;
+  for (double t = tk - 2.0; t < tk + 2.0; t += dt) {
+    FrameBundle b;
+    b.t_ns = sim.ToNs(t);
+    for (auto& f : sim.RenderFrame(t)) b.images.push_back(f.gray);
+    frames.push_back(std::move(b));
+  }
+  auto average_track = [&](bool prediction, int lk_levels) {
+    FrontendOptions fo;
+    fo.imu_prediction = prediction;
+    fo.lk_levels = lk_levels;
+    fo.parallel = false;
+    Frontend frontend(sim.rig(), fo);
+    for (const FrameBundle& b : frames) frontend.Process(b, imu);
+    return frontend.Metrics().AverageTrackedFrames();
+  };
+  const int default_levels = FrontendOptions().lk_levels;
+  const double shallow_off = average_track(false, 1), shallow_on = average_track(true, 1);
+  const double deep_off = average_track(false, default_levels),
+               deep_on = average_track(true, default_levels);
+  std::printf(
+      "average frames per tracked feature through the turn: pyramid 1: %.2f without, %.2f with "
+      "prediction; "
+      "pyramid %d: %.2f without, %.2f with\n",
+      shallow_off, shallow_on, default_levels, deep_off, deep_on);
+  EXPECT_GT(shallow_on, 1.1 * shallow_off);
+  EXPECT_GE(deep_on, 0.99 * deep_off);
+}
+
+TEST(Frontend, TracksRealTumViFrames16Bit) {
+  const std::string dir = test::SharedDataDir() + "/tumvi_fisheye/";
+  const cv::Mat f0 = cv::imread(dir + "seq_1024_frame0.png", cv::IMREAD_UNCHANGED);
+  const cv::Mat f1 = cv::imread(dir + "seq_1024_frame1.png", cv::IMREAD_UNCHANGED);
+  ASSERT_EQ(f0.depth(), CV_16U);
+  // The 512 calibration scaled by 2 (an approximation of the 1024 one).
+  CameraRig rig = LoadCamchain(dir + "kalibr_imucam_chain_512.yaml");
+  rig.cameras.resize(1);
+  for (double& k : rig.cameras[0].intrinsics) k *= 2.0;
+  rig.cameras[0].width = 1024;
+  rig.cameras[0].height = 1024;
+  FrontendOptions fo;
+  fo.lens_fov_deg = 190.0;
+  fo.max_features = 300;
+  Frontend frontend(rig, fo);
+  FrameBundle a{1000000000, {f0}, {}}, b{1050000000, {f1}, {}};
+  frontend.Process(a, {});
+  const FeatureFrame out = frontend.Process(b, {});
+  const auto& dbg = out.cameras[0];
+  std::printf(
+      "TUM VI 1024: %zu tracks pass the forward-backward check and RANSAC (%d lost, %d failed FB, "
+      "%d tau, "
+      "%d RANSAC)\n",
+      dbg.tracked.size(), dbg.lost_klt, dbg.rejected_fb, dbg.rejected_tau, dbg.rejected_ransac);
+  EXPECT_GE(dbg.tracked.size(), 100u);
+  int beyond_first = 0;
+  for (const auto& o : out.features) beyond_first += o.track_length >= 2;
+  EXPECT_EQ(beyond_first, static_cast<int>(dbg.tracked.size()));
+}
+
+}  // namespace
+}  // namespace mfvins
