@@ -6,6 +6,7 @@
 #include "apps/calib_command.h"
 #include "apps/render_command.h"
 #include "apps/sim_command.h"
+#include "apps/track_command.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"MFVINS: multiple-fisheye visual-inertial SLAM and its simulation harness"};
@@ -14,6 +15,7 @@ int main(int argc, char** argv) {
   mfvins::app::AddCalibCommand(app);
   mfvins::app::AddRenderCommand(app);
   mfvins::app::AddSimCommand(app);
+  mfvins::app::AddTrackCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

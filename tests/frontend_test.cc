@@ -7,6 +7,7 @@
 #include <random>
 
 #include "mfvins/frontend/feature_tracker.h"
+#include "mfvins/frontend/frontend_debug.h"
 #include "mfvins/frontend/imu_rotation_predictor.h"
 #include "renderer/render_rig.h"
 #include "sim/simulation.h"
@@ -234,6 +235,36 @@ TEST(Frontend, TracksRealTumViFrames16Bit) {
   int beyond_first = 0;
   for (const auto& o : out.features) beyond_first += o.track_length >= 2;
   EXPECT_EQ(beyond_first, static_cast<int>(dbg.tracked.size()));
+}
+
+}  // namespace
+}  // namespace mfvins
+
+namespace mfvins {
+namespace {
+
+TEST(FrontendDebug, MosaicMarksDetectedTrackedAndPredicted) {
+  std::vector<cv::Mat> images(4, cv::Mat(360, 640, CV_8U, cv::Scalar(100)));
+  FeatureFrame f;
+  f.cameras.resize(4);
+  f.cameras[1].detected = {Vec2(100, 100)};
+  f.cameras[1].tracked = {Vec2(300, 200)};
+  f.cameras[1].predicted = {Vec2(320, 200)};
+  const cv::Mat m = DrawFrontendMosaic(images, f);
+  ASSERT_EQ(m.cols, 1280);
+  ASSERT_EQ(m.rows, 720);
+  // Camera 1 is the top-right tile. BGR: blue detected ring, red tracked ring, green
+  // predicted dot.
+  // (anti-aliased: the marker's channel dominates)
+  auto dominant = [&](int v, int u) {
+    const cv::Vec3b p = m.at<cv::Vec3b>(v, u);
+    const int c = p[0] > p[1] && p[0] > p[2] ? 0 : (p[1] > p[2] ? 1 : 2);
+    return p[c] > 150 && p[(c + 1) % 3] < 80 && p[(c + 2) % 3] < 80 ? c : -1;
+  };
+  EXPECT_EQ(dominant(100, 640 + 103), 0);                          // blue
+  EXPECT_EQ(dominant(200, 640 + 303), 2);                          // red
+  EXPECT_EQ(dominant(200, 640 + 320), 1);                          // green
+  EXPECT_EQ(m.at<cv::Vec3b>(300, 100), cv::Vec3b(100, 100, 100));  // untouched elsewhere
 }
 
 }  // namespace

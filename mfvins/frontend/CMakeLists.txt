@@ -1,4 +1,6 @@
-find_package(TBB REQUIRED) add_library(mfvins_frontend feature_detector.cc outlier_filter
-                                           .cc imu_rotation_predictor.cc feature_tracker.cc)
-    target_link_libraries(mfvins_frontend PUBLIC mfvins_io opencv_core PRIVATE opencv_features2d
-                              opencv_imgproc opencv_video opengv TBB::tbb)
+find_package(TBB REQUIRED)
+add_library(mfvins_frontend feature_detector.cc outlier_filter.cc imu_rotation_predictor.cc
+                            feature_tracker.cc frontend_debug.cc)
+target_link_libraries(mfvins_frontend
+  PUBLIC mfvins_io opencv_core
+  PRIVATE opencv_features2d opencv_imgproc opencv_video opengv TBB::tbb)

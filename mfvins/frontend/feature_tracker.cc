@@ -15,7 +15,8 @@ struct Frontend::CameraState {
   std::unique_ptr<CameraModel> model;
   SE3 T_b_c;
   double timeshift_s = 0.0;
-  cv::Mat lens_mask;  // 255 where the lens sees and LK has room
+  cv::Mat lens_mask;    // 255 where the lens sees and LK has room: where tracks may go
+  cv::Mat detect_mask;  // where new corners may start (inside tau when the filter is on)
   cv::Mat prev_image;
   int64_t prev_t_ns = -1;
   std::vector<uint64_t> ids;
@@ -54,18 +55,28 @@ cv::Mat ToGray8(const cv::Mat& image) {
 
 Frontend::Frontend(const CameraRig& rig, const FrontendOptions& options)
     : options_(options), rig_(rig), detector_(MakeFeatureDetector(options.detector)) {
+  // Detect and track only inside the lens circle, and, with the normalized-plane filter
+  // on, only where it would keep a feature (||p_n|| <= tau): corners found beyond would be
+  // removed on their first tracked frame.
   const double max_theta = 0.5 * options_.lens_fov_deg * M_PI / 180.0;
+  const double detect_theta =
+      options_.normalized_plane_filter ? std::min(max_theta, std::atan(options_.tau)) : max_theta;
   for (const CameraCalibration& c : rig_.cameras) {
     auto st = std::make_unique<CameraState>();
     st->model = MakeCameraModel(c);
     st->T_b_c = c.T_b_c();
     st->timeshift_s = c.timeshift_cam_imu;
     st->lens_mask = cv::Mat(c.height, c.width, CV_8U, cv::Scalar(0));
+    st->detect_mask = cv::Mat(c.height, c.width, CV_8U, cv::Scalar(0));
     for (int v = options_.border_px; v < c.height - options_.border_px; ++v)
       for (int u = options_.border_px; u < c.width - options_.border_px; ++u) {
         const auto b = st->model->Unproject(Vec2(u, v));
+        if (!b) continue;
         // One degree inside the lens limit so corners never sit on the dark rim.
-        if (b && IncidenceAngle(*b) < max_theta - M_PI / 180.0) st->lens_mask.at<uchar>(v, u) = 255;
+        const double theta = IncidenceAngle(*b);
+        if (theta < max_theta - M_PI / 180.0) st->lens_mask.at<uchar>(v, u) = 255;
+        if (theta < std::min(detect_theta, max_theta - M_PI / 180.0))
+          st->detect_mask.at<uchar>(v, u) = 255;
       }
     cams_.push_back(std::move(st));
   }
@@ -186,7 +197,7 @@ FeatureFrame Frontend::Process(const FrameBundle& frame, const std::vector<ImuSa
     // New corners where tracks are missing.
     const int wanted = options_.max_features - static_cast<int>(st.px.size());
     if (wanted > 0) {
-      cv::Mat mask = st.lens_mask.clone();
+      cv::Mat mask = st.detect_mask.clone();
       for (const Vec2& p : st.px) {
         cv::circle(mask, cv::Point(static_cast<int>(p.x()), static_cast<int>(p.y())),
                    static_cast<int>(options_.mask_radius), cv::Scalar(0), -1);

@@ -1,0 +1,147 @@
+#include "apps/track_command.h"
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <opencv2/imgcodecs.hpp>
+
+#include "mfvins/frontend/frontend_debug.h"
+#include "mfvins/io/euroc_dataset.h"
+#include "sim/simulation.h"
+
+namespace mfvins::app {
+namespace fs = std::filesystem;
+namespace {
+
+struct TrackOptions {
+  std::string dataset, scenario, out = "results/track", debug_frames, detector = "grid_fast",
+                                 root = ".";
+  double duration = 0.0, tau = 6.0, lens_fov_deg = 183.0;
+  bool no_prediction = false, no_ransac = false, no_tau = false, sequential = false, video = false;
+  int max_features = 150;
+};
+
+void WriteJson(const std::string& path, const TrackOptions& o, const FrontendMetrics& m,
+               double seconds) {
+  FILE* f = std::fopen(path.c_str(), "w");
+  if (!f) throw std::runtime_error(path + ": cannot write");
+  std::fprintf(f, "{\n  \"input\": \"%s\",\n  \"detector\": \"%s\",\n  \"imu_prediction\": %s,\n",
+               (o.dataset.empty() ? o.scenario : o.dataset).c_str(), o.detector.c_str(),
+               o.no_prediction ? "false" : "true");
+  std::fprintf(f, "  \"ransac\": %s,\n  \"tau_filter\": %s,\n  \"tau\": %.3f,\n  \"frames\": %d,\n",
+               o.no_ransac ? "false" : "true", o.no_tau ? "false" : "true", o.tau, m.frames);
+  std::fprintf(f,
+               "  \"duration_s\": %.3f,\n  \"detection_ms_per_camera\": %.4f,\n  "
+               "\"detection_ms_by_camera\": [",
+               m.duration_s, m.MeanDetectionMs());
+  for (size_t c = 0; c < m.detection_ms_total.size(); ++c) {
+    std::fprintf(f, "%s%.4f", c ? ", " : "",
+                 m.detection_calls[c] ? m.detection_ms_total[c] / m.detection_calls[c] : 0.0);
+  }
+  std::fprintf(f, "],\n  \"detected\": %lld,\n  \"untracked\": %lld,\n  \"untracked_pct\": %.3f,\n",
+               static_cast<long long>(m.detected), static_cast<long long>(m.untracked),
+               m.UntrackedPercent());
+  std::fprintf(f, "  \"untracked_per_100s\": %.2f,\n  \"tracked_features\": %lld,\n",
+               m.UntrackedPer100s(), static_cast<long long>(m.tracked_features));
+  std::fprintf(f, "  \"average_tracked_frames\": %.4f,\n  \"wall_time_s\": %.3f\n}\n",
+               m.AverageTrackedFrames(), seconds);
+  std::fclose(f);
+}
+
+}  // namespace
+
+void AddTrackCommand(CLI::App& app) {
+  auto o = std::make_shared<TrackOptions>();
+  CLI::App* cmd =
+      app.add_subcommand("track", "Run the frontend alone and report the paper's feature metrics");
+  auto* input = cmd->add_option_group("input");
+  input->add_option("--dataset", o->dataset, "EuRoC/ASL folder (simulated or real)");
+  input->add_option("--scenario", o->scenario, "Scenario YAML, simulated in memory");
+  input->require_option(1);
+  cmd->add_option("--out", o->out, "Folder for frontend.json")->capture_default_str();
+  cmd->add_option("--duration", o->duration, "Scenario input: seconds to simulate");
+  cmd->add_option("--debug-frames", o->debug_frames,
+                  "Write per-frame mosaics (blue new, red tracked, green predicted)");
+  cmd->add_flag("--video", o->video,
+                "Also assemble the mosaics into DIR/frontend.mp4 (needs ffmpeg)");
+  cmd->add_option("--detector", o->detector, "grid_fast, shi_tomasi or harris")
+      ->check(CLI::IsMember({"grid_fast", "shi_tomasi", "harris"}))
+      ->capture_default_str();
+  cmd->add_option("--max-features", o->max_features, "Features per camera")->capture_default_str();
+  cmd->add_option("--tau", o->tau, "Normalized-plane filter threshold")->capture_default_str();
+  cmd->add_option("--lens-fov", o->lens_fov_deg, "Lens field of view [deg]")->capture_default_str();
+  cmd->add_flag("--no-imu-prediction", o->no_prediction, "Plain KLT (the ablation)");
+  cmd->add_flag("--no-ransac", o->no_ransac, "Skip RANSAC on bearings");
+  cmd->add_flag("--no-tau", o->no_tau, "Skip the normalized-plane filter");
+  cmd->add_flag("--sequential", o->sequential, "One camera after another (deterministic timing)");
+  cmd->add_option("--root", o->root, "Folder the scenario's rig paths are relative to")
+      ->capture_default_str();
+  cmd->callback([o]() {
+    std::unique_ptr<sim::Simulation> simulation;
+    std::unique_ptr<SensorStream> stream;
+    if (!o->dataset.empty()) {
+      stream = std::make_unique<EurocStream>(LoadEurocDataset(o->dataset));
+    } else {
+      sim::SimulationOptions so;
+      so.duration = o->duration;
+      simulation = std::make_unique<sim::Simulation>(sim::LoadScenario(o->scenario, o->root), so);
+      stream = std::make_unique<sim::SimulatedStream>(*simulation);
+    }
+    FrontendOptions fo;
+    fo.detector.type = ParseDetectorType(o->detector);
+    fo.max_features = o->max_features;
+    fo.imu_prediction = !o->no_prediction;
+    fo.ransac = !o->no_ransac;
+    fo.normalized_plane_filter = !o->no_tau;
+    fo.tau = o->tau;
+    fo.lens_fov_deg = o->lens_fov_deg;
+    fo.parallel = !o->sequential;
+    Frontend frontend(stream->rig(), fo);
+    fs::create_directories(o->out);
+    if (!o->debug_frames.empty()) fs::create_directories(o->debug_frames);
+    std::vector<ImuSample> imu;
+    const auto t0 = std::chrono::steady_clock::now();
+    int frames = 0;
+    while (auto e = stream->Next()) {
+      if (e->type == SensorEvent::Type::kImu) {
+        imu.push_back(e->imu);
+        continue;
+      }
+      const FeatureFrame ff = frontend.Process(e->frame, imu);
+      ++frames;
+      if (!o->debug_frames.empty()) {
+        char name[64];
+        std::snprintf(name, sizeof(name), "%06d.png", frames);
+        cv::imwrite((fs::path(o->debug_frames) / name).string(),
+                    DrawFrontendMosaic(e->frame.images, ff));
+      }
+      if (frames % 100 == 0) std::fprintf(stderr, "[track] %d frames\n", frames);
+    }
+    const double seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const FrontendMetrics m = frontend.Metrics();
+    const std::string json = (fs::path(o->out) / "frontend.json").string();
+    WriteJson(json, *o, m, seconds);
+    std::printf(
+        "%d frames: detection %.3f ms/camera, %lld detected, %lld untracked (%.2f %%, %.1f per 100 "
+        "s), "
+        "%.2f frames per tracked feature -> %s\n",
+        m.frames, m.MeanDetectionMs(), static_cast<long long>(m.detected),
+        static_cast<long long>(m.untracked), m.UntrackedPercent(), m.UntrackedPer100s(),
+        m.AverageTrackedFrames(), json.c_str());
+    if (o->video && !o->debug_frames.empty()) {
+      if (std::system("command -v ffmpeg >/dev/null 2>&1") != 0) {
+        std::printf("ffmpeg not found: mosaics left as PNGs in %s\n", o->debug_frames.c_str());
+      } else {
+        const std::string cmdline = "ffmpeg -loglevel error -y -framerate 20 -i '" +
+                                    o->debug_frames + "/%06d.png' -pix_fmt yuv420p '" +
+                                    o->debug_frames + "/frontend.mp4'";
+        if (std::system(cmdline.c_str()) == 0)
+          std::printf("video: %s/frontend.mp4\n", o->debug_frames.c_str());
+      }
+    }
+  });
+}
+
+}  // namespace mfvins::app
