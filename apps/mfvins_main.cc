@@ -4,6 +4,7 @@
 #include <exception>
 
 #include "apps/calib_command.h"
+#include "apps/eval_command.h"
 #include "apps/render_command.h"
 #include "apps/sim_command.h"
 #include "apps/track_command.h"
@@ -16,6 +17,7 @@ int main(int argc, char** argv) {
   mfvins::app::AddRenderCommand(app);
   mfvins::app::AddSimCommand(app);
   mfvins::app::AddTrackCommand(app);
+  mfvins::app::AddEvalCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -32,3 +32,4 @@ mfvins_test(sim_trajectory_test LABEL unit SOURCES sim_trajectory_test.cc LIBS m
 mfvins_test(sim_dataset_test LABEL integration SOURCES sim_dataset_test.cc LIBS mfvins_sim)
 mfvins_test(frontend_test LABEL integration SOURCES frontend_test.cc
             LIBS mfvins_frontend mfvins_sim opencv_imgcodecs opencv_features2d)
+mfvins_test(eval_test LABEL unit SOURCES eval_test.cc LIBS mfvins_eval)
