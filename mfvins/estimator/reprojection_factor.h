@@ -1,0 +1,34 @@
+#pragma once
+// Visual factor of the sliding window for any camera of the rig, on the tangent plane of
+// the unit sphere (valid for rays past 90 deg, where a normalized-plane residual breaks):
+// a feature first seen by camera a in frame i with bearing f_i, anchored by its inverse
+// depth lambda in that camera, observed by camera b in frame j with bearing f_j:
+//   P_ca_i = f_i / lambda
+//   P_cb_j = (T_w_bj T_b_cb)^-1 T_w_bi T_b_ca P_ca_i
+//   r      = B(f_j) (P_cb_j / |P_cb_j| - f_j)          (2-vector)
+// with B(f_j) two orthonormal rows spanning the plane tangent to the sphere at f_j, and r
+// whitened by the angular noise sigma (pixel noise / focal length).
+// Parameter blocks: pose_i, pose_j, T_b_ca, T_b_cb (each [p, q x y z w] on
+// MakePoseManifold()) and lambda (1). Automatic differentiation.
+
+#include <ceres/ceres.h>
+
+#include "mfvins/geometry/so3.h"
+
+namespace mfvins {
+
+// Rows of an orthonormal basis of the plane tangent to the unit sphere at f.
+Eigen::Matrix<double, 2, 3> TangentBasis(const Vec3& f);
+
+// Camera a in frame i, camera b != a in frame j: blocks pose_i, pose_j, T_b_ca, T_b_cb, lambda.
+ceres::CostFunction* MakeReprojectionFactor(const Vec3& f_i, const Vec3& f_j, double sigma_rad);
+// The same camera in both frames: blocks pose_i, pose_j, T_b_c, lambda.
+ceres::CostFunction* MakeSameCameraReprojectionFactor(const Vec3& f_i, const Vec3& f_j,
+                                                      double sigma_rad);
+
+// The whitened residual at given states (tests, consistency checks).
+Vec2 ReprojectionResidualAt(const Vec3& f_i, const Vec3& f_j, double sigma_rad,
+                            const double* pose_i, const double* pose_j, const double* ex_a,
+                            const double* ex_b, double lambda);
+
+}  // namespace mfvins

@@ -1,0 +1,169 @@
+// The unit-sphere reprojection factor: tangent basis, chi-square at the truth with rays past
+// 90 deg, and a two-frame, four-camera adjustment that recovers a perturbed pose.
+#include "mfvins/estimator/reprojection_factor.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "mfvins/imu/imu_factor.h"
+#include "mfvins/io/kalibr_yaml.h"
+#include "support/test_paths.h"
+
+namespace mfvins {
+namespace {
+
+void ToBlock(const SE3& T, double* b) {
+  Eigen::Map<Vec3>{b} = T.translation();
+  Eigen::Map<Quat>{b + 3} = T.rotation();
+}
+
+Vec3 Noisy(const Vec3& f, double sigma, std::mt19937& rng) {
+  if (sigma <= 0.0) return f;
+  std::normal_distribution<double> n(0.0, sigma);
+  const Eigen::Matrix<double, 2, 3> B = TangentBasis(f);
+  return (f + B.transpose() * Vec2(n(rng), n(rng))).normalized();
+}
+
+TEST(TangentBasis, IsOrthonormalAndTangentEverywhere) {
+  std::mt19937 rng(1);
+  std::normal_distribution<double> n;
+  for (int i = 0; i < 1000; ++i) {
+    const Vec3 f = i == 0 ? Vec3(0, 0, -1) : Vec3(n(rng), n(rng), n(rng)).normalized();
+    const auto B = TangentBasis(f);
+    EXPECT_LT((B * B.transpose() - Eigen::Matrix2d::Identity()).norm(), 1e-12);
+    EXPECT_LT((B * f).norm(), 1e-12);
+  }
+}
+
+struct Scene {
+  CameraRig rig = LoadCamchain(test::SourceDir() + "/config/camchain-imucam.yaml");
+  SE3 T_w_bi = SE3(ExpQuat(Vec3(0.01, -0.02, 0.3)), Vec3(1, 2, 0.45));
+  SE3 T_w_bj = SE3(ExpQuat(Vec3(-0.01, 0.02, 0.45)), Vec3(1.6, 2.3, 0.46));
+  struct Obs {
+    int a, b;
+    Vec3 f_i, f_j;
+    double lambda;
+  };
+  // Points all around the robot; each seen by the camera whose axis is closest, in both
+  // frames (some cross-camera pairs), bearings to past 90 deg.
+  std::vector<Obs> Make(int n, double sigma, unsigned seed) const {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<double> u(-1, 1), d(1.5, 12.0);
+    std::vector<Obs> out;
+    while (static_cast<int>(out.size()) < n) {
+      const Vec3 dir = Vec3(u(rng), u(rng), 0.6 * u(rng)).normalized();
+      const Vec3 p_w = T_w_bi * (dir * d(rng));
+      auto best = [&](const SE3& T_w_b) {
+        int c = 0;
+        double score = -2;
+        for (int k = 0; k < 4; ++k) {
+          const Vec3 p_c = (T_w_b * rig.cameras[k].T_b_c()).Inverse() * p_w;
+          if (p_c.normalized().z() > score) {
+            score = p_c.normalized().z();
+            c = k;
+          }
+        }
+        return c;
+      };
+      // Frame i: the camera facing the point. Frame j: any camera within 95 deg of it, so
+      // a share of the observations lies past 90 deg.
+      const int a = best(T_w_bi);
+      std::vector<int> seeing;
+      for (int k = 0; k < 4; ++k) {
+        const Vec3 p_c = (T_w_bj * rig.cameras[k].T_b_c()).Inverse() * p_w;
+        if (p_c.normalized().z() > std::cos(95.0 * M_PI / 180.0)) seeing.push_back(k);
+      }
+      const int b = seeing.empty() ? best(T_w_bj) : seeing[rng() % seeing.size()];
+      const Vec3 p_a = (T_w_bi * rig.cameras[a].T_b_c()).Inverse() * p_w;
+      const Vec3 p_b = (T_w_bj * rig.cameras[b].T_b_c()).Inverse() * p_w;
+      out.push_back(
+          {a, b, p_a.normalized(), Noisy(p_b.normalized(), sigma, rng), 1.0 / p_a.norm()});
+    }
+    return out;
+  }
+};
+
+TEST(ReprojectionFactor, WhitenedResidualAtTheTruthIsChiSquare2) {
+  const Scene s;
+  const double sigma = 1.5 / 196.05;  // 1.5 px on the default lens
+  const auto obs = s.Make(3000, sigma, 2);
+  double pi[7], pj[7], ex[4][7];
+  ToBlock(s.T_w_bi, pi);
+  ToBlock(s.T_w_bj, pj);
+  for (int c = 0; c < 4; ++c) ToBlock(s.rig.cameras[c].T_b_c(), ex[c]);
+  double sum = 0;
+  int past_90 = 0;
+  for (const auto& o : obs) {
+    sum += ReprojectionResidualAt(o.f_i, o.f_j, sigma, pi, pj, ex[o.a], ex[o.b], o.lambda)
+               .squaredNorm();
+    past_90 += o.f_j.z() < 0;
+  }
+  EXPECT_GT(past_90, 50);
+  EXPECT_NEAR(sum / obs.size(), 2.0, 0.15);
+}
+
+// Returns the pose error after adjusting frame j, observations with `noise_px` of noise.
+std::pair<double, double> AdjustSecondFrame(double noise_px) {
+  const Scene s;
+  const double sigma = 1.0 / 196.05;
+  const auto obs = s.Make(400, noise_px * sigma, 3);
+  double pi[7], pj[7], ex[4][7];
+  ToBlock(s.T_w_bi, pi);
+  ToBlock(s.T_w_bj * SE3(ExpQuat(Vec3(0.02, -0.03, 0.05)), Vec3(0.2, -0.1, 0.05)), pj);
+  for (int c = 0; c < 4; ++c) ToBlock(s.rig.cameras[c].T_b_c(), ex[c]);
+  std::vector<double> lambda;
+  for (const auto& o : obs) lambda.push_back(o.lambda * 1.3);
+  ceres::Problem problem;
+  int cross = 0;
+  for (size_t k = 0; k < obs.size(); ++k) {
+    if (obs[k].a == obs[k].b) {
+      problem.AddResidualBlock(MakeSameCameraReprojectionFactor(obs[k].f_i, obs[k].f_j, sigma),
+                               new ceres::HuberLoss(1.0), pi, pj, ex[obs[k].a], &lambda[k]);
+    } else {
+      problem.AddResidualBlock(MakeReprojectionFactor(obs[k].f_i, obs[k].f_j, sigma),
+                               new ceres::HuberLoss(1.0), pi, pj, ex[obs[k].a], ex[obs[k].b],
+                               &lambda[k]);
+      ++cross;
+    }
+  }
+  EXPECT_GT(cross, 20);
+  problem.SetManifold(pi, MakePoseManifold());
+  problem.SetManifold(pj, MakePoseManifold());
+  problem.SetParameterBlockConstant(pi);
+  for (int c = 0; c < 4; ++c) {
+    if (problem.HasParameterBlock(ex[c])) {
+      problem.SetManifold(ex[c], MakePoseManifold());
+      problem.SetParameterBlockConstant(ex[c]);
+    }
+  }
+  // Two views fix everything but scale: five depths known (as from a depth sensor) fix it.
+  for (size_t k = 0; k < 5; ++k) {
+    lambda[k] = obs[k].lambda;
+    problem.SetParameterBlockConstant(&lambda[k]);
+  }
+  ceres::Solver::Options opts;
+  opts.max_num_iterations = 50;
+  ceres::Solver::Summary summary;
+  ceres::Solve(opts, &problem, &summary);
+  EXPECT_TRUE(summary.IsSolutionUsable());
+  const SE3 est(Eigen::Map<Quat>(pj + 3), Eigen::Map<Vec3>(pj));
+  const SE3 err = s.T_w_bj.Inverse() * est;
+  return {err.translation().norm(), LogQuat(err.rotation()).norm() * 180 / M_PI};
+}
+
+TEST(ReprojectionFactor, TwoFramesFourCamerasRecoverAPerturbedPose) {
+  // Exact observations: the perturbation (0.23 m, 3.5 deg) is undone exactly.
+  const auto exact = AdjustSecondFrame(0.0);
+  EXPECT_LT(exact.first, 1e-6);
+  EXPECT_LT(exact.second, 1e-5);
+  // 1 px of noise, scale held by five known depths: centimetre level.
+  const auto noisy = AdjustSecondFrame(1.0);
+  EXPECT_LT(noisy.first, 0.03);
+  EXPECT_LT(noisy.second, 0.1);
+  std::printf("two-frame adjustment with 1 px noise: %.4f m, %.4f deg\n", noisy.first,
+              noisy.second);
+}
+
+}  // namespace
+}  // namespace mfvins
