@@ -1,3 +1,3 @@
 # The sliding-window estimator (its factors first).
-add_library(mfvins_estimator reprojection_factor.cc visual_inertial_alignment.cc)
+add_library(mfvins_estimator reprojection_factor.cc visual_inertial_alignment.cc marginalization.cc)
 target_link_libraries(mfvins_estimator PUBLIC mfvins_imu Ceres::ceres)
