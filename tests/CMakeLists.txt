@@ -37,3 +37,4 @@ mfvins_test(imu_preintegration_test LABEL unit SOURCES imu_preintegration_test.c
 mfvins_test(reprojection_factor_test LABEL unit SOURCES reprojection_factor_test.cc LIBS mfvins_estimator)
 mfvins_test(vi_alignment_test LABEL unit SOURCES vi_alignment_test.cc LIBS mfvins_estimator mfvins_sim)
 mfvins_test(marginalization_test LABEL unit SOURCES marginalization_test.cc LIBS mfvins_estimator mfvins_sim)
+mfvins_test(sfm_test LABEL unit SOURCES sfm_test.cc LIBS mfvins_estimator mfvins_sim)
