@@ -34,6 +34,13 @@ void Get(const YAML::Node& node, const std::string& key, T* out, const std::stri
   }
 }
 
+void ReadSensor(const YAML::Node& node, const std::string& path, SensorSettings* sensor) {
+  CheckKnown(node, {"noise_std_dn", "vignetting", "exposure"}, path, "sensor/");
+  Get(node, "noise_std_dn", &sensor->noise_std_dn, path, "sensor/");
+  Get(node, "vignetting", &sensor->vignetting, path, "sensor/");
+  Get(node, "exposure", &sensor->exposure, path, "sensor/");
+}
+
 std::string Resolve(const std::string& root, const std::string& p) {
   return std::filesystem::path(p).is_absolute() ? p : (std::filesystem::path(root) / p).string();
 }
@@ -75,12 +82,7 @@ Scenario LoadScenario(const std::string& path, const std::string& root) {
   Get(doc, "duration", &sc.duration, path, "");
   if (sc.duration < 0) throw ConfigError(path, "duration", "must be >= 0");
   if (doc["extends"]) {
-    if (doc["sensor"]) {
-      CheckKnown(doc["sensor"], {"noise_std_dn", "vignetting", "exposure"}, path, "sensor/");
-      Get(doc["sensor"], "noise_std_dn", &sc.sensor.noise_std_dn, path, "sensor/");
-      Get(doc["sensor"], "vignetting", &sc.sensor.vignetting, path, "sensor/");
-      Get(doc["sensor"], "exposure", &sc.sensor.exposure, path, "sensor/");
-    }
+    if (doc["sensor"]) ReadSensor(doc["sensor"], path, &sc.sensor);
     return sc;
   }
   if (doc["occluder"]) {
@@ -165,12 +167,7 @@ Scenario LoadScenario(const std::string& path, const std::string& root) {
   }
   sc.camchain = Resolve(root, sc.camchain);
   sc.imu = Resolve(root, sc.imu);
-  if (doc["sensor"]) {
-    CheckKnown(doc["sensor"], {"noise_std_dn", "vignetting", "exposure"}, path, "sensor/");
-    Get(doc["sensor"], "noise_std_dn", &sc.sensor.noise_std_dn, path, "sensor/");
-    Get(doc["sensor"], "vignetting", &sc.sensor.vignetting, path, "sensor/");
-    Get(doc["sensor"], "exposure", &sc.sensor.exposure, path, "sensor/");
-  }
+  if (doc["sensor"]) ReadSensor(doc["sensor"], path, &sc.sensor);
   return sc;
 }
 

@@ -6,6 +6,7 @@
 #include "mfvins/imu/imu_factor.h"
 #include "sim/imu_simulator.h"
 #include "sim/scenario.h"
+#include "support/sim_state.h"
 #include "support/test_paths.h"
 
 namespace mfvins {
@@ -33,27 +34,7 @@ struct Fixture {
   }
   // Parameter blocks of the true state at sample k.
   void State(size_t k, double pose[7], double sb[9]) const {
-    const sim::BodyState s = traj->StateAt(imu[k].t);
-    const Vec3& p = s.T_w_b.translation();
-    const Quat& q = s.T_w_b.rotation();
-    const double values[16] = {p.x(),
-                               p.y(),
-                               p.z(),
-                               q.x(),
-                               q.y(),
-                               q.z(),
-                               q.w(),
-                               s.v_w.x(),
-                               s.v_w.y(),
-                               s.v_w.z(),
-                               imu[k].accel_bias.x(),
-                               imu[k].accel_bias.y(),
-                               imu[k].accel_bias.z(),
-                               imu[k].gyro_bias.x(),
-                               imu[k].gyro_bias.y(),
-                               imu[k].gyro_bias.z()};
-    std::copy(values, values + 7, pose);
-    std::copy(values + 7, values + 16, sb);
+    test::TrueStateBlocks(*traj, imu[k], pose, sb);
   }
   std::unique_ptr<sim::Trajectory> traj;
   ImuCalibration calib;

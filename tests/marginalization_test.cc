@@ -7,6 +7,7 @@
 #include "mfvins/imu/imu_factor.h"
 #include "sim/imu_simulator.h"
 #include "sim/scenario.h"
+#include "support/sim_state.h"
 #include "support/test_paths.h"
 
 namespace mfvins {
@@ -41,28 +42,7 @@ TEST(Marginalization, PriorReproducesTheFullSolution) {
       pre.back()->Add(imu[k].t, imu[k].accel, imu[k].gyro);
   }
   double truth[3][16];
-  for (int i = 0; i < 3; ++i) {
-    const sim::BodyState s = traj.StateAt(imu[ks[i]].t);
-    const Vec3& p = s.T_w_b.translation();
-    const Quat& q = s.T_w_b.rotation();
-    const double v[16] = {p.x(),
-                          p.y(),
-                          p.z(),
-                          q.x(),
-                          q.y(),
-                          q.z(),
-                          q.w(),
-                          s.v_w.x(),
-                          s.v_w.y(),
-                          s.v_w.z(),
-                          imu[ks[i]].accel_bias.x(),
-                          imu[ks[i]].accel_bias.y(),
-                          imu[ks[i]].accel_bias.z(),
-                          imu[ks[i]].gyro_bias.x(),
-                          imu[ks[i]].gyro_bias.y(),
-                          imu[ks[i]].gyro_bias.z()};
-    std::copy(v, v + 16, truth[i]);
-  }
+  for (int i = 0; i < 3; ++i) test::TrueStateBlocks(traj, imu[ks[i]], truth[i], truth[i] + 7);
   auto manifold = std::shared_ptr<ceres::Manifold>(MakePoseManifold());
   auto solve = [&](bool marginalize, double out[3][16]) {
     double x[3][16];
