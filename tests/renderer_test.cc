@@ -49,6 +49,19 @@ int FastCorners(const cv::Mat& gray, const cv::Mat& mask) {
   return n;
 }
 
+// A plain floor at z = 0, 400 m across, lit uniformly enough; `cell` sets its tessellation.
+render::Scene FloorOnlyScene(float cell) {
+  render::Scene scene;
+  scene.textures.push_back(
+      render::Texture::FromImage("flat", cv::Mat(64, 64, CV_8U, cv::Scalar(128))));
+  render::Mesh floor;
+  floor.AddQuad(render::Vec3f(-200, -200, 0), render::Vec3f(400, 0, 0), render::Vec3f(0, 400, 0),
+                1.0f, cell);
+  scene.static_meshes.push_back(floor);
+  scene.BakeLighting();
+  return scene;
+}
+
 TEST(TrueLens, CalibrationIsAccurateNearTheCentreAndOffTowardTheRim) {
   const auto model = MakeCameraModel(DefaultRig().cameras[0]);
   const auto& kb4 = dynamic_cast<const KannalaBrandt4&>(*model);
@@ -139,14 +152,7 @@ TEST_F(GarageRender, SupersamplingSmoothsButKeepsGeometry) {
 
 TEST(AnalyticScene, RangeToTheFloorIsExact) {
   // Only a floor: every ray that points down hits z = 0 at range h / (-d_z).
-  render::Scene scene;
-  scene.textures.push_back(
-      render::Texture::FromImage("flat", cv::Mat(64, 64, CV_8U, cv::Scalar(128))));
-  render::Mesh floor;
-  floor.AddQuad(render::Vec3f(-200, -200, 0), render::Vec3f(400, 0, 0), render::Vec3f(0, 400, 0),
-                1.0f, 50.0f);
-  scene.static_meshes.push_back(floor);
-  scene.BakeLighting();
+  const render::Scene scene = FloorOnlyScene(50.0f);
   auto rig = render::MakeRenderRig(DefaultRig());
   const SE3 T_w_b(ExpQuat(Vec3(0.05, -0.1, 0.7)), Vec3(1.0, 2.0, 0.45));
   for (auto backend : {render::Backend::kEmbree, render::Backend::kOsmesa}) {
@@ -263,14 +269,7 @@ namespace mfvins {
 namespace {
 
 TEST(OsmesaPinhole, RgbdDepthOfTheFloorIsExact) {
-  render::Scene scene;
-  scene.textures.push_back(
-      render::Texture::FromImage("flat", cv::Mat(64, 64, CV_8U, cv::Scalar(128))));
-  render::Mesh floor;
-  floor.AddQuad(render::Vec3f(-200, -200, 0), render::Vec3f(400, 0, 0), render::Vec3f(0, 400, 0),
-                1.0f, 2.0f);
-  scene.static_meshes.push_back(floor);
-  scene.BakeLighting();
+  const render::Scene scene = FloorOnlyScene(2.0f);
   render::OsmesaRenderer renderer(scene, render::MakeRenderRig(DefaultRig()));
   // A pinhole 0.5 m above the floor looking forward and 20 deg down (camera z forward).
   const Mat3 R_w_c = (Eigen::AngleAxisd(-M_PI / 2, Vec3::UnitZ()) *

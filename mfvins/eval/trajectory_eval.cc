@@ -47,18 +47,26 @@ std::vector<double> Numbers(const std::string& line, char sep) {
   return v;
 }
 
-}  // namespace
-
-std::vector<StampedPose> ReadTumTrajectory(const std::string& path) {
+// Calls f(line, line_number) for every non-empty, non-comment line of a text file.
+template <typename F>
+void ForEachDataLine(const std::string& path, F&& f) {
   std::ifstream in(path);
   if (!in) throw ConfigError(path, "", "cannot open file");
-  std::vector<StampedPose> out;
   std::string line;
   int n = 0;
   while (std::getline(in, line)) {
     ++n;
     if (line.empty() || line[0] == '#' || line.find_first_not_of(" \t\r") == std::string::npos)
       continue;
+    f(line, n);
+  }
+}
+
+}  // namespace
+
+std::vector<StampedPose> ReadTumTrajectory(const std::string& path) {
+  std::vector<StampedPose> out;
+  ForEachDataLine(path, [&](std::string line, int n) {
     std::vector<double> v;
     try {
       std::replace(line.begin(), line.end(), ',', ' ');
@@ -78,7 +86,7 @@ std::vector<StampedPose> ReadTumTrajectory(const std::string& path) {
       throw ConfigError(path, "", "line " + std::to_string(n) + ": timestamps do not increase");
     }
     out.push_back({v[0], SE3(q, Vec3(v[1], v[2], v[3]))});
-  }
+  });
   return out;
 }
 
@@ -96,15 +104,8 @@ void WriteTumTrajectory(const std::string& path, const std::vector<StampedPose>&
 }
 
 std::vector<StampedPose> ReadEurocGroundTruth(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw ConfigError(path, "", "cannot open file");
   std::vector<StampedPose> out;
-  std::string line;
-  int n = 0;
-  while (std::getline(in, line)) {
-    ++n;
-    if (line.empty() || line[0] == '#' || line.find_first_not_of(" \t\r") == std::string::npos)
-      continue;
+  ForEachDataLine(path, [&](const std::string& line, int n) {
     const size_t comma = line.find(',');
     std::vector<double> v;
     long long ns = 0;
@@ -119,7 +120,7 @@ std::vector<StampedPose> ReadEurocGroundTruth(const std::string& path) {
                         "line " + std::to_string(n) + ": expected t_ns, p (3), q w x y z");
     }
     out.push_back({ns * 1e-9, SE3(Quat(v[3], v[4], v[5], v[6]), Vec3(v[0], v[1], v[2]))});
-  }
+  });
   return out;
 }
 
