@@ -1,2 +1,3 @@
-add_executable(mfvins mfvins_main.cc calib_command.cc render_command.cc sim_command.cc track_command.cc eval_command.cc)
-target_link_libraries(mfvins PRIVATE mfvins_io mfvins_eval mfvins_frontend mfvins_sim mfvins_renderer opencv_imgcodecs CLI11::CLI11)
+add_executable(mfvins mfvins_main.cc calib_command.cc render_command.cc sim_command.cc track_command.cc eval_command.cc
+                      frontend_run.cc bench_command.cc)
+target_link_libraries(mfvins PRIVATE mfvins_io mfvins_eval mfvins_frontend mfvins_sim mfvins_renderer opencv_imgcodecs yaml-cpp CLI11::CLI11)

@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <exception>
 
+#include "apps/bench_command.h"
 #include "apps/calib_command.h"
 #include "apps/eval_command.h"
 #include "apps/render_command.h"
@@ -18,6 +19,7 @@ int main(int argc, char** argv) {
   mfvins::app::AddSimCommand(app);
   mfvins::app::AddTrackCommand(app);
   mfvins::app::AddEvalCommand(app);
+  mfvins::app::AddBenchCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

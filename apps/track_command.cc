@@ -6,7 +6,7 @@
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
 
-#include "mfvins/frontend/frontend_debug.h"
+#include "apps/frontend_run.h"
 #include "mfvins/io/euroc_dataset.h"
 #include "sim/simulation.h"
 
@@ -97,30 +97,10 @@ void AddTrackCommand(CLI::App& app) {
     fo.tau = o->tau;
     fo.lens_fov_deg = o->lens_fov_deg;
     fo.parallel = !o->sequential;
-    Frontend frontend(stream->rig(), fo);
     fs::create_directories(o->out);
-    if (!o->debug_frames.empty()) fs::create_directories(o->debug_frames);
-    std::vector<ImuSample> imu;
-    const auto t0 = std::chrono::steady_clock::now();
-    int frames = 0;
-    while (auto e = stream->Next()) {
-      if (e->type == SensorEvent::Type::kImu) {
-        imu.push_back(e->imu);
-        continue;
-      }
-      const FeatureFrame ff = frontend.Process(e->frame, imu);
-      ++frames;
-      if (!o->debug_frames.empty()) {
-        char name[64];
-        std::snprintf(name, sizeof(name), "%06d.png", frames);
-        cv::imwrite((fs::path(o->debug_frames) / name).string(),
-                    DrawFrontendMosaic(e->frame.images, ff));
-      }
-      if (frames % 100 == 0) std::fprintf(stderr, "[track] %d frames\n", frames);
-    }
-    const double seconds =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    const FrontendMetrics m = frontend.Metrics();
+    const FrontendRun run = RunFrontend(*stream, fo, o->debug_frames);
+    const FrontendMetrics& m = run.metrics;
+    const double seconds = run.wall_seconds;
     const std::string json = (fs::path(o->out) / "frontend.json").string();
     WriteJson(json, *o, m, seconds);
     std::printf(

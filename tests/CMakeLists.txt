@@ -38,3 +38,11 @@ mfvins_test(reprojection_factor_test LABEL unit SOURCES reprojection_factor_test
 mfvins_test(vi_alignment_test LABEL unit SOURCES vi_alignment_test.cc LIBS mfvins_estimator mfvins_sim)
 mfvins_test(marginalization_test LABEL unit SOURCES marginalization_test.cc LIBS mfvins_estimator mfvins_sim)
 mfvins_test(sfm_test LABEL unit SOURCES sfm_test.cc LIBS mfvins_estimator mfvins_sim)
+
+# The quick paper-table run: it must render its dataset, run the three detectors and write
+# the markdown table with a row per detector (speed is reported, never asserted).
+add_test(NAME bench_table3_quick
+         COMMAND mfvins bench --table 3 --quick --out ${CMAKE_BINARY_DIR}/bench_quick
+                 --cache ${CMAKE_BINARY_DIR}/bench_cache --root ${PROJECT_SOURCE_DIR})
+set_tests_properties(bench_table3_quick PROPERTIES LABELS integration
+  PASS_REGULAR_EXPRESSION "\\| VINS-Mono[^\n]*shi_tomasi[^\n]*\n\\| MCVIO[^\n]*harris[^\n]*\n\\| MFVINS[^\n]*grid_fast")
