@@ -47,8 +47,8 @@ std::string MachineLine() {
   char date[64];
   const std::time_t now = std::time(nullptr);
   std::strftime(date, sizeof(date), "%Y-%m-%d %H:%M UTC", std::gmtime(&now));
-  return std::string(date) + ", " + std::to_string(std::thread::hardware_concurrency()) + " cores, " + model +
-         ", commit " + (commit.empty() ? "unknown" : commit);
+  return std::string(date) + ", " + std::to_string(std::thread::hardware_concurrency()) +
+         " cores, " + model + ", commit " + (commit.empty() ? "unknown" : commit);
 }
 
 // The scenario's dataset in the cache, rendered on first use (images only: no depth, no LiDAR).
@@ -59,7 +59,8 @@ std::string CachedDataset(const BenchOptions& o, const std::string& scenario) {
     return dir.string();
   }
   std::printf("[bench] rendering %s into %s\n", scenario.c_str(), dir.c_str());
-  sim::Simulation sim(sim::LoadScenario((fs::path(o.root) / "scenarios" / (scenario + ".yaml")).string(), o.root));
+  sim::Simulation sim(
+      sim::LoadScenario((fs::path(o.root) / "scenarios" / (scenario + ".yaml")).string(), o.root));
   sim::ExportOptions eo;
   eo.out = dir.string();
   eo.depth = false;
@@ -79,38 +80,45 @@ FrontendMetrics Track(const std::string& dataset, DetectorType detector, bool pr
 void Table3(const BenchOptions& o) {
   const std::string scenario = o.quick ? "driving_case1_smoke" : "driving_case1";
   const std::string dataset = CachedDataset(o, scenario);
-  const YAML::Node paper = YAML::LoadFile((fs::path(o.root) / "bench" / "paper_figures.yaml").string());
+  const YAML::Node paper =
+      YAML::LoadFile((fs::path(o.root) / "bench" / "paper_figures.yaml").string());
   std::ostringstream md, js;
   md << "## Table 3: feature detection (" << scenario << ")\n\n"
-     << "Machine: " << MachineLine() << ". Command: `mfvins bench --table 3" << (o.quick ? " --quick" : "")
-     << "`.\n\n"
-     << "| method (paper) | detector | ms/camera paper | ms/camera ours | untracked paper | untracked ours | "
+     << "Machine: " << MachineLine() << ". Command: `mfvins bench --table 3"
+     << (o.quick ? " --quick" : "") << "`.\n\n"
+     << "| method (paper) | detector | ms/camera paper | ms/camera ours | untracked paper | "
+        "untracked ours | "
         "untracked % paper | untracked % ours | frames per tracked feature ours |\n"
      << "|---|---|---|---|---|---|---|---|---|\n";
-  js << "{\n  \"table\": 3,\n  \"scenario\": \"" << scenario << "\",\n  \"machine\": \"" << MachineLine()
-     << "\",\n  \"rows\": [";
+  js << "{\n  \"table\": 3,\n  \"scenario\": \"" << scenario << "\",\n  \"machine\": \""
+     << MachineLine() << "\",\n  \"rows\": [";
   bool first = true;
   for (const auto& row : paper["table3_feature_detection"]) {
     const std::string det = row["detector"].as<std::string>();
     const FrontendMetrics m = Track(dataset, ParseDetectorType(det), true);
     char line[512];
-    std::snprintf(line, sizeof(line), "| %s (%s) | %s | %.2f | %.3f | %d | %lld | %.2f | %.2f | %.2f |\n",
-                  row["method"].as<std::string>().c_str(), row["device"].as<std::string>().c_str(), det.c_str(),
-                  row["ms_per_camera"].as<double>(), m.MeanDetectionMs(), row["untracked"].as<int>(),
-                  static_cast<long long>(m.untracked), row["untracked_pct"].as<double>(), m.UntrackedPercent(),
-                  m.AverageTrackedFrames());
+    std::snprintf(
+        line, sizeof(line), "| %s (%s) | %s | %.2f | %.3f | %d | %lld | %.2f | %.2f | %.2f |\n",
+        row["method"].as<std::string>().c_str(), row["device"].as<std::string>().c_str(),
+        det.c_str(), row["ms_per_camera"].as<double>(), m.MeanDetectionMs(),
+        row["untracked"].as<int>(), static_cast<long long>(m.untracked),
+        row["untracked_pct"].as<double>(), m.UntrackedPercent(), m.AverageTrackedFrames());
     md << line;
     std::snprintf(line, sizeof(line),
-                  "%s\n    {\"detector\": \"%s\", \"ms_per_camera\": %.4f, \"detected\": %lld, \"untracked\": %lld, "
+                  "%s\n    {\"detector\": \"%s\", \"ms_per_camera\": %.4f, \"detected\": %lld, "
+                  "\"untracked\": %lld, "
                   "\"untracked_pct\": %.3f, \"average_tracked_frames\": %.4f, \"frames\": %d}",
-                  first ? "" : ",", det.c_str(), m.MeanDetectionMs(), static_cast<long long>(m.detected),
-                  static_cast<long long>(m.untracked), m.UntrackedPercent(), m.AverageTrackedFrames(), m.frames);
+                  first ? "" : ",", det.c_str(), m.MeanDetectionMs(),
+                  static_cast<long long>(m.detected), static_cast<long long>(m.untracked),
+                  m.UntrackedPercent(), m.AverageTrackedFrames(), m.frames);
     js << line;
     first = false;
   }
   js << "\n  ]\n}\n";
-  md << "\nOurs: four 640x360 cameras, every frame, 150 features per camera; detection time is the mean "
-        "cost per camera and frame in the running frontend (cameras in parallel on two cores). The paper's "
+  md << "\nOurs: four 640x360 cameras, every frame, 150 features per camera; detection time is the "
+        "mean "
+        "cost per camera and frame in the running frontend (cameras in parallel on two cores). The "
+        "paper's "
         "untracked figure counts one sequence of its rig; ours counts the whole simulated run.\n";
   fs::create_directories(o.out);
   std::ofstream(fs::path(o.out) / "table3.md") << md.str();
@@ -119,12 +127,13 @@ void Table3(const BenchOptions& o) {
 }
 
 void Table4(const BenchOptions& o) {
-  const YAML::Node paper = YAML::LoadFile((fs::path(o.root) / "bench" / "paper_figures.yaml").string());
+  const YAML::Node paper =
+      YAML::LoadFile((fs::path(o.root) / "bench" / "paper_figures.yaml").string());
   const YAML::Node t4 = paper["table4_imu_aided_tracker"];
   std::ostringstream md, js;
   md << "## Table 4: IMU-aided tracker, average frames per tracked feature\n\n"
-     << "Machine: " << MachineLine() << ". Command: `mfvins bench --table 4" << (o.quick ? " --quick" : "")
-     << "`. ATE columns wait for the estimator (`mfvins run`).\n\n"
+     << "Machine: " << MachineLine() << ". Command: `mfvins bench --table 4"
+     << (o.quick ? " --quick" : "") << "`. ATE columns wait for the estimator (`mfvins run`).\n\n"
      << "| scenario | off paper | off ours | on paper | on ours |\n|---|---|---|---|---|\n";
   js << "{\n  \"table\": 4,\n  \"machine\": \"" << MachineLine() << "\",\n  \"rows\": [";
   for (size_t i = 0; i < t4["scenarios"].size(); ++i) {
@@ -138,9 +147,11 @@ void Table4(const BenchOptions& o) {
                   t4["avg_tracked_frames_off"][i].as<double>(), off.AverageTrackedFrames(),
                   t4["avg_tracked_frames_on"][i].as<double>(), on.AverageTrackedFrames());
     md << line;
-    std::snprintf(line, sizeof(line), "%s\n    {\"scenario\": \"%s\", \"avg_tracked_frames_off\": %.4f, "
+    std::snprintf(line, sizeof(line),
+                  "%s\n    {\"scenario\": \"%s\", \"avg_tracked_frames_off\": %.4f, "
                   "\"avg_tracked_frames_on\": %.4f}",
-                  i ? "," : "", scenario.c_str(), off.AverageTrackedFrames(), on.AverageTrackedFrames());
+                  i ? "," : "", scenario.c_str(), off.AverageTrackedFrames(),
+                  on.AverageTrackedFrames());
     js << line;
   }
   js << "\n  ]\n}\n";
@@ -154,13 +165,16 @@ void Table4(const BenchOptions& o) {
 
 void AddBenchCommand(CLI::App& app) {
   auto o = std::make_shared<BenchOptions>();
-  CLI::App* cmd = app.add_subcommand("bench", "Regenerate the paper's tables on the simulated scenarios");
-  cmd->add_option("--table", o->table, "3 (feature detection) or 4 (IMU-aided tracker); 2 and 5 need `run`")
+  CLI::App* cmd =
+      app.add_subcommand("bench", "Regenerate the paper's tables on the simulated scenarios");
+  cmd->add_option("--table", o->table,
+                  "3 (feature detection) or 4 (IMU-aided tracker); 2 and 5 need `run`")
       ->check(CLI::IsMember({2, 3, 4, 5}))
       ->required();
   cmd->add_flag("--quick", o->quick, "Use the _smoke variants");
   cmd->add_option("--out", o->out, "Output folder (markdown and JSON)")->capture_default_str();
-  cmd->add_option("--cache", o->cache, "Rendered datasets, reused across runs")->capture_default_str();
+  cmd->add_option("--cache", o->cache, "Rendered datasets, reused across runs")
+      ->capture_default_str();
   cmd->add_option("--root", o->root, "Repository root (scenarios/, bench/)")->capture_default_str();
   cmd->callback([o]() {
     if (o->table == 3) return Table3(*o);

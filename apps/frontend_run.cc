@@ -9,8 +9,8 @@
 
 namespace mfvins::app {
 
-FrontendRun RunFrontend(SensorStream& stream, const FrontendOptions& options, const std::string& debug_frames,
-                        const char* progress_tag) {
+FrontendRun RunFrontend(SensorStream& stream, const FrontendOptions& options,
+                        const std::string& debug_frames, const char* progress_tag) {
   namespace fs = std::filesystem;
   if (!debug_frames.empty()) fs::create_directories(debug_frames);
   Frontend frontend(stream.rig(), options);
@@ -27,7 +27,8 @@ FrontendRun RunFrontend(SensorStream& stream, const FrontendOptions& options, co
     if (!debug_frames.empty()) {
       char name[64];
       std::snprintf(name, sizeof(name), "%06d.png", frames);
-      cv::imwrite((fs::path(debug_frames) / name).string(), DrawFrontendMosaic(e->frame.images, ff));
+      cv::imwrite((fs::path(debug_frames) / name).string(),
+                  DrawFrontendMosaic(e->frame.images, ff));
     }
     if (frames % 100 == 0) std::fprintf(stderr, "[%s] %d frames\n", progress_tag, frames);
   }

@@ -15,7 +15,7 @@ struct FrontendRun {
   double wall_seconds = 0.0;
 };
 
-FrontendRun RunFrontend(SensorStream& stream, const FrontendOptions& options, const std::string& debug_frames = "",
-                        const char* progress_tag = "track");
+FrontendRun RunFrontend(SensorStream& stream, const FrontendOptions& options,
+                        const std::string& debug_frames = "", const char* progress_tag = "track");
 
 }  // namespace mfvins::app
