@@ -81,7 +81,17 @@ void AddTrackCommand(CLI::App& app) {
     std::unique_ptr<sim::Simulation> simulation;
     std::unique_ptr<SensorStream> stream;
     if (!o->dataset.empty()) {
-      stream = std::make_unique<EurocStream>(LoadEurocDataset(o->dataset));
+      EurocDataset ds = LoadEurocDataset(o->dataset);
+      for (const std::string& w : ds.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
+      if (ds.dropped_imu_out_of_order + ds.dropped_imu_non_finite + ds.dropped_frames_out_of_order >
+          0) {
+        std::fprintf(stderr,
+                     "warning: dropped %d out-of-order and %d non-finite IMU samples, %d "
+                     "out-of-order frames\n",
+                     ds.dropped_imu_out_of_order, ds.dropped_imu_non_finite,
+                     ds.dropped_frames_out_of_order);
+      }
+      stream = std::make_unique<EurocStream>(std::move(ds));
     } else {
       sim::SimulationOptions so;
       so.duration = o->duration;

@@ -267,6 +267,39 @@ TEST(EurocReader, ReadsTheRealEurocExcerpt) {
   EXPECT_NE(stream.warnings()[0].find("cam1/data/"), std::string::npos) << stream.warnings()[0];
 }
 
+TEST(EurocReader, DropsDuplicateOutOfOrderAndNonFiniteSamplesWithCounts) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("mfvins_faulty_euroc_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir / "mav0" / "cam0" / "data");
+  fs::create_directories(dir / "mav0" / "imu0");
+  fs::copy_file(test::SourceDir() + "/config/camchain-imucam.yaml", dir / "camchain-imucam.yaml");
+  std::ofstream(dir / "mav0" / "cam0" / "data.csv")
+      << "#t,f\n100,a.png\n150,b.png\n150,b.png\n120,c.png\n200,d.png\n";
+  std::ofstream(dir / "mav0" / "imu0" / "data.csv") << "#t\n"
+                                                       "100,0,0,0,0,0,9.8\n"
+                                                       "105,0,0,0,0,0,9.8\n"
+                                                       "105,0,0,0,0,0,9.8\n"    // duplicate
+                                                       "103,0,0,0,0,0,9.8\n"    // backwards
+                                                       "110,nan,0,0,0,0,9.8\n"  // NaN
+                                                       "115,0,0,0,0,inf,9.8\n"  // saturated to inf
+                                                       "120,0.1,0,0,0,0,9.8\n";
+  const EurocDataset ds = LoadEurocDataset(dir.string());
+  ASSERT_EQ(ds.imu.size(), 3u);
+  EXPECT_EQ(ds.imu[2].t_ns, 120);
+  EXPECT_EQ(ds.dropped_imu_out_of_order, 2);
+  EXPECT_EQ(ds.dropped_imu_non_finite, 2);
+  ASSERT_EQ(ds.cameras[0].frames.size(), 3u);
+  EXPECT_EQ(ds.cameras[0].frames[2].first, 200);
+  EXPECT_EQ(ds.dropped_frames_out_of_order, 2);
+  ASSERT_EQ(ds.warnings.size(), 6u);
+  for (const std::string& w : ds.warnings) {
+    EXPECT_EQ(w.find('\n'), std::string::npos);
+    EXPECT_NE(w.find("line "), std::string::npos) << w;
+  }
+  fs::remove_all(dir);
+}
+
 TEST(EurocReader, BrokenFilesAreNamedWithTheirLine) {
   const fs::path dir =
       fs::temp_directory_path() / ("mfvins_bad_euroc_" + std::to_string(::getpid()));

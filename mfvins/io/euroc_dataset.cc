@@ -77,12 +77,24 @@ void ForEachRow(const std::string& file, size_t columns, F&& f) {
   }
 }
 
-ImageList ReadImageList(const fs::path& folder) {
+constexpr size_t kMaxWarnings = 20;
+
+void Warn(EurocDataset* ds, const std::string& what) {
+  if (ds->warnings.size() < kMaxWarnings) ds->warnings.push_back(what);
+}
+
+ImageList ReadImageList(const fs::path& folder, EurocDataset* ds) {
   ImageList list;
   list.folder = folder.string();
   const std::string csv = (folder / "data.csv").string();
   ForEachRow(csv, 2, [&](const std::vector<std::string>& c, int line) {
-    list.frames.emplace_back(ParseStamp(c[0], csv, line), c[1]);
+    const int64_t t = ParseStamp(c[0], csv, line);
+    if (!list.frames.empty() && t <= list.frames.back().first) {
+      ++ds->dropped_frames_out_of_order;
+      Warn(ds, csv + ": " + Line(line) + ": timestamp does not follow the previous frame, dropped");
+      return;
+    }
+    list.frames.emplace_back(t, c[1]);
   });
   return list;
 }
@@ -163,13 +175,13 @@ EurocDataset LoadEurocDataset(const std::string& dir_in) {
   EurocDataset ds;
   ds.root = dir.string();
   for (int i = 0; fs::exists(mav0 / ("cam" + std::to_string(i))); ++i) {
-    ds.cameras.push_back(ReadImageList(mav0 / ("cam" + std::to_string(i))));
+    ds.cameras.push_back(ReadImageList(mav0 / ("cam" + std::to_string(i)), &ds));
   }
   if (ds.cameras.empty()) throw ConfigError(mav0.string(), "", "no cam0/ folder");
   for (size_t i = 0; i < ds.cameras.size(); ++i) {
     const fs::path d = mav0 / ("depth" + std::to_string(i));
     if (!fs::exists(d)) break;
-    ds.depth.push_back(ReadImageList(d));
+    ds.depth.push_back(ReadImageList(d, &ds));
   }
   if (!ds.depth.empty() && ds.depth.size() != ds.cameras.size()) ds.depth.clear();
 
@@ -205,6 +217,17 @@ EurocDataset LoadEurocDataset(const std::string& dir_in) {
     for (int k = 0; k < 3; ++k) {
       s.gyro[k] = ParseNumber(c[1 + k], imu_csv, line);
       s.accel[k] = ParseNumber(c[4 + k], imu_csv, line);
+    }
+    if (!s.gyro.allFinite() || !s.accel.allFinite()) {
+      ++ds.dropped_imu_non_finite;
+      Warn(&ds, imu_csv + ": " + Line(line) + ": non-finite value, sample dropped");
+      return;
+    }
+    if (!ds.imu.empty() && s.t_ns <= ds.imu.back().t_ns) {
+      ++ds.dropped_imu_out_of_order;
+      Warn(&ds, imu_csv + ": " + Line(line) + ": timestamp " + std::to_string(s.t_ns) +
+                    " does not follow the previous sample, dropped");
+      return;
     }
     ds.imu.push_back(s);
   });

@@ -29,6 +29,13 @@ struct EurocDataset {
   std::vector<ImageList> depth;  // empty, or one per camera
   std::vector<ImuSample> imu;
   std::vector<GroundTruthState> ground_truth;
+  // What the reader dropped instead of passing on: IMU rows whose stamp does not follow the
+  // previous one (duplicates, out of order), rows with NaN or infinite values, image rows
+  // out of order. `warnings` holds a one-line description of the first few.
+  int dropped_imu_out_of_order = 0;
+  int dropped_imu_non_finite = 0;
+  int dropped_frames_out_of_order = 0;
+  std::vector<std::string> warnings;
 
   // Grayscale image of camera `cam`, frame `index` (16-bit images are scaled to 8 bits).
   cv::Mat LoadImage(size_t cam, size_t index) const;
