@@ -40,6 +40,13 @@ std::string MatrixRows(const Mat4& T) {
   return s;
 }
 
+// The part every EuRoC sensor.yaml starts with: type, comment and T_BS (sensor in body).
+std::string SensorYamlHeader(const std::string& type, const std::string& comment,
+                             const Mat4& T_b_s) {
+  return "sensor_type: " + type + "\ncomment: " + comment +
+         "\nT_BS:\n  cols: 4\n  rows: 4\n  data: [" + MatrixRows(T_b_s) + "]\n";
+}
+
 class Progress {
  public:
   Progress(int total, bool enabled)
@@ -136,15 +143,14 @@ ExportSummary ExportEuroc(Simulation& sim, const ExportOptions& o) {
     const ImuCalibration& c = sim.imu_calibration();
     char buf[1024];
     std::snprintf(buf, sizeof(buf),
-                  "sensor_type: imu\ncomment: simulated IMU (Kalibr densities in ../../imu.yaml)\n"
-                  "T_BS:\n  cols: 4\n  rows: 4\n  data: [1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, "
-                  "0.0, 0.0, 1.0, "
-                  "0.0, 0.0, 0.0, 0.0, 1.0]\nrate_hz: %.17g\ngyroscope_noise_density: %.17g\n"
-                  "gyroscope_random_walk: %.17g\naccelerometer_noise_density: %.17g\n"
-                  "accelerometer_random_walk: %.17g\n",
+                  "rate_hz: %.17g\ngyroscope_noise_density: %.17g\ngyroscope_random_walk: %.17g\n"
+                  "accelerometer_noise_density: %.17g\naccelerometer_random_walk: %.17g\n",
                   c.update_rate, c.gyroscope_noise_density, c.gyroscope_random_walk,
                   c.accelerometer_noise_density, c.accelerometer_random_walk);
-    WriteText(mav0 / "imu0" / "sensor.yaml", buf);
+    WriteText(mav0 / "imu0" / "sensor.yaml",
+              SensorYamlHeader("imu", "simulated IMU (Kalibr densities in ../../imu.yaml)",
+                               Mat4::Identity()) +
+                  buf);
   }
 
   if (!o.images) {
@@ -164,16 +170,18 @@ ExportSummary ExportEuroc(Simulation& sim, const ExportOptions& o) {
     char buf[2048];
     std::snprintf(
         buf, sizeof(buf),
-        "sensor_type: camera\ncomment: simulated %s fisheye (Kalibr calibration in "
-        "../../camchain-imucam.yaml)\nT_BS:\n  cols: 4\n  rows: 4\n  data: [%s]\nrate_hz: %.17g\n"
-        "resolution: [%d, %d]\ncamera_model: pinhole\nintrinsics: [%.17g, %.17g, %.17g, %.17g]\n"
-        "distortion_model: equidistant\ndistortion_coefficients: [%.17g, %.17g, %.17g, %.17g]\n"
-        "timeshift_cam_imu: %.17g\n",
-        c.rostopic.c_str(), MatrixRows(c.T_b_c().Matrix()).c_str(), sim.camera_rate(), c.width,
-        c.height, c.intrinsics[0], c.intrinsics[1], c.intrinsics[2], c.intrinsics[3],
-        c.distortion_coeffs[0], c.distortion_coeffs[1], c.distortion_coeffs[2],
+        "rate_hz: %.17g\nresolution: [%d, %d]\ncamera_model: pinhole\n"
+        "intrinsics: [%.17g, %.17g, %.17g, %.17g]\ndistortion_model: equidistant\n"
+        "distortion_coefficients: [%.17g, %.17g, %.17g, %.17g]\ntimeshift_cam_imu: %.17g\n",
+        sim.camera_rate(), c.width, c.height, c.intrinsics[0], c.intrinsics[1], c.intrinsics[2],
+        c.intrinsics[3], c.distortion_coeffs[0], c.distortion_coeffs[1], c.distortion_coeffs[2],
         c.distortion_coeffs[3], c.timeshift_cam_imu);
-    WriteText(cam / "sensor.yaml", buf);
+    WriteText(cam / "sensor.yaml",
+              SensorYamlHeader("camera",
+                               "simulated " + c.rostopic +
+                                   " fisheye (Kalibr calibration in ../../camchain-imucam.yaml)",
+                               c.T_b_c().Matrix()) +
+                  buf);
     if (o.depth) {
       const fs::path d = mav0 / ("depth" + std::to_string(i));
       fs::create_directories(d / "data");
@@ -231,15 +239,15 @@ ExportSummary ExportEuroc(Simulation& sim, const ExportOptions& o) {
     std::fclose(csv);
     const LidarOptions& lo = sim.lidar();
     char buf[1024];
-    std::snprintf(buf, sizeof(buf),
-                  "sensor_type: lidar\ncomment: %d beams over %.1f deg, %d columns, ray cast at "
-                  "the scan stamp "
-                  "(no motion distortion); points float32 x y z range in the LiDAR frame\nT_BS:\n  "
-                  "cols: 4\n  "
-                  "rows: 4\n  data: [%s]\nrate_hz: %.17g\nmin_range: %.17g\nmax_range: %.17g\n",
-                  lo.beams, lo.vertical_fov_deg, lo.columns, MatrixRows(lo.T_b_l.Matrix()).c_str(),
+    std::snprintf(buf, sizeof(buf), "rate_hz: %.17g\nmin_range: %.17g\nmax_range: %.17g\n",
                   lo.rate_hz, lo.min_range, lo.max_range);
-    WriteText(l / "sensor.yaml", buf);
+    char comment[256];
+    std::snprintf(
+        comment, sizeof(comment),
+        "%d beams over %.1f deg, %d columns, ray cast at the scan stamp (no motion distortion); "
+        "points float32 x y z range in the LiDAR frame",
+        lo.beams, lo.vertical_fov_deg, lo.columns);
+    WriteText(l / "sensor.yaml", SensorYamlHeader("lidar", comment, lo.T_b_l.Matrix()) + buf);
   }
   summary.seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();

@@ -267,13 +267,19 @@ TEST(EurocReader, ReadsTheRealEurocExcerpt) {
   EXPECT_NE(stream.warnings()[0].find("cam1/data/"), std::string::npos) << stream.warnings()[0];
 }
 
-TEST(EurocReader, DropsDuplicateOutOfOrderAndNonFiniteSamplesWithCounts) {
-  const fs::path dir =
-      fs::temp_directory_path() / ("mfvins_faulty_euroc_" + std::to_string(::getpid()));
+// An empty EuRoC folder with cam0/ and imu0/ and the default calibration beside mav0/:
+// the tests write the csv files they need into it.
+fs::path MinimalEurocFolder(const std::string& prefix) {
+  const fs::path dir = fs::temp_directory_path() / (prefix + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir / "mav0" / "cam0" / "data");
   fs::create_directories(dir / "mav0" / "imu0");
   fs::copy_file(test::SourceDir() + "/config/camchain-imucam.yaml", dir / "camchain-imucam.yaml");
+  return dir;
+}
+
+TEST(EurocReader, DropsDuplicateOutOfOrderAndNonFiniteSamplesWithCounts) {
+  const fs::path dir = MinimalEurocFolder("mfvins_faulty_euroc_");
   std::ofstream(dir / "mav0" / "cam0" / "data.csv")
       << "#t,f\n100,a.png\n150,b.png\n150,b.png\n120,c.png\n200,d.png\n";
   std::ofstream(dir / "mav0" / "imu0" / "data.csv") << "#t\n"
@@ -301,12 +307,7 @@ TEST(EurocReader, DropsDuplicateOutOfOrderAndNonFiniteSamplesWithCounts) {
 }
 
 TEST(EurocReader, BrokenFilesAreNamedWithTheirLine) {
-  const fs::path dir =
-      fs::temp_directory_path() / ("mfvins_bad_euroc_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir / "mav0" / "cam0" / "data");
-  fs::create_directories(dir / "mav0" / "imu0");
-  fs::copy_file(test::SourceDir() + "/config/camchain-imucam.yaml", dir / "camchain-imucam.yaml");
+  const fs::path dir = MinimalEurocFolder("mfvins_bad_euroc_");
   std::ofstream(dir / "mav0" / "cam0" / "data.csv") << "#timestamp [ns],filename\n100,100.png\n";
   std::ofstream(dir / "mav0" / "imu0" / "data.csv") << "#t\n100,0,0,0,0,0,9.8\n105,0,0,x,0,0,9.8\n";
   try {
