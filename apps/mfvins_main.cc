@@ -7,6 +7,7 @@
 #include "apps/calib_command.h"
 #include "apps/eval_command.h"
 #include "apps/render_command.h"
+#include "apps/run_command.h"
 #include "apps/sim_command.h"
 #include "apps/track_command.h"
 
@@ -18,6 +19,7 @@ int main(int argc, char** argv) {
   mfvins::app::AddRenderCommand(app);
   mfvins::app::AddSimCommand(app);
   mfvins::app::AddTrackCommand(app);
+  mfvins::app::AddRunCommand(app);
   mfvins::app::AddEvalCommand(app);
   mfvins::app::AddBenchCommand(app);
   try {

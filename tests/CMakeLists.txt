@@ -46,3 +46,4 @@ add_test(NAME bench_table3_quick
                  --cache ${CMAKE_BINARY_DIR}/bench_cache --root ${PROJECT_SOURCE_DIR})
 set_tests_properties(bench_table3_quick PROPERTIES LABELS integration
   PASS_REGULAR_EXPRESSION "\\| VINS-Mono[^\n]*shi_tomasi[^\n]*\n\\| MCVIO[^\n]*harris[^\n]*\n\\| MFVINS[^\n]*grid_fast")
+mfvins_test(estimator_test LABEL accuracy SOURCES estimator_test.cc LIBS mfvins_estimator mfvins_eval mfvins_sim)

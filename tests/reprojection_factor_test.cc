@@ -165,5 +165,49 @@ TEST(ReprojectionFactor, TwoFramesFourCamerasRecoverAPerturbedPose) {
               noisy.second);
 }
 
+// The analytic same-camera factor against its automatic-differentiation twin: residuals and
+// tangent-space Jacobians (ambient Jacobian times the manifold's PlusJacobian) agree on
+// random states, rays past 90 deg included.
+TEST(ReprojectionFactor, AnalyticJacobiansMatchAutomaticDifferentiation) {
+  std::mt19937 rng(7);
+  std::normal_distribution<double> n;
+  std::unique_ptr<ceres::Manifold> manifold(MakePoseManifold());
+  double worst_r = 0.0, worst_j = 0.0;
+  for (int trial = 0; trial < 200; ++trial) {
+    auto random_pose = [&](double s) {
+      return SE3(ExpQuat(Vec3(n(rng), n(rng), n(rng)) * 0.7), Vec3(n(rng), n(rng), n(rng)) * s);
+    };
+    double pi[7], pj[7], ex[7];
+    ToBlock(random_pose(2.0), pi);
+    ToBlock(random_pose(2.0), pj);
+    ToBlock(random_pose(0.3), ex);
+    const Vec3 f_i = Vec3(n(rng), n(rng), n(rng)).normalized();
+    const Vec3 f_j = Vec3(n(rng), n(rng), n(rng)).normalized();
+    double lambda = 0.05 + 0.5 * std::abs(n(rng));
+    std::unique_ptr<ceres::CostFunction> a(MakeSameCameraReprojectionFactor(f_i, f_j, 0.005));
+    std::unique_ptr<ceres::CostFunction> b(
+        MakeSameCameraReprojectionFactorAutoDiff(f_i, f_j, 0.005));
+    const double* params[4] = {pi, pj, ex, &lambda};
+    Eigen::Matrix<double, 2, 7, Eigen::RowMajor> Ja[3], Jb[3];
+    Vec2 ja3, jb3, ra, rb;
+    double* jac_a[4] = {Ja[0].data(), Ja[1].data(), Ja[2].data(), ja3.data()};
+    double* jac_b[4] = {Jb[0].data(), Jb[1].data(), Jb[2].data(), jb3.data()};
+    ASSERT_TRUE(a->Evaluate(params, ra.data(), jac_a));
+    ASSERT_TRUE(b->Evaluate(params, rb.data(), jac_b));
+    worst_r = std::max(worst_r, (ra - rb).norm());
+    for (int k = 0; k < 3; ++k) {
+      Eigen::Matrix<double, 7, 6, Eigen::RowMajor> P;
+      manifold->PlusJacobian(params[k], P.data());
+      const Eigen::Matrix<double, 2, 6> la = Ja[k] * P, lb = Jb[k] * P;
+      worst_j = std::max(worst_j, (la - lb).norm() / std::max(1.0, lb.norm()));
+    }
+    worst_j = std::max(worst_j, (ja3 - jb3).norm() / std::max(1.0, jb3.norm()));
+  }
+  EXPECT_LT(worst_r, 1e-12);
+  EXPECT_LT(worst_j, 1e-9);
+  std::printf("analytic vs automatic: residual %.1e, tangent Jacobian %.1e (relative)\n", worst_r,
+              worst_j);
+}
+
 }  // namespace
 }  // namespace mfvins

@@ -53,10 +53,84 @@ struct SameCameraResidual {
   ReprojectionResidual r_;
 };
 
+// Ambient (x, y, z, w) Jacobian of a quaternion block from the Jacobian J_theta w.r.t. a
+// left rotation perturbation R <- Exp(theta) R. EigenQuaternionManifold's Plus is
+// q <- [cos|d|, sin|d| d/|d|] q, i.e. theta = 2 d, with PlusJacobian P (4 x 3, orthonormal
+// columns e_k q at d = 0); the ambient Jacobian 2 J_theta P^T then satisfies J P = J_d.
+Eigen::Matrix<double, 2, 4> QuatAmbient(const Eigen::Matrix<double, 2, 3>& J_theta, const Quat& q) {
+  Eigen::Matrix<double, 4, 3> P;
+  const Vec3 v = q.vec();
+  for (int k = 0; k < 3; ++k) {
+    const Vec3 e = Vec3::Unit(k);
+    P.block<3, 1>(0, k) = q.w() * e + e.cross(v);
+    P(3, k) = -e.dot(v);
+  }
+  return 2.0 * J_theta * P.transpose();
+}
+
+// Analytic version of SameCameraResidual (the window's hot loop): the same residual with
+// hand-derived Jacobians, checked against the automatic ones in the tests.
+class SameCameraFactor final : public ceres::SizedCostFunction<2, 7, 7, 7, 1> {
+ public:
+  SameCameraFactor(const Vec3& f_i, const Vec3& f_j, double sigma)
+      : f_i_(f_i.normalized()), f_j_(f_j.normalized()), B_(TangentBasis(f_j) / sigma) {}
+
+  bool Evaluate(double const* const* x, double* residuals, double** jac) const override {
+    const Eigen::Map<const Vec3> p_i(x[0]), p_j(x[1]), t_bc(x[2]);
+    const Quat q_i(x[0][6], x[0][3], x[0][4], x[0][5]), q_j(x[1][6], x[1][3], x[1][4], x[1][5]),
+        q_bc(x[2][6], x[2][3], x[2][4], x[2][5]);
+    const double lambda = x[3][0];
+    const Mat3 R_i = q_i.toRotationMatrix(), R_j = q_j.toRotationMatrix(),
+               R_bc = q_bc.toRotationMatrix();
+    const Vec3 P_ci = f_i_ / lambda;
+    const Vec3 P_bi = R_bc * P_ci + t_bc;
+    const Vec3 P_w = R_i * P_bi + p_i;
+    const Vec3 P_bj = R_j.transpose() * (P_w - p_j);
+    const Vec3 P_cj = R_bc.transpose() * (P_bj - t_bc);
+    const double norm = P_cj.norm();
+    const Vec3 n = P_cj / norm;
+    Eigen::Map<Vec2>{residuals} = B_ * (n - f_j_);
+    if (!jac) return true;
+    const Eigen::Matrix<double, 2, 3> A = B_ * (Mat3::Identity() - n * n.transpose()) / norm;
+    const Eigen::Matrix<double, 2, 3> M = A * R_bc.transpose() * R_j.transpose();  // d r / d P_w
+    using RowJ = Eigen::Matrix<double, 2, 7, Eigen::RowMajor>;
+    if (jac[0]) {
+      Eigen::Map<RowJ> J(jac[0]);
+      J.leftCols<3>() = M;
+      J.rightCols<4>() = QuatAmbient(-M * Hat(R_i * P_bi), q_i);
+    }
+    if (jac[1]) {
+      Eigen::Map<RowJ> J(jac[1]);
+      J.leftCols<3>() = -M;
+      J.rightCols<4>() = QuatAmbient(M * Hat(P_w - p_j), q_j);
+    }
+    if (jac[2]) {
+      Eigen::Map<RowJ> J(jac[2]);
+      const Eigen::Matrix<double, 2, 3> A_bc = A * R_bc.transpose();
+      J.leftCols<3>() = M * R_i - A_bc;
+      J.rightCols<4>() =
+          QuatAmbient(-M * R_i * Hat(R_bc * P_ci) + A_bc * Hat(P_bj - t_bc), q_bc);
+    }
+    if (jac[3]) {
+      Eigen::Map<Vec2>{jac[3]} = M * R_i * R_bc * (-f_i_ / (lambda * lambda));
+    }
+    return true;
+  }
+
+ private:
+  Vec3 f_i_, f_j_;
+  Eigen::Matrix<double, 2, 3> B_;
+};
+
 }  // namespace
 
 ceres::CostFunction* MakeSameCameraReprojectionFactor(const Vec3& f_i, const Vec3& f_j,
                                                       double sigma_rad) {
+  return new SameCameraFactor(f_i, f_j, sigma_rad);
+}
+
+ceres::CostFunction* MakeSameCameraReprojectionFactorAutoDiff(const Vec3& f_i, const Vec3& f_j,
+                                                              double sigma_rad) {
   return new ceres::AutoDiffCostFunction<SameCameraResidual, 2, 7, 7, 7, 1>(
       new SameCameraResidual(f_i, f_j, sigma_rad));
 }

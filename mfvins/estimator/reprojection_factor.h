@@ -22,9 +22,12 @@ Eigen::Matrix<double, 2, 3> TangentBasis(const Vec3& f);
 
 // Camera a in frame i, camera b != a in frame j: blocks pose_i, pose_j, T_b_ca, T_b_cb, lambda.
 ceres::CostFunction* MakeReprojectionFactor(const Vec3& f_i, const Vec3& f_j, double sigma_rad);
-// The same camera in both frames: blocks pose_i, pose_j, T_b_c, lambda.
+// The same camera in both frames: blocks pose_i, pose_j, T_b_c, lambda. Analytic Jacobians
+// (the window's hot loop); the AutoDiff twin is the reference the tests compare them with.
 ceres::CostFunction* MakeSameCameraReprojectionFactor(const Vec3& f_i, const Vec3& f_j,
                                                       double sigma_rad);
+ceres::CostFunction* MakeSameCameraReprojectionFactorAutoDiff(const Vec3& f_i, const Vec3& f_j,
+                                                              double sigma_rad);
 
 // The whitened residual at given states (tests, consistency checks).
 Vec2 ReprojectionResidualAt(const Vec3& f_i, const Vec3& f_j, double sigma_rad,

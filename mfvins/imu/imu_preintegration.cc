@@ -30,6 +30,10 @@ void ImuPreintegration::Repropagate(const Vec3& ba, const Vec3& bg) {
   }
 }
 
+void ImuPreintegration::Append(const ImuPreintegration& next) {
+  for (const Sample& s : next.samples_) Add(s.t, s.a, s.w);  // the shared sample is skipped
+}
+
 void ImuPreintegration::Step(double dt, const Vec3& a0, const Vec3& w0, const Vec3& a1,
                              const Vec3& w1) {
   const Vec3 w = 0.5 * (w0 + w1) - bg_;

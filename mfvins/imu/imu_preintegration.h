@@ -39,6 +39,10 @@ class ImuPreintegration {
   void Add(double t, const Vec3& accel, const Vec3& gyro);
   // Integrates again from the stored samples at new linearisation biases.
   void Repropagate(const Vec3& accel_bias, const Vec3& gyro_bias);
+  // Continues this interval with the samples of the next one (whose first sample is this
+  // interval's last), at this interval's biases: two intervals become one.
+  void Append(const ImuPreintegration& next);
+  int samples() const { return static_cast<int>(samples_.size()); }
 
   double dt() const { return sum_dt_; }
   const Vec3& alpha() const { return alpha_; }

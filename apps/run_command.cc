@@ -1,0 +1,33 @@
+#include "apps/run_command.h"
+
+#include <cstdio>
+
+#include "apps/vio_run.h"
+
+namespace mfvins::app {
+
+void AddRunCommand(CLI::App& app) {
+  auto o = std::make_shared<VioRunInput>();
+  o->config = "config/omni.yaml";
+  o->out = "results/run";
+  CLI::App* cmd = app.add_subcommand("run", "Run MFVINS on a dataset and evaluate it");
+  auto* input = cmd->add_option_group("input");
+  input->add_option("--dataset", o->dataset, "EuRoC/ASL folder (simulated or real)");
+  input->add_option("--scenario", o->scenario, "Scenario YAML, simulated in memory");
+  input->require_option(1);
+  cmd->add_option("--config", o->config, "Configuration (config/omni.yaml, front.yaml, ...)")
+      ->capture_default_str();
+  cmd->add_option("--out", o->out, "Folder for trajectory.tum, result.json, trajectory.png")
+      ->capture_default_str();
+  cmd->add_option("--duration", o->duration, "Scenario input: seconds to simulate");
+  cmd->add_option("--root", o->root, "Folder the scenario's rig paths are relative to")
+      ->capture_default_str();
+  cmd->add_option("--debug-frames", o->debug_frames, "Write per-frame frontend mosaics here");
+  cmd->add_flag("--quiet", o->quiet, "No progress line");
+  cmd->callback([o]() {
+    const VioRunOutput r = RunVioJob(*o);
+    std::printf("%s -> %s/result.json\n", r.summary.c_str(), o->out.c_str());
+  });
+}
+
+}  // namespace mfvins::app

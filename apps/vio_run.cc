@@ -1,0 +1,177 @@
+#include "apps/vio_run.h"
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+
+#include "mfvins/eval/trajectory_plot.h"
+#include "mfvins/frontend/frontend_debug.h"
+#include "mfvins/io/euroc_dataset.h"
+#include "mfvins/system/vio_system.h"
+#include "sim/simulation.h"
+
+namespace mfvins::app {
+namespace fs = std::filesystem;
+namespace {
+
+std::string JsonEscape(const std::string& s) {
+  std::string o;
+  for (char c : s) {
+    if (c == '"' || c == '\\') o += '\\';
+    o += c;
+  }
+  return o;
+}
+
+// Ground truth as StampedPose (seconds).
+std::vector<StampedPose> FromStates(const std::vector<GroundTruthState>& gt) {
+  std::vector<StampedPose> out;
+  for (const auto& s : gt) out.push_back({s.t_ns * 1e-9, s.T_w_b});
+  return out;
+}
+
+}  // namespace
+
+VioRunOutput RunVioJob(const VioRunInput& in) {
+  const SystemConfig config = LoadSystemConfig(in.config);
+  const bool with_depth = config.estimator.use_depth;
+  std::unique_ptr<sim::Simulation> simulation;
+  std::unique_ptr<SensorStream> stream;
+  std::vector<StampedPose> gt;
+  std::string input_name;
+  if (!in.dataset.empty()) {
+    EurocDataset ds = LoadEurocDataset(in.dataset);
+    for (const std::string& w : ds.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
+    if (with_depth && ds.depth.empty())
+      throw std::runtime_error(in.dataset + ": configuration '" + config.name +
+                               "' uses depth but the dataset has no depth{i} folders");
+    gt = FromStates(ds.ground_truth);
+    input_name = in.dataset;
+    stream = std::make_unique<EurocStream>(std::move(ds), with_depth);
+  } else {
+    sim::SimulationOptions so;
+    so.duration = in.duration;
+    simulation = std::make_unique<sim::Simulation>(sim::LoadScenario(in.scenario, in.root), so);
+    for (double t = 0.0; t <= simulation->duration(); t += 0.01) {
+      gt.push_back({simulation->ToNs(t) * 1e-9, simulation->trajectory().Pose(t)});
+    }
+    input_name = in.scenario;
+    stream = std::make_unique<sim::SimulatedStream>(*simulation, with_depth);
+  }
+  fs::create_directories(in.out);
+  VioSystem vio(stream->rig(), stream->imu_calibration(), config);
+  int frame_no = 0;
+  if (!in.debug_frames.empty()) {
+    fs::create_directories(in.debug_frames);
+    vio.on_frame = [&](const FrameBundle& f, const FeatureFrame& ff) {
+      char name[64];
+      std::snprintf(name, sizeof(name), "%06d.png", ++frame_no);
+      cv::imwrite((fs::path(in.debug_frames) / name).string(), DrawFrontendMosaic(f.images, ff));
+    };
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  double first_t = -1;
+  RunVio(*stream, vio, [&](int frames, double t) {
+    if (first_t < 0) first_t = vio.first_frame_s();
+    if (!in.quiet)
+      std::fprintf(stderr, "\r[run %s] %d frames, %.1f s of data%s", config.name.c_str(), frames,
+                   t - first_t, vio.estimator().initialized() ? "" : " (initializing)");
+  });
+  if (!in.quiet) std::fprintf(stderr, "\n");
+  VioRunOutput out;
+  out.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const auto& traj = vio.trajectory();
+  const VioTimings& vt = vio.timings();
+  out.data_s = vio.frontend().Metrics().duration_s;  // first to last processed frame
+  // Real time is judged on the odometry's own work (frontend and estimator), not on reading
+  // or rendering the input.
+  out.processing_s = (vt.frontend_ms + vt.estimator_ms) * 1e-3;
+  out.realtime_factor = out.processing_s > 0 ? out.data_s / out.processing_s : 0.0;
+  out.initialized = !traj.empty();
+  out.resets = vio.estimator().resets();
+  if (vio.initialized_at_s() >= 0) out.init_after_s = vio.initialized_at_s() - vio.first_frame_s();
+  WriteTumTrajectory((fs::path(in.out) / "trajectory.tum").string(), traj);
+  if (!gt.empty()) WriteTumTrajectory((fs::path(in.out) / "groundtruth.tum").string(), gt);
+  out.has_ground_truth = !gt.empty() && traj.size() >= 3;
+  if (out.has_ground_truth) {
+    out.eval = EvaluateTrajectory(traj, gt, AlignMode::kPosYaw);
+    cv::imwrite((fs::path(in.out) / "trajectory.png").string(),
+                DrawTrajectoryPlot(traj, gt, out.eval.alignment,
+                                   config.name + " on " + fs::path(input_name).stem().string()));
+  }
+
+  const FrontendMetrics m = vio.frontend().Metrics();
+  const EstimatorTimings& et = vio.estimator().timings();
+  const double nf = std::max(vt.frames, 1);
+  std::ofstream j((fs::path(in.out) / "result.json").string());
+  j << "{\n  \"config\": \"" << JsonEscape(config.name) << "\",\n  \"config_file\": \""
+    << JsonEscape(in.config) << "\",\n  \"input\": \"" << JsonEscape(input_name) << "\",\n";
+  j << "  \"cameras\": " << config.cameras.size() << ",\n  \"frames\": " << vt.frames
+    << ",\n  \"data_duration_s\": " << out.data_s << ",\n  \"wall_time_s\": " << out.wall_s << ",\n  \"processing_time_s\": " << out.processing_s
+    << ",\n  \"realtime_factor\": " << out.realtime_factor << ",\n";
+  j << "  \"initialized\": " << (out.initialized ? "true" : "false")
+    << ",\n  \"initialized_after_s\": " << out.init_after_s << ",\n  \"resets\": " << out.resets
+    << ",\n  \"poses\": " << traj.size() << ",\n";
+  j << "  \"timing_ms_per_frame\": {\"frontend\": " << vt.frontend_ms / nf
+    << ", \"estimator\": " << vt.estimator_ms / nf
+    << ", \"preintegration\": " << et.preintegration_ms / nf
+    << ", \"triangulation\": " << et.triangulation_ms / nf << ", \"solve\": " << et.solve_ms / nf
+    << ", \"marginalization\": " << et.marginalization_ms / nf
+    << ", \"initialization\": " << et.initialization_ms / nf
+    << ", \"solve_build\": " << et.build_ms / nf << ", \"solve_evaluation\": " << et.jacobian_ms / nf
+    << ", \"solve_linear\": " << et.linear_solver_ms / nf
+    << ", \"solver_iterations_per_solve\": "
+    << (et.solves ? static_cast<double>(et.iterations) / et.solves : 0.0) << "},\n";
+  j << "  \"features\": {\"detection_ms_per_camera\": " << m.MeanDetectionMs()
+    << ", \"detected\": " << m.detected << ", \"untracked_pct\": " << m.UntrackedPercent()
+    << ", \"average_tracked_frames\": " << m.AverageTrackedFrames() << "},\n";
+  {
+    const EstimatorState st = vio.estimator().State();
+    auto v3 = [](const Vec3& v) {
+      char b[96];
+      std::snprintf(b, sizeof(b), "[%.6f, %.6f, %.6f]", v.x(), v.y(), v.z());
+      return std::string(b);
+    };
+    j << "  \"final_state\": {\"velocity\": " << v3(st.v_w)
+      << ", \"accel_bias\": " << v3(st.accel_bias) << ", \"gyro_bias\": " << v3(st.gyro_bias)
+      << "},\n";
+  }
+  j << "  \"events\": [";
+  const auto& ev = vio.estimator().events();
+  for (size_t i = 0; i < ev.size() && i < 50; ++i) {
+    char ts[32];
+    std::snprintf(ts, sizeof(ts), "%.3f", ev[i].t_ns * 1e-9 - vio.first_frame_s());
+    j << (i ? ",\n    " : "\n    ") << "{\"t\": " << ts << ", \"what\": \""
+      << JsonEscape(ev[i].what) << "\"}";
+  }
+  j << "\n  ],\n  \"evaluation\": ";
+  if (out.has_ground_truth) {
+    std::string e = EvalJson(out.eval, "trajectory.tum", "ground truth");
+    while (!e.empty() && (e.back() == '\n')) e.pop_back();
+    j << e << "\n}\n";
+  } else {
+    j << "null\n}\n";
+  }
+  char line[512];
+  if (out.has_ground_truth) {
+    std::snprintf(line, sizeof(line),
+                  "%s: ATE %.3f m (%.2f %% of %.1f m, posyaw) over %d poses, initialized after "
+                  "%.1f s, %d resets, %.2fx real time",
+                  config.name.c_str(), out.eval.ate_rmse_m,
+                  out.eval.path_length_m > 0 ? 100 * out.eval.ate_rmse_m / out.eval.path_length_m
+                                             : 0.0,
+                  out.eval.path_length_m, out.eval.poses, out.init_after_s, out.resets,
+                  out.realtime_factor);
+  } else {
+    std::snprintf(line, sizeof(line), "%s: %zu poses, %s, %d resets, %.2fx real time",
+                  config.name.c_str(), traj.size(),
+                  out.initialized ? "initialized" : "not initialized (waiting for excitation)",
+                  out.resets, out.realtime_factor);
+  }
+  out.summary = line;
+  return out;
+}
+
+}  // namespace mfvins::app

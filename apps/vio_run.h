@@ -1,0 +1,37 @@
+#pragma once
+// One odometry run, as `mfvins run` and `mfvins bench` do it: a dataset folder (or a
+// scenario simulated in memory), a configuration file, and an output folder that receives
+//   trajectory.tum   body pose in the estimator's world at every frame (TUM, seconds)
+//   result.json      configuration, timings, real-time factor, feature metrics, ATE/RPE
+//   trajectory.png   top view of the estimate (aligned, posyaw) against ground truth
+
+#include <string>
+
+#include "mfvins/eval/trajectory_eval.h"
+
+namespace mfvins::app {
+
+struct VioRunInput {
+  std::string dataset;   // EuRoC/ASL folder, or
+  std::string scenario;  // scenario YAML simulated in memory
+  std::string root = ".";
+  double duration = 0.0;  // scenario input: seconds to simulate (0: the scenario's)
+  std::string config;
+  std::string out;
+  std::string debug_frames;  // folder for frontend mosaics (empty: none)
+  bool quiet = false;
+};
+
+struct VioRunOutput {
+  bool has_ground_truth = false;
+  bool initialized = false;
+  EvalResult eval;
+  double wall_s = 0.0, data_s = 0.0, processing_s = 0.0, realtime_factor = 0.0;
+  double init_after_s = -1.0;  // data seconds from the first frame to initialization
+  int resets = 0;
+  std::string summary;  // one line
+};
+
+VioRunOutput RunVioJob(const VioRunInput& in);
+
+}  // namespace mfvins::app

@@ -1,0 +1,16 @@
+# MFVINS, omnidirectional: all four 183-degree fisheye cameras (the paper's main row).
+name: omni
+cameras: [0, 1, 2, 3]   # front, left, rear, right (config/camchain-imucam.yaml)
+frontend:
+  detector: grid_fast
+  max_features: 60      # per camera (240 in all; the front-only rows keep 150)
+  imu_prediction: true
+  ransac: true
+  outlier_filter: true  # the normalized-plane filter, ||p_n|| > tau removed
+  tau: 6.0
+estimator:
+  window: 10
+  sfm_cameras: [0, 2, 1, 3]
+  sigma_px: 1.0
+  max_iterations: 5
+  use_depth: false

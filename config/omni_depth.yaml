@@ -1,0 +1,18 @@
+# MFVINS(D), omnidirectional: the four fisheye cameras with a per-camera depth source.
+name: omni_depth
+cameras: [0, 1, 2, 3]   # front, left, rear, right (config/camchain-imucam.yaml)
+frontend:
+  detector: grid_fast
+  max_features: 60      # per camera (240 in all; the front-only rows keep 150)
+  imu_prediction: true
+  ransac: true
+  outlier_filter: true  # the normalized-plane filter, ||p_n|| > tau removed
+  tau: 6.0
+estimator:
+  window: 10
+  sfm_cameras: [0, 2, 1, 3]
+  sigma_px: 1.0
+  max_iterations: 5
+  use_depth: true
+  depth_delta: 20.0      # a range is adopted when 0 < D < delta [m]
+  depth_sigma_rel: 0.05  # then kept near it with this relative sigma

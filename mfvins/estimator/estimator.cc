@@ -1,0 +1,801 @@
+#include "mfvins/estimator/estimator.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <set>
+
+#include "mfvins/estimator/reprojection_factor.h"
+#include "mfvins/estimator/structure_from_motion.h"
+#include "mfvins/estimator/visual_inertial_alignment.h"
+#include "mfvins/imu/imu_factor.h"
+
+namespace mfvins {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double MsSince(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+SE3 BlockToSE3(const double* b) {
+  return SE3(Quat(b[6], b[3], b[4], b[5]), Vec3(b[0], b[1], b[2]));
+}
+void SE3ToBlock(const SE3& T, double* b) {
+  const Vec3& t = T.translation();
+  const Quat& q = T.rotation();
+  b[0] = t.x();
+  b[1] = t.y();
+  b[2] = t.z();
+  b[3] = q.x();
+  b[4] = q.y();
+  b[5] = q.z();
+  b[6] = q.w();
+}
+
+// Range [m] at a pixel of a range image, 0 when there is none or the 3x3 neighbourhood spans
+// a depth edge (a corner on a silhouette could take either side's range).
+double SampleRange(const cv::Mat& range, const Vec2& px, double edge_rel) {
+  if (range.empty() || range.type() != CV_32F) return 0.0;
+  const int u = static_cast<int>(std::lround(px.x())), v = static_cast<int>(std::lround(px.y()));
+  if (u < 1 || v < 1 || u >= range.cols - 1 || v >= range.rows - 1) return 0.0;
+  float lo = std::numeric_limits<float>::max(), hi = 0.0f;
+  for (int dv = -1; dv <= 1; ++dv) {
+    for (int du = -1; du <= 1; ++du) {
+      const float d = range.at<float>(v + dv, u + du);
+      if (!(d > 0.0f) || !std::isfinite(d)) return 0.0;
+      lo = std::min(lo, d);
+      hi = std::max(hi, d);
+    }
+  }
+  if (hi - lo > edge_rel * lo) return 0.0;
+  return range.at<float>(v, u);
+}
+
+// Relative range factor on an inverse depth: r = (1 / lambda - D) / (rel D).
+struct DepthResidual {
+  DepthResidual(double range, double rel) : range_(range), sigma_(rel * range) {}
+  template <typename T>
+  bool operator()(const T* lambda, T* r) const {
+    r[0] = (T(1.0) / lambda[0] - T(range_)) / T(sigma_);
+    return true;
+  }
+  double range_, sigma_;
+};
+
+// The window's gauge: visual-inertial odometry cannot observe position and yaw, and neither
+// does the marginalization prior (its null space), so the oldest frame's position and yaw are
+// held where they are by a stiff factor; roll and pitch stay free for gravity to correct.
+struct GaugeResidual {
+  GaugeResidual(const double* pose) : p0_(pose[0], pose[1], pose[2]), yaw0_(Yaw(pose)) {}
+  template <typename T>
+  static T Yaw(const T* b) {
+    return atan2(T(2.0) * (b[6] * b[5] + b[3] * b[4]), T(1.0) - T(2.0) * (b[4] * b[4] + b[5] * b[5]));
+  }
+  template <typename T>
+  bool operator()(const T* pose, T* r) const {
+    for (int i = 0; i < 3; ++i) r[i] = (pose[i] - T(p0_[i])) / T(1e-3);
+    T dyaw = Yaw(pose) - T(yaw0_);
+    if (dyaw > T(M_PI)) dyaw -= T(2 * M_PI);
+    if (dyaw < T(-M_PI)) dyaw += T(2 * M_PI);
+    r[3] = dyaw / T(1e-4);
+    return true;
+  }
+  Vec3 p0_;
+  double yaw0_;
+};
+
+// The biases at initialization: N(0, sigma) per axis. Driving straight leaves the
+// accelerometer bias and roll/pitch (nearly) unobservable together; without an absolute
+// anchor the pair wanders along that direction.
+struct BiasPriorResidual {
+  BiasPriorResidual(double sa, double sg) : sa_(sa), sg_(sg) {}
+  template <typename T>
+  bool operator()(const T* sb, T* r) const {
+    for (int i = 0; i < 3; ++i) {
+      r[i] = sb[3 + i] / T(sa_);
+      r[3 + i] = sb[6 + i] / T(sg_);
+    }
+    return true;
+  }
+  double sa_, sg_;
+};
+
+}  // namespace
+
+struct Estimator::Observation {
+  Vec3 bearing = Vec3::UnitZ();
+  double range = 0.0;  // from a depth source, 0 = none
+};
+
+struct Estimator::Track {
+  int camera = 0;
+  int start = 0;  // window index of the first observation (the anchor)
+  std::vector<Observation> obs;
+  double inv_depth = 0.1;
+  bool solved = false;
+  bool from_depth = false;
+};
+
+struct Estimator::Frame {
+  int64_t t_ns = 0;
+  double t = 0.0;
+  double pose[7] = {0, 0, 0, 0, 0, 0, 1};
+  double sb[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
+  std::unique_ptr<ImuPreintegration> pre;  // previous window frame -> this one
+};
+
+Estimator::Estimator(const CameraRig& rig, const ImuCalibration& imu,
+                     const EstimatorOptions& options)
+    : rig_(rig),
+      imu_calibration_(imu),
+      options_(options),
+      pose_manifold_(MakePoseManifold()),
+      loss_(new ceres::HuberLoss(options.robust_px / options.sigma_px)) {
+  for (size_t c = 0; c < rig.cameras.size(); ++c) {
+    const CameraCalibration& cal = rig.cameras[c];
+    models_.push_back(MakeCameraModel(cal, "camera " + cal.label));
+    shift_s_.push_back(cal.timeshift_cam_imu);
+    std::array<double, 7> ex;
+    SE3ToBlock(cal.T_b_c(), ex.data());
+    extrinsics_.push_back(ex);
+  }
+  if (!rig.cameras.empty() && !rig.cameras[0].intrinsics.empty())
+    focal_ = rig.cameras[0].intrinsics[0];
+  options_.window = std::max(options_.window, 4);
+}
+
+Estimator::~Estimator() = default;
+
+void Estimator::Event(const std::string& what) {
+  const int64_t t = frames_.empty() ? 0 : frames_.back()->t_ns;
+  events_.push_back({t, what});
+}
+
+void Estimator::AddImu(const ImuSample& s) {
+  if (!imu_.empty() && s.t_ns <= imu_.back().t_ns) return;  // not after the last one
+  if (!s.gyro.allFinite() || !s.accel.allFinite()) return;
+  imu_.push_back(s);
+  // Keep what the window still needs (plus a second).
+  if (imu_.size() > 4000 && !frames_.empty()) {
+    const int64_t keep_from = frames_.front()->t_ns - 1000000000;
+    const auto it = std::lower_bound(
+        imu_.begin(), imu_.end(), keep_from,
+        [](const ImuSample& a, int64_t t) { return a.t_ns < t; });
+    if (it - imu_.begin() > 1000) imu_.erase(imu_.begin(), it);
+  }
+}
+
+std::unique_ptr<ImuPreintegration> Estimator::Preintegrate(double t0, double t1) const {
+  const Frame& prev = *frames_.back();
+  auto pre = std::make_unique<ImuPreintegration>(imu_calibration_, Vec3(prev.sb + 3),
+                                                 Vec3(prev.sb + 6));
+  if (imu_.empty()) return pre;
+  auto at = [&](double t) -> ImuSample {
+    const int64_t tn = static_cast<int64_t>(std::llround(t * 1e9));
+    const auto it = std::lower_bound(imu_.begin(), imu_.end(), tn,
+                                     [](const ImuSample& a, int64_t x) { return a.t_ns < x; });
+    if (it == imu_.begin()) return *it;
+    if (it == imu_.end()) return imu_.back();  // held past the last sample
+    const ImuSample& a = *(it - 1);
+    const ImuSample& b = *it;
+    const double w = static_cast<double>(tn - a.t_ns) / static_cast<double>(b.t_ns - a.t_ns);
+    ImuSample s;
+    s.t_ns = tn;
+    s.gyro = (1 - w) * a.gyro + w * b.gyro;
+    s.accel = (1 - w) * a.accel + w * b.accel;
+    return s;
+  };
+  const ImuSample s0 = at(t0);
+  pre->Add(t0, s0.accel, s0.gyro);
+  for (const ImuSample& s : imu_) {
+    const double t = s.t_ns * 1e-9;
+    if (t <= t0) continue;
+    if (t >= t1) break;
+    pre->Add(t, s.accel, s.gyro);
+  }
+  const ImuSample s1 = at(t1);
+  pre->Add(t1, s1.accel, s1.gyro);
+  return pre;
+}
+
+SE3 Estimator::BodyPose(size_t k) const { return BlockToSE3(frames_[k]->pose); }
+SE3 Estimator::CameraPose(size_t k, int camera) const {
+  return BodyPose(k) * BlockToSE3(extrinsics_[camera].data());
+}
+
+void Estimator::AddFrame(const FeatureFrame& ff, const std::vector<cv::Mat>& depth) {
+  const auto t_start = Clock::now();
+  ++timings_.frames;
+  auto frame = std::make_unique<Frame>();
+  frame->t_ns = ff.t_ns;
+  frame->t = ff.t_ns * 1e-9;
+  SE3 predicted;
+  if (!frames_.empty()) {
+    const Frame& prev = *frames_.back();
+    if (frame->t <= prev.t) {
+      Event("frame stamp not after the previous one: ignored");
+      return;
+    }
+    frame->pre = Preintegrate(prev.t, frame->t);
+    std::copy(prev.sb, prev.sb + 9, frame->sb);
+    if (initialized_) {
+      Vec3 p, v;
+      Quat q;
+      frame->pre->Predict(Vec3(prev.pose), Quat(prev.pose[6], prev.pose[3], prev.pose[4],
+                                                prev.pose[5]),
+                          Vec3(prev.sb), &p, &q, &v, options_.gravity);
+      SE3ToBlock(SE3(q, p), frame->pose);
+      frame->sb[0] = v.x();
+      frame->sb[1] = v.y();
+      frame->sb[2] = v.z();
+    } else {
+      std::copy(prev.pose, prev.pose + 7, frame->pose);
+    }
+    if (frame->t - prev.t > 1.0) Event("no frame for more than a second");
+  }
+  predicted = BlockToSE3(frame->pose);
+  frames_.push_back(std::move(frame));
+  timings_.preintegration_ms += MsSince(t_start);
+
+  // Observations into tracks.
+  const int idx = static_cast<int>(frames_.size()) - 1;
+  for (const FeatureObservation& o : ff.features) {
+    if (o.camera < 0 || o.camera >= static_cast<int>(models_.size())) continue;
+    Observation ob;
+    ob.bearing = o.bearing;
+    if (options_.time_offset_compensation && shift_s_[o.camera] != 0.0) {
+      const Vec2 px = o.px - o.velocity * shift_s_[o.camera];
+      if (auto f = models_[o.camera]->Unproject(px)) ob.bearing = *f;
+    }
+    if (!ob.bearing.allFinite()) continue;
+    if (options_.use_depth && static_cast<size_t>(o.camera) < depth.size()) {
+      ob.range = SampleRange(depth[o.camera], o.px, options_.depth_edge_rel);
+    }
+    auto it = tracks_.find(o.id);
+    if (it != tracks_.end() &&
+        (it->second.start + static_cast<int>(it->second.obs.size()) != idx ||
+         it->second.camera != o.camera)) {
+      tracks_.erase(it);
+      it = tracks_.end();
+    }
+    if (it == tracks_.end()) {
+      Track t;
+      t.camera = o.camera;
+      t.start = idx;
+      it = tracks_.emplace(o.id, std::move(t)).first;
+    }
+    it->second.obs.push_back(ob);
+  }
+
+  const bool keyframe = IsKeyframe();
+  const size_t full = static_cast<size_t>(options_.window) + 1;
+  if (!initialized_) {
+    if (frames_.size() >= full) {
+      const auto t0 = Clock::now();
+      const bool ok = TryInitialize();
+      timings_.initialization_ms += MsSince(t0);
+      if (ok) {
+        initialized_ = true;
+        // The whole window with every camera and the IMU, run to convergence: structure from
+        // motion on one camera leaves scale and gravity a few percent and degrees off.
+        Optimize(options_.init_iterations);
+        RejectOutliers();
+        TriangulateTracks();
+        Optimize(options_.init_iterations);
+        RejectOutliers();
+      }
+      SlideWindow(keyframe);
+    }
+    return;
+  }
+
+  auto t0 = Clock::now();
+  TriangulateTracks();
+  timings_.triangulation_ms += MsSince(t0);
+  Optimize();
+  RejectOutliers();
+  std::string why;
+  if (FailureDetected(predicted, &why)) {
+    Event("failure detected (" + why + "): reset");
+    Reset();
+    return;
+  }
+  SlideWindow(keyframe);
+}
+
+bool Estimator::IsKeyframe() const {
+  const int n = static_cast<int>(frames_.size()) - 1;  // newest
+  if (n < 2) return true;
+  // Before initialization a standing start must not fill the window with frames of one
+  // instant: a frame also counts as a keyframe once it is far enough in time from the last.
+  if (!initialized_ &&
+      frames_[n - 1]->t - frames_[n - 2]->t >= options_.init_keyframe_interval_s)
+    return true;
+  int tracked = 0, common = 0;
+  double parallax = 0.0;
+  for (const auto& [id, t] : tracks_) {
+    const int last = t.start + static_cast<int>(t.obs.size()) - 1;
+    if (last == n && t.start < n) ++tracked;
+    if (t.start <= n - 2 && last >= n - 1) {
+      const Vec3& a = t.obs[n - 2 - t.start].bearing;
+      const Vec3& b = t.obs[n - 1 - t.start].bearing;
+      parallax += std::atan2(a.cross(b).norm(), a.dot(b));
+      ++common;
+    }
+  }
+  if (tracked < options_.keyframe_min_tracked || common == 0) return true;
+  return focal_ * parallax / common >= options_.keyframe_parallax_px;
+}
+
+bool Estimator::TryInitialize() {
+  // IMU excitation: the spread of the mean acceleration over the window's intervals.
+  std::vector<Vec3> acc;
+  for (size_t k = 1; k < frames_.size(); ++k) {
+    const ImuPreintegration& p = *frames_[k]->pre;
+    if (p.dt() > 0) acc.push_back(p.beta() / p.dt());
+  }
+  Vec3 mean = Vec3::Zero();
+  for (const Vec3& a : acc) mean += a;
+  mean /= std::max<size_t>(acc.size(), 1);
+  double var = 0.0;
+  for (const Vec3& a : acc) var += (a - mean).squaredNorm();
+  const double accel_std = std::sqrt(var / std::max<size_t>(acc.size() - 1, 1));
+  std::string why;
+  auto wait = [&](const std::string& reason) {
+    if (events_.empty() || events_.back().what != "waiting: " + reason) Event("waiting: " + reason);
+    return false;
+  };
+  if (accel_std < options_.init_min_accel_std) {
+    return wait("not enough IMU excitation");
+  }
+
+  SfmResult sfm;
+  int sfm_cam = -1;
+  for (int c : options_.sfm_cameras) {
+    if (c < 0 || c >= static_cast<int>(models_.size())) continue;
+    std::vector<std::map<uint64_t, Vec3>> obs(frames_.size());
+    for (const auto& [id, t] : tracks_) {
+      if (t.camera != c || t.obs.size() < 2) continue;
+      for (size_t j = 0; j < t.obs.size(); ++j) obs[t.start + j][id] = t.obs[j].bearing;
+    }
+    SfmOptions so;
+    so.min_shared = options_.init_min_shared;
+    so.min_parallax_deg = options_.init_min_parallax_deg;
+    so.sigma_rad = options_.sigma_px / rig_.cameras[c].intrinsics[0];
+    sfm = SolveStructureFromMotion(obs, so);
+    if (sfm.ok) {
+      sfm_cam = c;
+      break;
+    }
+    why = "structure from motion on camera " + std::to_string(c) + ": " + sfm.why;
+  }
+  if (sfm_cam < 0) return wait(why.empty() ? "no camera for structure from motion" : why);
+
+  AlignmentInput in;
+  in.T_c0_c = sfm.T_c0_c;
+  in.T_b_c = BlockToSE3(extrinsics_[sfm_cam].data());
+  for (size_t k = 1; k < frames_.size(); ++k) in.pre.push_back(frames_[k]->pre.get());
+  const AlignmentResult al = AlignVisualInertial(in, options_.gravity);
+  if (!al.ok) return wait("visual-inertial alignment: " + al.why);
+  if (al.gyro_bias.norm() > options_.init_max_gyro_bias)
+    return wait("gyroscope bias from structure from motion implausible");
+  // The camera rotations must agree with the gyroscope once its bias is removed: a wrong
+  // structure from motion (moving objects, too little parallax) shows here first.
+  double worst_deg = 0.0;
+  const Quat q_b_c = in.T_b_c.rotation();
+  for (size_t k = 0; k + 1 < frames_.size(); ++k) {
+    const Quat q_bk_bk1 = q_b_c * sfm.T_c0_c[k].rotation().conjugate() *
+                          sfm.T_c0_c[k + 1].rotation() * q_b_c.conjugate();
+    worst_deg = std::max(worst_deg, q_bk_bk1.angularDistance(frames_[k + 1]->pre->gamma()) *
+                                        180.0 / M_PI);
+  }
+  if (worst_deg > options_.init_max_rotation_error_deg)
+    return wait("structure from motion disagrees with the gyroscope");
+  // Enough travel for the accelerations to tell gravity from motion: a window that moved a
+  // few centimetres leaves the attitude to noise, and a wrong roll or pitch is then held by
+  // the accelerometer bias for the rest of the run.
+  const double travel =
+      al.scale * (sfm.T_c0_c.back().translation() - sfm.T_c0_c.front().translation()).norm();
+  if (travel < options_.init_min_travel_m) return wait("not enough travel in the window");
+
+  // Body poses in c0 at metric scale, then a world frame with gravity along -z and the first
+  // body's yaw zero.
+  const SE3 T_c_b = in.T_b_c.Inverse();
+  std::vector<SE3> T_c0_b(frames_.size());
+  for (size_t k = 0; k < frames_.size(); ++k) {
+    const SE3 T_c0_ck(sfm.T_c0_c[k].rotation(), al.scale * sfm.T_c0_c[k].translation());
+    T_c0_b[k] = T_c0_ck * T_c_b;
+  }
+  Quat R_w_c0 = Quat::FromTwoVectors(al.gravity_c0.normalized(), Vec3(0, 0, -1));
+  const Mat3 R_w_b0 = (R_w_c0 * T_c0_b[0].rotation()).toRotationMatrix();
+  const double yaw = std::atan2(R_w_b0(1, 0), R_w_b0(0, 0));
+  R_w_c0 = Quat(Eigen::AngleAxisd(-yaw, Vec3::UnitZ())) * R_w_c0;
+  const SE3 T_w_c0 = SE3(R_w_c0, Vec3::Zero()) * SE3(Quat::Identity(), -T_c0_b[0].translation());
+  for (size_t k = 0; k < frames_.size(); ++k) {
+    Frame& f = *frames_[k];
+    const SE3 T_w_b = T_w_c0 * T_c0_b[k];
+    SE3ToBlock(T_w_b, f.pose);
+    const Vec3 v_w = T_w_b.rotation() * al.velocities_b[k];
+    for (int i = 0; i < 3; ++i) {
+      f.sb[i] = v_w[i];
+      f.sb[3 + i] = 0.0;
+      f.sb[6 + i] = al.gyro_bias[i];
+    }
+  }
+  for (size_t k = 1; k < frames_.size(); ++k)
+    frames_[k]->pre->Repropagate(Vec3::Zero(), al.gyro_bias);
+  for (auto& [id, t] : tracks_) t.solved = false;
+  TriangulateTracks();
+  bias_prior_sb_ = frames_[0]->sb;
+  char msg[200];
+  std::snprintf(msg, sizeof(msg),
+                "initialized on camera %d: scale %.4f, gyro bias [%.4f %.4f %.4f], rotations "
+                "within %.2f deg of the gyroscope, accel spread %.3f m/s^2, travel %.2f m, %d "
+                "tracks",
+                sfm_cam, al.scale, al.gyro_bias.x(), al.gyro_bias.y(), al.gyro_bias.z(), worst_deg,
+                accel_std, travel, SolvedTracks());
+  Event(msg);
+  return true;
+}
+
+void Estimator::TriangulateTracks() {
+  for (auto& [id, t] : tracks_) {
+    if (t.solved) continue;
+    AdoptAnchorRange(t);
+    if (t.solved) continue;
+    if (t.obs.size() < 2) continue;
+    std::vector<SE3> T_w_c;
+    std::vector<Vec3> f;
+    for (size_t j = 0; j < t.obs.size(); ++j) {
+      T_w_c.push_back(CameraPose(t.start + j, t.camera));
+      f.push_back(t.obs[j].bearing);
+    }
+    const auto P = TriangulateBearings(T_w_c, f, 1.0 * M_PI / 180.0);
+    if (!P) continue;
+    const Vec3 P_c = T_w_c[0].Inverse() * *P;
+    const double r = P_c.norm();
+    if (P_c.dot(t.obs[0].bearing) <= 0.0 || r < options_.min_depth || r > options_.max_depth)
+      continue;
+    t.inv_depth = 1.0 / r;
+    t.solved = true;
+    t.from_depth = false;
+  }
+}
+
+void Estimator::Optimize(int iterations) {
+  const auto t0 = Clock::now();
+  ceres::Problem::Options po;
+  po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  po.enable_fast_removal = false;
+  ceres::Problem problem(po);
+  for (auto& f : frames_) {
+    problem.AddParameterBlock(f->pose, 7, pose_manifold_.get());
+    problem.AddParameterBlock(f->sb, 9);
+  }
+  for (auto& ex : extrinsics_) {
+    problem.AddParameterBlock(ex.data(), 7, pose_manifold_.get());
+    if (!options_.estimate_extrinsics) problem.SetParameterBlockConstant(ex.data());
+  }
+  if (!prior_) {
+    problem.SetParameterBlockConstant(frames_[0]->pose);  // the gauge at the start
+  } else {
+    problem.AddResidualBlock(prior_->MakeFactor(), nullptr, prior_->kept_blocks());
+    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<GaugeResidual, 4, 7>(
+                                 new GaugeResidual(frames_[0]->pose)),
+                             nullptr, frames_[0]->pose);
+  }
+  if (bias_prior_sb_) problem.AddResidualBlock(MakeBiasPrior(), nullptr, bias_prior_sb_);
+  for (size_t k = 1; k < frames_.size(); ++k) {
+    const ImuPreintegration* pre = frames_[k]->pre.get();
+    if (!pre || pre->dt() <= 0.0 || pre->dt() > 10.0) continue;
+    problem.AddResidualBlock(MakeImuFactor(pre, options_.gravity), nullptr, frames_[k - 1]->pose,
+                             frames_[k - 1]->sb, frames_[k]->pose, frames_[k]->sb);
+  }
+  int visual = 0;
+  for (auto& [id, t] : tracks_) {
+    if (!t.solved || t.obs.size() < 2) continue;
+    const double sigma = options_.sigma_px / rig_.cameras[t.camera].intrinsics[0];
+    for (size_t j = 1; j < t.obs.size(); ++j) {
+      problem.AddResidualBlock(
+          MakeSameCameraReprojectionFactor(t.obs[0].bearing, t.obs[j].bearing, sigma), loss_.get(),
+          frames_[t.start]->pose, frames_[t.start + j]->pose, extrinsics_[t.camera].data(),
+          &t.inv_depth);
+      ++visual;
+    }
+    if (options_.depth_sigma_rel > 0 && t.from_depth) {
+      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<DepthResidual, 1, 1>(
+                                   new DepthResidual(t.obs[0].range, options_.depth_sigma_rel)),
+                               nullptr, &t.inv_depth);
+    }
+    problem.SetParameterLowerBound(&t.inv_depth, 0, 1.0 / options_.max_depth);
+  }
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::DENSE_SCHUR;
+  so.trust_region_strategy_type = ceres::DOGLEG;
+  so.max_num_iterations = iterations > 0 ? iterations : options_.max_iterations;
+  if (options_.max_solver_time_s > 0) so.max_solver_time_in_seconds = options_.max_solver_time_s;
+  so.num_threads = options_.threads;
+  so.minimizer_progress_to_stdout = false;
+  so.logging_type = ceres::SILENT;
+  ceres::Solver::Summary summary;
+  const double build_ms = MsSince(t0);
+  ceres::Solve(so, &problem, &summary);
+  timings_.build_ms += build_ms;
+  timings_.jacobian_ms += 1e3 * (summary.jacobian_evaluation_time_in_seconds +
+                                 summary.residual_evaluation_time_in_seconds);
+  timings_.linear_solver_ms += 1e3 * summary.linear_solver_time_in_seconds;
+  ++timings_.solves;
+  timings_.iterations += static_cast<int>(summary.iterations.size());
+  timings_.solve_ms += MsSince(t0);
+  (void)visual;
+}
+
+void Estimator::RejectOutliers() {
+  for (auto it = tracks_.begin(); it != tracks_.end();) {
+    Track& t = it->second;
+    bool bad = false;
+    if (t.solved) {
+      const double r = 1.0 / t.inv_depth;
+      if (!(t.inv_depth > 0) || r < options_.min_depth || r > options_.max_depth) {
+        bad = true;
+      } else {
+        const double fx = rig_.cameras[t.camera].intrinsics[0];
+        const Vec3 P_w = CameraPose(t.start, t.camera) * (t.obs[0].bearing * r);
+        for (size_t j = 1; j < t.obs.size() && !bad; ++j) {
+          const Vec3 P_c = CameraPose(t.start + j, t.camera).Inverse() * P_w;
+          const Vec3& f = t.obs[j].bearing;
+          const double ang = std::atan2(P_c.cross(f).norm(), P_c.dot(f));
+          if (ang * fx > options_.outlier_px) bad = true;
+        }
+      }
+    }
+    if (bad) {
+      it = tracks_.erase(it);
+    } else {
+      ++it;
+    }
+  }
+}
+
+bool Estimator::FailureDetected(const SE3& predicted, std::string* why) const {
+  const Frame& f = *frames_.back();
+  if (Vec3(f.sb + 3).norm() > options_.max_accel_bias) {
+    *why = "accelerometer bias too large";
+    return true;
+  }
+  if (Vec3(f.sb + 6).norm() > options_.max_gyro_bias) {
+    *why = "gyroscope bias too large";
+    return true;
+  }
+  for (const auto& fr : frames_) {
+    for (double x : fr->pose)
+      if (!std::isfinite(x)) {
+        *why = "non-finite state";
+        return true;
+      }
+    for (double x : fr->sb)
+      if (!std::isfinite(x)) {
+        *why = "non-finite state";
+        return true;
+      }
+  }
+  const SE3 T = BlockToSE3(f.pose);
+  if ((T.translation() - predicted.translation()).norm() > options_.max_step_m) {
+    *why = "position jumped against the IMU prediction";
+    return true;
+  }
+  const double ang = predicted.rotation().angularDistance(T.rotation()) * 180.0 / M_PI;
+  if (ang > options_.max_step_deg) {
+    *why = "rotation jumped against the IMU prediction";
+    return true;
+  }
+  return false;
+}
+
+void Estimator::SlideWindow(bool keyframe) {
+  if (frames_.size() < static_cast<size_t>(options_.window) + 1) return;
+  const auto t0 = Clock::now();
+  if (keyframe) {
+    MarginalizeOldest();
+  } else {
+    DropSecondNewest();
+  }
+  timings_.marginalization_ms += MsSince(t0);
+}
+
+void Estimator::Reanchor(Track& t, size_t j) {
+  if (!t.solved) return;
+  const Vec3 P_w = CameraPose(t.start, t.camera) * (t.obs[0].bearing / t.inv_depth);
+  const Vec3 P_c = CameraPose(t.start + j, t.camera).Inverse() * P_w;
+  const double r = P_c.norm();
+  if (P_c.dot(t.obs[j].bearing) <= 0 || r < options_.min_depth || r > options_.max_depth) {
+    t.solved = false;
+    return;
+  }
+  t.inv_depth = 1.0 / r;
+}
+
+void Estimator::AdoptAnchorRange(Track& t) const {
+  const double D = t.obs[0].range;
+  t.from_depth = options_.use_depth && D > 0.0 && D < options_.depth_delta;
+  if (t.from_depth && !t.solved) {
+    t.inv_depth = 1.0 / D;
+    t.solved = true;
+  }
+}
+
+void Estimator::MarginalizeOldest() {
+  Frame& f0 = *frames_[0];
+  if (initialized_) {
+    std::vector<LinearizableResidual> res;
+    std::set<double*> drop = {f0.pose, f0.sb};
+    std::map<double*, const ceres::Manifold*> manifolds;
+    for (auto& f : frames_) manifolds[f->pose] = pose_manifold_.get();
+    for (auto& ex : extrinsics_) manifolds[ex.data()] = pose_manifold_.get();
+    auto no_delete = [](ceres::LossFunction*) {};
+    std::shared_ptr<ceres::LossFunction> loss(loss_.get(), no_delete);
+    if (prior_) res.push_back({std::shared_ptr<ceres::CostFunction>(prior_->MakeFactor()), nullptr,
+                               prior_->kept_blocks()});
+    if (bias_prior_sb_ == f0.sb) {
+      res.push_back({std::shared_ptr<ceres::CostFunction>(MakeBiasPrior()), nullptr, {f0.sb}});
+      bias_prior_sb_ = nullptr;  // from now on it lives in the marginalization prior
+    }
+    const ImuPreintegration* pre = frames_[1]->pre.get();
+    if (pre && pre->dt() > 0 && pre->dt() <= 10.0) {
+      res.push_back({std::shared_ptr<ceres::CostFunction>(MakeImuFactor(pre, options_.gravity)),
+                     nullptr,
+                     {f0.pose, f0.sb, frames_[1]->pose, frames_[1]->sb}});
+    }
+    for (auto& [id, t] : tracks_) {
+      if (t.start != 0 || !t.solved || t.obs.size() < 2) continue;
+      const double sigma = options_.sigma_px / rig_.cameras[t.camera].intrinsics[0];
+      for (size_t j = 1; j < t.obs.size(); ++j) {
+        res.push_back({std::shared_ptr<ceres::CostFunction>(MakeSameCameraReprojectionFactor(
+                           t.obs[0].bearing, t.obs[j].bearing, sigma)),
+                       loss,
+                       {f0.pose, frames_[j]->pose, extrinsics_[t.camera].data(), &t.inv_depth}});
+      }
+      if (options_.depth_sigma_rel > 0 && t.from_depth) {
+        res.push_back({std::shared_ptr<ceres::CostFunction>(
+                           new ceres::AutoDiffCostFunction<DepthResidual, 1, 1>(
+                               new DepthResidual(t.obs[0].range, options_.depth_sigma_rel))),
+                       nullptr,
+                       {&t.inv_depth}});
+      }
+      drop.insert(&t.inv_depth);
+    }
+    // Blocks that only the dropped residuals reach are kept as they are; the prior must not
+    // refer to inverse depths that will be re-anchored, so all of those are in `drop`.
+    prior_ = MarginalizationPrior::Build(res, drop, manifolds);
+  }
+  // Move the tracks one frame down; tracks anchored in the leaving frame move their anchor.
+  for (auto it = tracks_.begin(); it != tracks_.end();) {
+    Track& t = it->second;
+    if (t.start == 0) {
+      if (t.obs.size() < 2) {
+        it = tracks_.erase(it);
+        continue;
+      }
+      Reanchor(t, 1);
+      t.obs.erase(t.obs.begin());
+      AdoptAnchorRange(t);
+    } else {
+      --t.start;
+    }
+    ++it;
+  }
+  frames_.pop_front();
+}
+
+void Estimator::RemoveFrameFromPrior(size_t k) {
+  if (!prior_) return;
+  const auto& kept = prior_->kept_blocks();
+  Frame& f = *frames_[k];
+  const bool involved = std::find(kept.begin(), kept.end(), f.pose) != kept.end() ||
+                        std::find(kept.begin(), kept.end(), f.sb) != kept.end();
+  if (!involved) return;
+  std::map<double*, const ceres::Manifold*> manifolds;
+  for (auto& fr : frames_) manifolds[fr->pose] = pose_manifold_.get();
+  for (auto& ex : extrinsics_) manifolds[ex.data()] = pose_manifold_.get();
+  std::vector<LinearizableResidual> res = {
+      {std::shared_ptr<ceres::CostFunction>(prior_->MakeFactor()), nullptr, kept}};
+  prior_ = MarginalizationPrior::Build(res, {f.pose, f.sb}, manifolds);
+}
+
+void Estimator::DropSecondNewest() {
+  const int n = static_cast<int>(frames_.size());
+  const int k = n - 2, newest = n - 1;
+  if (initialized_) RemoveFrameFromPrior(k);
+  // The newest frame's interval now starts where the dropped frame's began.
+  if (frames_[k]->pre) {
+    frames_[k]->pre->Append(*frames_[newest]->pre);
+    frames_[newest]->pre = std::move(frames_[k]->pre);
+  } else {
+    frames_[newest]->pre.reset();
+  }
+  for (auto it = tracks_.begin(); it != tracks_.end();) {
+    Track& t = it->second;
+    const int last = t.start + static_cast<int>(t.obs.size()) - 1;
+    if (t.start == newest) {
+      t.start = k;
+    } else if (t.start == k) {
+      if (t.obs.size() < 2) {
+        it = tracks_.erase(it);
+        continue;
+      }
+      Reanchor(t, 1);
+      t.obs.erase(t.obs.begin());
+      AdoptAnchorRange(t);
+    } else if (t.start < k && last >= k) {
+      t.obs.erase(t.obs.begin() + (k - t.start));
+    }
+    ++it;
+  }
+  frames_.erase(frames_.begin() + k);
+}
+
+ceres::CostFunction* Estimator::MakeBiasPrior() const {
+  return new ceres::AutoDiffCostFunction<BiasPriorResidual, 6, 9>(new BiasPriorResidual(
+      options_.accel_bias_prior_sigma, options_.gyro_bias_prior_sigma));
+}
+
+void Estimator::Reset() {
+  bias_prior_sb_ = nullptr;
+  frames_.clear();
+  tracks_.clear();
+  prior_.reset();
+  initialized_ = false;
+  ++resets_;
+}
+
+EstimatorState Estimator::State() const {
+  EstimatorState s;
+  s.initialized = initialized_;
+  if (frames_.empty()) return s;
+  const Frame& f = *frames_.back();
+  s.t_ns = f.t_ns;
+  s.T_w_b = BlockToSE3(f.pose);
+  s.v_w = Vec3(f.sb);
+  s.accel_bias = Vec3(f.sb + 3);
+  s.gyro_bias = Vec3(f.sb + 6);
+  return s;
+}
+
+std::vector<EstimatorState> Estimator::WindowStates() const {
+  std::vector<EstimatorState> out;
+  for (const auto& f : frames_) {
+    EstimatorState s;
+    s.initialized = initialized_;
+    s.t_ns = f->t_ns;
+    s.T_w_b = BlockToSE3(f->pose);
+    s.v_w = Vec3(f->sb);
+    s.accel_bias = Vec3(f->sb + 3);
+    s.gyro_bias = Vec3(f->sb + 6);
+    out.push_back(s);
+  }
+  return out;
+}
+
+Vec3 Estimator::gyro_bias() const {
+  if (frames_.empty() || !initialized_) return Vec3::Zero();
+  return Vec3(frames_.back()->sb + 6);
+}
+
+int Estimator::SolvedTracks() const {
+  int n = 0;
+  for (const auto& [id, t] : tracks_) n += t.solved && t.obs.size() >= 2;
+  return n;
+}
+
+std::vector<Vec3> Estimator::WindowPoints() const {
+  std::vector<Vec3> pts;
+  for (const auto& [id, t] : tracks_) {
+    if (!t.solved) continue;
+    pts.push_back(CameraPose(t.start, t.camera) * (t.obs[0].bearing / t.inv_depth));
+  }
+  return pts;
+}
+
+}  // namespace mfvins

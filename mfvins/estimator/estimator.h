@@ -1,0 +1,174 @@
+#pragma once
+// The multi-camera sliding-window estimator (paper section 3.1.4, after VINS-Mono and MCVIO).
+//
+// The window holds up to `window + 1` frames. Each frame carries a body pose [p, q x y z w]
+// and a speed-bias block [v, b_a, b_g]; consecutive frames are tied by an IMU factor on the
+// preintegration between them. Every camera's features are tracks anchored in their first
+// frame of the window by an inverse depth along the anchor bearing (a feature belongs to one
+// camera: the frontend does not match across cameras), with one reprojection factor on the
+// unit sphere's tangent plane per further observation. After each solve the window slides:
+// when the second-newest frame was a keyframe (enough parallax, or too few tracks) the oldest
+// frame is marginalized into the prior (Schur complement), otherwise the second-newest frame's
+// visual measurements are dropped and its IMU interval merged into the next one.
+//
+// Initialization (section 3.1.3): structure from motion on one camera's tracks (the front
+// camera first, the others if it fails), then visual-inertial alignment (gyro bias, gravity,
+// velocities, scale); it refuses, and waits, without enough parallax or IMU excitation.
+//
+// Time: a frame's state lives at its stamp on the IMU clock. Camera c's image stamped t shows
+// the world at IMU time t + shift_c (Kalibr), so each observation is moved back by its pixel
+// velocity: px(t) = px - v * shift_c, before it becomes a bearing.
+//
+// Depth hook (section 4.1.4): an observation may carry a range D [m] from any depth source
+// (RGB-D, learned, simulated); a track's inverse depth starts at 1/D when 0 < D < delta, else
+// from triangulation, and optionally keeps a relative-sigma depth factor.
+
+#include <ceres/ceres.h>
+
+#include <array>
+#include <cstdint>
+#include <deque>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "mfvins/camera/camera_model.h"
+#include "mfvins/estimator/marginalization.h"
+#include "mfvins/frontend/feature_tracker.h"
+#include "mfvins/imu/imu_preintegration.h"
+#include "mfvins/io/kalibr_yaml.h"
+
+namespace mfvins {
+
+struct EstimatorOptions {
+  int window = 10;                     // keyframes (the window holds window + 1 frames)
+  std::vector<int> sfm_cameras = {0};  // tried in order for initialization
+  double sigma_px = 1.0;               // feature noise [px]
+  double robust_px = 1.5;              // Huber threshold [px]
+  double keyframe_parallax_px = 10.0;  // mean parallax (in px of the focal length)
+  int keyframe_min_tracked = 20;       // fewer tracked features: keyframe
+  int max_iterations = 8;
+  double max_solver_time_s = 0.0;  // > 0: a wall-clock cap (results then vary by machine)
+  int threads = 1;
+  double min_depth = 0.1, max_depth = 80.0;  // [m] tracks outside are dropped
+  double outlier_px = 4.0;                   // an observation this far off drops its track
+  bool time_offset_compensation = true;      // px - v * shift
+  bool estimate_extrinsics = false;
+  // Depth hook.
+  bool use_depth = false;
+  double depth_delta = 20.0;          // [m] a range is adopted when 0 < D < delta
+  double depth_sigma_rel = 0.0;       // > 0: depth factor with sigma = rel * D (0: init only)
+  double depth_edge_rel = 0.05;       // reject a range whose 3x3 neighbourhood spreads more
+  // Initialization.
+  double init_min_accel_std = 0.1;  // [m/s^2] IMU excitation over the window
+  double init_min_parallax_deg = 2.0;
+  int init_min_shared = 30;
+  int init_iterations = 30;  // the first window's adjustment
+  double init_keyframe_interval_s = 0.25;
+  double init_max_gyro_bias = 0.1;          // [rad/s]
+  double init_max_rotation_error_deg = 1.0;  // SfM rotations against the gyroscope
+  double init_min_travel_m = 0.5;            // window's first to last frame, metric
+  // Failure detection: any of these resets the estimator.
+  double max_accel_bias = 2.5, max_gyro_bias = 1.0;  // [m/s^2], [rad/s]
+  double max_step_m = 5.0, max_step_deg = 50.0;      // newest frame against its prediction
+  // Prior on the biases when the estimator starts (per axis, absorbed into the
+  // marginalization prior once the first frame leaves the window).
+  double accel_bias_prior_sigma = 0.05;  // [m/s^2]
+  double gyro_bias_prior_sigma = 0.01;   // [rad/s]
+  double gravity = 9.81;
+};
+
+struct EstimatorTimings {
+  double preintegration_ms = 0, triangulation_ms = 0, solve_ms = 0, marginalization_ms = 0,
+         initialization_ms = 0;
+  double build_ms = 0, jacobian_ms = 0, linear_solver_ms = 0;  // parts of solve_ms
+  int frames = 0, solves = 0, iterations = 0;
+};
+
+struct EstimatorState {
+  bool initialized = false;
+  int64_t t_ns = 0;
+  SE3 T_w_b;
+  Vec3 v_w = Vec3::Zero();
+  Vec3 accel_bias = Vec3::Zero(), gyro_bias = Vec3::Zero();
+};
+
+struct EstimatorEvent {
+  int64_t t_ns = 0;
+  std::string what;
+};
+
+class Estimator {
+ public:
+  // `cameras` are the rig's cameras used by this configuration; feature camera indices
+  // refer to positions in that rig.
+  Estimator(const CameraRig& rig, const ImuCalibration& imu, const EstimatorOptions& options);
+  ~Estimator();
+
+  // IMU samples must arrive in time order and cover each frame before the frame is added.
+  void AddImu(const ImuSample& sample);
+  // One frontend frame; `depth[c]` (optional, CV_32F range [m]) per camera.
+  void AddFrame(const FeatureFrame& frame, const std::vector<cv::Mat>& depth = {});
+
+  EstimatorState State() const;  // the newest frame
+  std::vector<EstimatorState> WindowStates() const;  // every frame of the window, oldest first
+  bool initialized() const { return initialized_; }
+  Vec3 gyro_bias() const;
+  const EstimatorTimings& timings() const { return timings_; }
+  // Initialization attempts, resets and other notable moments, in order.
+  const std::vector<EstimatorEvent>& events() const { return events_; }
+  int resets() const { return resets_; }
+  // Tracks with a solved depth in the current window (for debugging and tests).
+  int SolvedTracks() const;
+  // Inverse-depth anchored world points of the solved tracks (debug view).
+  std::vector<Vec3> WindowPoints() const;
+
+ private:
+  struct Frame;
+  struct Track;
+  struct Observation;
+
+  void Reset();
+  std::unique_ptr<ImuPreintegration> Preintegrate(double t0, double t1) const;
+  bool IsKeyframe() const;
+  bool TryInitialize();
+  void TriangulateTracks();
+  void Optimize(int iterations = 0);
+  void RejectOutliers();
+  bool FailureDetected(const SE3& predicted, std::string* why) const;
+  void SlideWindow(bool keyframe);
+  void MarginalizeOldest();
+  void DropSecondNewest();
+  void RemoveFrameFromPrior(size_t index);
+  void Reanchor(Track& track, size_t new_anchor_frame_offset);
+  void Event(const std::string& what);
+  ceres::CostFunction* MakeBiasPrior() const;
+
+  SE3 BodyPose(size_t k) const;
+  SE3 CameraPose(size_t k, int camera) const;
+  void AdoptAnchorRange(Track& t) const;
+
+  CameraRig rig_;
+  ImuCalibration imu_calibration_;
+  EstimatorOptions options_;
+  std::vector<std::unique_ptr<CameraModel>> models_;
+  std::vector<double> shift_s_;
+  std::vector<std::array<double, 7>> extrinsics_;  // T_b_c per camera
+  double focal_ = 196.0;                           // for pixel thresholds
+
+  std::vector<ImuSample> imu_;  // recent samples
+  std::deque<std::unique_ptr<Frame>> frames_;
+  std::map<uint64_t, Track> tracks_;
+  std::shared_ptr<MarginalizationPrior> prior_;
+  std::unique_ptr<ceres::Manifold> pose_manifold_;
+  std::unique_ptr<ceres::LossFunction> loss_;
+  double* bias_prior_sb_ = nullptr;  // the speed-bias block the bias prior is on, if any
+  bool initialized_ = false;
+  int resets_ = 0;
+  EstimatorTimings timings_;
+  std::vector<EstimatorEvent> events_;
+  int64_t last_init_event_ns_ = 0;
+};
+
+}  // namespace mfvins

@@ -1,0 +1,142 @@
+#include "mfvins/system/system_config.h"
+
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <set>
+
+#include "mfvins/io/config_error.h"
+
+namespace mfvins {
+namespace {
+
+class Section {
+ public:
+  Section(const YAML::Node& node, std::string file, std::string prefix,
+          std::set<std::string> known)
+      : node_(node), file_(std::move(file)), prefix_(std::move(prefix)), known_(std::move(known)) {
+    if (node_ && !node_.IsMap()) throw ConfigError(file_, prefix_, "expected a mapping");
+    if (!node_) return;
+    for (const auto& kv : node_) {
+      const std::string key = kv.first.as<std::string>();
+      if (known_.count(key)) continue;
+      std::string hint;
+      int best = 3;
+      for (const std::string& k : known_) {
+        const int d = EditDistance(key, k);
+        if (d < best) {
+          best = d;
+          hint = k;
+        }
+      }
+      throw ConfigError(file_, prefix_ + key,
+                        hint.empty() ? "unknown key" : "unknown key, did you mean '" + hint + "'?");
+    }
+  }
+
+  template <typename T>
+  void Get(const std::string& key, T* out) const {
+    if (!node_ || !node_[key]) return;
+    try {
+      *out = node_[key].as<T>();
+    } catch (const YAML::Exception&) {
+      throw ConfigError(file_, prefix_ + key, "has the wrong type");
+    }
+  }
+  YAML::Node Child(const std::string& key) const { return node_ ? node_[key] : YAML::Node(); }
+
+ private:
+  YAML::Node node_;
+  std::string file_, prefix_;
+  std::set<std::string> known_;
+};
+
+}  // namespace
+
+SystemConfig LoadSystemConfig(const std::string& path) {
+  if (!std::filesystem::exists(path)) throw ConfigError(path, "", "file not found");
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(path);
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(path, "", std::string("not valid YAML: ") + e.what());
+  }
+  SystemConfig c;
+  const Section top(root, path, "", {"name", "cameras", "frontend", "estimator"});
+  top.Get("name", &c.name);
+  top.Get("cameras", &c.cameras);
+  if (c.cameras.empty()) throw ConfigError(path, "cameras", "needs at least one camera");
+
+  FrontendOptions& f = c.frontend;
+  const Section fe(top.Child("frontend"), path, "frontend.",
+                   {"detector", "max_features", "imu_prediction", "ransac", "outlier_filter",
+                    "tau", "lens_fov_deg", "forward_backward", "fast_threshold", "grid_rows",
+                    "grid_cols", "mask_radius", "lk_window", "lk_levels", "parallel"});
+  std::string detector = DetectorName(f.detector.type);
+  fe.Get("detector", &detector);
+  try {
+    f.detector.type = ParseDetectorType(detector);
+  } catch (const std::exception&) {
+    throw ConfigError(path, "frontend.detector", "expected grid_fast, shi_tomasi or harris");
+  }
+  fe.Get("max_features", &f.max_features);
+  fe.Get("imu_prediction", &f.imu_prediction);
+  fe.Get("ransac", &f.ransac);
+  fe.Get("outlier_filter", &f.normalized_plane_filter);
+  fe.Get("tau", &f.tau);
+  fe.Get("lens_fov_deg", &f.lens_fov_deg);
+  fe.Get("forward_backward", &f.forward_backward);
+  fe.Get("fast_threshold", &f.detector.fast_threshold);
+  fe.Get("grid_rows", &f.detector.grid_rows);
+  fe.Get("grid_cols", &f.detector.grid_cols);
+  fe.Get("mask_radius", &f.mask_radius);
+  fe.Get("lk_window", &f.lk_window);
+  fe.Get("lk_levels", &f.lk_levels);
+  fe.Get("parallel", &f.parallel);
+
+  EstimatorOptions& e = c.estimator;
+  const Section es(top.Child("estimator"), path, "estimator.",
+                   {"window", "sfm_cameras", "sigma_px", "robust_px", "keyframe_parallax_px",
+                    "keyframe_min_tracked", "max_iterations", "max_solver_time_s", "threads",
+                    "min_depth", "max_depth", "outlier_px", "time_offset_compensation",
+                    "estimate_extrinsics", "use_depth", "depth_delta", "depth_sigma_rel",
+                    "init_min_accel_std", "init_min_parallax_deg", "init_min_shared",
+                    "init_min_travel_m", "init_max_gyro_bias", "init_max_rotation_error_deg",
+                    "accel_bias_prior_sigma", "gyro_bias_prior_sigma"});
+  es.Get("window", &e.window);
+  es.Get("sfm_cameras", &e.sfm_cameras);
+  es.Get("sigma_px", &e.sigma_px);
+  es.Get("robust_px", &e.robust_px);
+  es.Get("keyframe_parallax_px", &e.keyframe_parallax_px);
+  es.Get("keyframe_min_tracked", &e.keyframe_min_tracked);
+  es.Get("max_iterations", &e.max_iterations);
+  es.Get("max_solver_time_s", &e.max_solver_time_s);
+  es.Get("threads", &e.threads);
+  es.Get("min_depth", &e.min_depth);
+  es.Get("max_depth", &e.max_depth);
+  es.Get("outlier_px", &e.outlier_px);
+  es.Get("time_offset_compensation", &e.time_offset_compensation);
+  es.Get("estimate_extrinsics", &e.estimate_extrinsics);
+  es.Get("use_depth", &e.use_depth);
+  es.Get("depth_delta", &e.depth_delta);
+  es.Get("depth_sigma_rel", &e.depth_sigma_rel);
+  es.Get("init_min_accel_std", &e.init_min_accel_std);
+  es.Get("init_min_parallax_deg", &e.init_min_parallax_deg);
+  es.Get("init_min_shared", &e.init_min_shared);
+  es.Get("init_min_travel_m", &e.init_min_travel_m);
+  es.Get("accel_bias_prior_sigma", &e.accel_bias_prior_sigma);
+  es.Get("gyro_bias_prior_sigma", &e.gyro_bias_prior_sigma);
+  es.Get("init_max_gyro_bias", &e.init_max_gyro_bias);
+  es.Get("init_max_rotation_error_deg", &e.init_max_rotation_error_deg);
+  if (e.window < 4) throw ConfigError(path, "estimator.window", "must be at least 4");
+  if (e.sigma_px <= 0) throw ConfigError(path, "estimator.sigma_px", "must be positive");
+  for (int s : e.sfm_cameras) {
+    if (std::find(c.cameras.begin(), c.cameras.end(), s) == c.cameras.end())
+      throw ConfigError(path, "estimator.sfm_cameras",
+                        "camera " + std::to_string(s) + " is not in 'cameras'");
+  }
+  return c;
+}
+
+}  // namespace mfvins

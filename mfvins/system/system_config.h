@@ -1,0 +1,31 @@
+#pragma once
+// A configuration file names one row of the paper's tables (front_pinhole, front,
+// front_rear, omni, and their _depth variants) and the switches of its ablations:
+//
+//   name: omni
+//   cameras: [0, 1, 2, 3]          # the rig's cameras this configuration uses
+//   frontend: {detector: grid_fast, max_features: 120, imu_prediction: true, ransac: true,
+//              outlier_filter: true, tau: 6.0, lens_fov_deg: 183}
+//   estimator: {window: 10, sfm_cameras: [0, 1], sigma_px: 1.0, use_depth: false, ...}
+//
+// Every key is optional (the defaults are the paper's system); an unknown key is an error
+// that names the file and the key, with a hint when it is close to a known one.
+
+#include <string>
+#include <vector>
+
+#include "mfvins/estimator/estimator.h"
+#include "mfvins/frontend/feature_tracker.h"
+
+namespace mfvins {
+
+struct SystemConfig {
+  std::string name = "omni";
+  std::vector<int> cameras = {0, 1, 2, 3};
+  FrontendOptions frontend;
+  EstimatorOptions estimator;  // sfm_cameras as rig indices (mapped by VioSystem)
+};
+
+SystemConfig LoadSystemConfig(const std::string& path);
+
+}  // namespace mfvins

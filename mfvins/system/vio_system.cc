@@ -1,0 +1,112 @@
+#include "mfvins/system/vio_system.h"
+
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+
+namespace mfvins {
+namespace {
+
+double MsSince(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+}  // namespace
+
+VioSystem::VioSystem(const CameraRig& rig, const ImuCalibration& imu, const SystemConfig& config)
+    : config_(config) {
+  for (int c : config.cameras) {
+    if (c < 0 || c >= static_cast<int>(rig.cameras.size())) {
+      throw std::runtime_error("configuration '" + config.name + "' uses camera " +
+                               std::to_string(c) + " but the rig has " +
+                               std::to_string(rig.cameras.size()));
+    }
+    rig_.cameras.push_back(rig.cameras[c]);
+    const int64_t shift = std::llround(rig.cameras[c].timeshift_cam_imu * 1e9);
+    max_shift_ns_ = std::max(max_shift_ns_, shift);
+  }
+  EstimatorOptions eo = config.estimator;
+  eo.sfm_cameras.clear();  // rig indices -> positions among the configured cameras
+  for (int s : config.estimator.sfm_cameras) {
+    for (size_t k = 0; k < config.cameras.size(); ++k)
+      if (config.cameras[k] == s) eo.sfm_cameras.push_back(static_cast<int>(k));
+  }
+  for (size_t k = 0; k < config.cameras.size(); ++k) {  // then the others, as a fallback
+    if (std::find(eo.sfm_cameras.begin(), eo.sfm_cameras.end(), static_cast<int>(k)) ==
+        eo.sfm_cameras.end())
+      eo.sfm_cameras.push_back(static_cast<int>(k));
+  }
+  frontend_ = std::make_unique<Frontend>(rig_, config.frontend);
+  estimator_ = std::make_unique<Estimator>(rig_, imu, eo);
+}
+
+VioSystem::~VioSystem() = default;
+
+void VioSystem::AddImu(const ImuSample& s) {
+  if (!imu_.empty() && s.t_ns <= imu_.back().t_ns) return;
+  imu_.push_back(s);
+  estimator_->AddImu(s);
+  while (!pending_.empty() && imu_.back().t_ns >= pending_.front().t_ns + max_shift_ns_) {
+    const FrameBundle f = std::move(pending_.front());
+    pending_.pop_front();
+    Process(f);
+  }
+}
+
+void VioSystem::AddFrame(const FrameBundle& frame) {
+  FrameBundle sub;
+  sub.t_ns = frame.t_ns;
+  for (int c : config_.cameras) {
+    sub.images.push_back(static_cast<size_t>(c) < frame.images.size() ? frame.images[c]
+                                                                      : cv::Mat());
+    if (!frame.depth.empty())
+      sub.depth.push_back(static_cast<size_t>(c) < frame.depth.size() ? frame.depth[c]
+                                                                      : cv::Mat());
+  }
+  if (!imu_.empty() && imu_.back().t_ns >= sub.t_ns + max_shift_ns_) {
+    Process(sub);
+  } else {
+    pending_.push_back(std::move(sub));
+  }
+}
+
+void VioSystem::Finish() {
+  while (!pending_.empty()) {
+    const FrameBundle f = std::move(pending_.front());
+    pending_.pop_front();
+    Process(f);
+  }
+}
+
+void VioSystem::Process(const FrameBundle& frame) {
+  if (first_frame_s_ < 0) first_frame_s_ = frame.t_ns * 1e-9;
+  auto t0 = std::chrono::steady_clock::now();
+  const FeatureFrame ff = frontend_->Process(frame, imu_, estimator_->gyro_bias());
+  timings_.frontend_ms += MsSince(t0);
+  t0 = std::chrono::steady_clock::now();
+  estimator_->AddFrame(ff, frame.depth);
+  timings_.estimator_ms += MsSince(t0);
+  ++timings_.frames;
+  const EstimatorState s = estimator_->State();
+  if (s.initialized && s.t_ns == frame.t_ns) {
+    if (initialized_at_s_ < 0) initialized_at_s_ = frame.t_ns * 1e-9;
+    trajectory_.push_back({frame.t_ns * 1e-9, s.T_w_b});
+  }
+  if (on_frame) on_frame(frame, ff);
+}
+
+void RunVio(SensorStream& stream, VioSystem& system,
+            const std::function<void(int, double)>& progress) {
+  int frames = 0;
+  while (auto e = stream.Next()) {
+    if (e->type == SensorEvent::Type::kImu) {
+      system.AddImu(e->imu);
+    } else {
+      system.AddFrame(e->frame);
+      if (++frames % 100 == 0 && progress) progress(frames, e->frame.t_ns * 1e-9);
+    }
+  }
+  system.Finish();
+}
+
+}  // namespace mfvins

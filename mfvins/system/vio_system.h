@@ -1,0 +1,67 @@
+#pragma once
+// The odometry as one object: the configured cameras of a rig, the frontend on them and the
+// sliding-window estimator behind it. Frames wait in a short queue until the IMU has passed
+// their latest exposure (stamp + largest time shift), so both the IMU-aided tracker and the
+// preintegration see every sample of the interval; Finish() drains what is left.
+
+#include <cstdint>
+#include <deque>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "mfvins/estimator/estimator.h"
+#include "mfvins/eval/trajectory_eval.h"
+#include "mfvins/io/sensor_stream.h"
+#include "mfvins/system/system_config.h"
+
+namespace mfvins {
+
+struct VioTimings {
+  double frontend_ms = 0.0, estimator_ms = 0.0;
+  int frames = 0;
+};
+
+class VioSystem {
+ public:
+  // `rig`: the full rig of the data; the configuration picks its cameras.
+  VioSystem(const CameraRig& rig, const ImuCalibration& imu, const SystemConfig& config);
+  ~VioSystem();
+
+  void AddImu(const ImuSample& sample);
+  void AddFrame(const FrameBundle& frame);
+  void Finish();
+
+  // Body pose at every processed frame once initialized (seconds of the data's clock).
+  const std::vector<StampedPose>& trajectory() const { return trajectory_; }
+  const Estimator& estimator() const { return *estimator_; }
+  const Frontend& frontend() const { return *frontend_; }
+  const VioTimings& timings() const { return timings_; }
+  const CameraRig& rig() const { return rig_; }  // the configured cameras
+  // First frame stamp [s] and the stamp at which the estimator first initialized (< 0: never).
+  double first_frame_s() const { return first_frame_s_; }
+  double initialized_at_s() const { return initialized_at_s_; }
+  // Called after every processed frame with its frontend output (for debug views).
+  std::function<void(const FrameBundle&, const FeatureFrame&)> on_frame;
+
+ private:
+  void Process(const FrameBundle& frame);
+
+  SystemConfig config_;
+  CameraRig rig_;
+  std::unique_ptr<Frontend> frontend_;
+  std::unique_ptr<Estimator> estimator_;
+  std::vector<ImuSample> imu_;
+  std::deque<FrameBundle> pending_;
+  int64_t max_shift_ns_ = 0;
+  std::vector<StampedPose> trajectory_;
+  VioTimings timings_;
+  double first_frame_s_ = -1.0, initialized_at_s_ = -1.0;
+};
+
+// Runs a whole stream; `progress` (may be null) is called every 100 frames.
+void RunVio(SensorStream& stream, VioSystem& system,
+            const std::function<void(int frames, double t_s)>& progress = nullptr);
+
+}  // namespace mfvins

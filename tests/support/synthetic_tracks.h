@@ -1,0 +1,109 @@
+#pragma once
+// Feature tracks without images, for testing the estimator alone (DESIGN 5b, "backend
+// alone"): random landmarks in the garage's volume are projected through each camera's
+// calibrated model at the camera's own exposure time (stamp + time shift), tracked while
+// visible, topped up to a per-camera budget, and disturbed by Gaussian pixel noise. The
+// frames carry the same fields the frontend fills (pixel, bearing, velocity).
+
+#include <map>
+#include <memory>
+#include <random>
+#include <set>
+#include <vector>
+
+#include "mfvins/frontend/feature_tracker.h"
+#include "sim/simulation.h"
+
+namespace mfvins::test {
+
+struct SyntheticTrackOptions {
+  int landmarks = 5000;
+  int per_camera = 100;
+  double pixel_sigma = 0.5;
+  double max_incidence_deg = 80.0;
+  double min_range = 1.0, max_range = 25.0;
+  uint64_t seed = 5;
+  std::vector<int> cameras = {0, 1, 2, 3};  // rig cameras; indices in frames are positions
+  bool time_shifts = true;                  // false: every camera exposes at its stamp
+};
+
+class SyntheticTracks {
+ public:
+  SyntheticTracks(const sim::Simulation& sim, const SyntheticTrackOptions& o)
+      : sim_(sim), o_(o), rng_(o.seed) {
+    std::uniform_real_distribution<double> ux(0.0, 64.0), uy(0.0, 40.0), uz(0.1, 3.0);
+    for (int i = 0; i < o.landmarks; ++i) points_.emplace_back(ux(rng_), uy(rng_), uz(rng_));
+    for (int c : o.cameras) {
+      rig_.cameras.push_back(sim.rig().cameras[c]);
+      if (!o.time_shifts) rig_.cameras.back().timeshift_cam_imu = 0.0;
+      models_.push_back(MakeCameraModel(sim.rig().cameras[c]));
+    }
+    tracked_.resize(o.cameras.size());
+  }
+  const CameraRig& rig() const { return rig_; }
+
+  FeatureFrame Frame(double t_cam) {
+    FeatureFrame ff;
+    ff.t_ns = sim_.ToNs(t_cam);
+    std::normal_distribution<double> noise(0.0, o_.pixel_sigma);
+    for (size_t k = 0; k < rig_.cameras.size(); ++k) {
+      const CameraCalibration& cal = rig_.cameras[k];
+      const SE3 T_c_w =
+          (sim_.trajectory().Pose(t_cam + cal.timeshift_cam_imu) * cal.T_b_c()).Inverse();
+      auto visible = [&](int id, Vec2* px) {
+        const Vec3 p = T_c_w * points_[id];
+        const double r = p.norm();
+        if (r < o_.min_range || r > o_.max_range) return false;
+        if (IncidenceAngle(p) > o_.max_incidence_deg * M_PI / 180.0) return false;
+        const auto uv = models_[k]->Project(p);
+        if (!uv || !models_[k]->IsInImage(*uv, 8.0)) return false;
+        *px = *uv;
+        return true;
+      };
+      std::map<int, Vec2> now;
+      for (const auto& [id, prev] : tracked_[k]) {
+        Vec2 px;
+        if (visible(id, &px)) now[id] = px;
+      }
+      std::vector<int> order(points_.size());
+      for (size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
+      std::shuffle(order.begin(), order.end(), rng_);
+      for (int id : order) {
+        if (static_cast<int>(now.size()) >= o_.per_camera) break;
+        Vec2 px;
+        if (!now.count(id) && visible(id, &px)) now[id] = px;
+      }
+      std::map<int, Vec2> next;
+      for (const auto& [id, px_true] : now) {
+        FeatureObservation o;
+        o.id = static_cast<uint64_t>(id) * 16 + k;
+        o.camera = static_cast<int>(k);
+        o.px = px_true + Vec2(noise(rng_), noise(rng_));
+        const auto f = models_[k]->Unproject(o.px);
+        if (!f) continue;
+        o.bearing = *f;
+        const auto it = tracked_[k].find(id);
+        if (it != tracked_[k].end() && last_t_ >= 0) {
+          o.velocity = (o.px - it->second) / (t_cam - last_t_);
+        }
+        next[id] = o.px;
+        ff.features.push_back(o);
+      }
+      tracked_[k] = std::move(next);
+    }
+    last_t_ = t_cam;
+    return ff;
+  }
+
+ private:
+  const sim::Simulation& sim_;
+  SyntheticTrackOptions o_;
+  std::mt19937_64 rng_;
+  std::vector<Vec3> points_;
+  CameraRig rig_;
+  std::vector<std::unique_ptr<CameraModel>> models_;
+  std::vector<std::map<int, Vec2>> tracked_;  // per camera: landmark -> last noisy pixel
+  double last_t_ = -1.0;
+};
+
+}  // namespace mfvins::test
