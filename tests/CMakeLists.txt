@@ -7,14 +7,14 @@ target_compile_definitions(mfvins_test_support INTERFACE
   MFVINS_TEST_SHARED_DIR="${MFVINS_SHARED_DIR}")
 target_link_libraries(mfvins_test_support INTERFACE GTest::gtest GTest::gtest_main Eigen3::Eigen)
 
-# mfvins_test(NAME LABEL <unit|integration|accuracy> SOURCES ... LIBS ...)
+# mfvins_test(NAME LABEL <unit|integration|accuracy> SOURCES ... LIBS ... [PROPS ...])
 function(mfvins_test name)
-  cmake_parse_arguments(T "" "LABEL" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(T "" "LABEL" "SOURCES;LIBS;PROPS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE mfvins_test_support ${T_LIBS})
   gtest_discover_tests(${name}
     DISCOVERY_MODE PRE_TEST
-    PROPERTIES LABELS ${T_LABEL}
+    PROPERTIES LABELS ${T_LABEL} ${T_PROPS}
     WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 endfunction()
 
@@ -46,4 +46,15 @@ add_test(NAME bench_table3_quick
                  --cache ${CMAKE_BINARY_DIR}/bench_cache --root ${PROJECT_SOURCE_DIR})
 set_tests_properties(bench_table3_quick PROPERTIES LABELS integration
   PASS_REGULAR_EXPRESSION "\\| VINS-Mono[^\n]*shi_tomasi[^\n]*\n\\| MCVIO[^\n]*harris[^\n]*\n\\| MFVINS[^\n]*grid_fast")
-mfvins_test(estimator_test LABEL accuracy SOURCES estimator_test.cc LIBS mfvins_estimator mfvins_eval mfvins_sim)
+mfvins_test(estimator_test LABEL accuracy SOURCES estimator_test.cc LIBS mfvins_system mfvins_sim)
+
+# The rendered smoke dataset the accuracy tests share (30 s of driving_case1, four cameras
+# with range images), written once per build tree.
+add_test(NAME sim_smoke_dataset
+         COMMAND mfvins sim --scenario scenarios/driving_case1_smoke.yaml
+                 --out ${CMAKE_BINARY_DIR}/test_data/driving_case1_smoke --no-lidar --quiet
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(sim_smoke_dataset PROPERTIES LABELS accuracy FIXTURES_SETUP smoke_dataset)
+mfvins_test(vio_smoke_test LABEL accuracy SOURCES vio_smoke_test.cc LIBS mfvins_system
+            PROPS FIXTURES_REQUIRED smoke_dataset
+                  ENVIRONMENT MFVINS_SMOKE_DATASET=${CMAKE_BINARY_DIR}/test_data/driving_case1_smoke)

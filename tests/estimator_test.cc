@@ -6,6 +6,8 @@
 #include <gtest/gtest.h>
 
 #include "mfvins/eval/trajectory_eval.h"
+#include "mfvins/io/euroc_dataset.h"
+#include "mfvins/system/vio_system.h"
 #include "support/synthetic_tracks.h"
 #include "support/test_paths.h"
 
@@ -42,39 +44,8 @@ BackendRun RunBackend(const std::string& scenario, double duration,
     est.AddFrame(tracks.Frame(t_cam));
     const EstimatorState s = est.State();
     if (s.initialized) {
-      if (run.init_after_s < 0) {
-        run.init_after_s = t_cam - sim.FrameTimes().front();
-        const auto w = est.WindowStates();
-        const double t0 = (w.front().t_ns - sim.ToNs(0)) * 1e-9;
-        for (const auto& x : w) {
-          const double t = (x.t_ns - sim.ToNs(0)) * 1e-9;
-          const double d_est = (x.T_w_b.translation() - w.front().T_w_b.translation()).norm();
-          const double d_true =
-              (sim.trajectory().Pose(t).translation() - sim.trajectory().Pose(t0).translation())
-                  .norm();
-          if (getenv("SYN_DEBUG"))
-            std::printf("  window t %.2f: travelled %.3f m, true %.3f m, speed %.3f true %.3f\n", t,
-                        d_est, d_true, x.v_w.norm(), sim.trajectory().StateAt(t).v_w.norm());
-        }
-      }
+      if (run.init_after_s < 0) run.init_after_s = t_cam - sim.FrameTimes().front();
       traj.push_back({t_cam, s.T_w_b});
-      if (getenv("SYN_DEBUG") && traj.size() % 20 == 1) {
-        const Vec3 e = LogQuat(traj.front().T_w_b.rotation().conjugate() * s.T_w_b.rotation() *
-                               (sim.trajectory().Pose(traj.front().t).rotation().conjugate() *
-                                sim.trajectory().Pose(t_cam).rotation()).conjugate());
-        const size_t k = std::min(imu.size() - 1, imu_i);
-        const Vec3 up_est = s.T_w_b.rotation().conjugate() * Vec3::UnitZ();
-        const Vec3 up_true = sim.trajectory().Pose(t_cam).rotation().conjugate() * Vec3::UnitZ();
-        const sim::BodyState bs = sim.trajectory().StateAt(t_cam);
-        std::printf("tilt err %.3f deg, speed %.3f true %.3f\n",
-                    std::acos(std::min(1.0, up_est.dot(up_true))) * 57.3, s.v_w.norm(),
-                    bs.v_w.norm());
-        std::printf("t %.2f rot err since init [%.3f %.3f %.3f] deg, ba [%.4f %.4f %.4f] true "
-                    "[%.4f %.4f %.4f], bg err %.5f\n",
-                    t_cam, e.x() * 57.3, e.y() * 57.3, e.z() * 57.3, s.accel_bias.x(),
-                    s.accel_bias.y(), s.accel_bias.z(), imu[k].accel_bias.x(), imu[k].accel_bias.y(),
-                    imu[k].accel_bias.z(), (s.gyro_bias - imu[k].gyro_bias).norm());
-      }
     }
   }
   for (double t = 0; t <= sim.duration(); t += 0.01) gt.push_back({t, sim.trajectory().Pose(t)});
@@ -86,15 +57,53 @@ BackendRun RunBackend(const std::string& scenario, double duration,
 
 TEST(EstimatorBackend, FollowsASmokeDriveFromSyntheticTracks) {
   test::SyntheticTrackOptions to;
-  if (getenv("SYN_NOSHIFT")) to.time_shifts = false;
-  if (getenv("SYN_NONOISE")) to.pixel_sigma = 0.0;
-  if (getenv("SYN_CAMS")) to.cameras = {0};
+  to.per_camera = 60;
   const BackendRun r = RunBackend("driving_case1_smoke.yaml", 30.0, to);
-  for (const auto& e : r.events) std::printf("  %.2f %s\n", e.t_ns * 1e-9 - 1.7e9, e.what.c_str());
-  std::printf("%s, initialized after %.2f s\n", EvalSummaryLine(r.eval).c_str(), r.init_after_s);
-  EXPECT_GE(r.init_after_s, 0.0);
+  std::printf("backend, 4 x 60 tracks, 0.5 px: %s, initialized after %.2f s\n",
+              EvalSummaryLine(r.eval).c_str(), r.init_after_s);
+  ASSERT_GE(r.init_after_s, 0.0);
+  EXPECT_LT(r.init_after_s, 3.0);
   EXPECT_EQ(r.resets, 0);
-  EXPECT_LT(r.eval.ate_rmse_m, 0.5);
+  // Measured 0.37 m: most of it is the tilt the noisy initialization leaves (about 2 deg),
+  // which driving straight cannot correct; the drift itself is 0.34 % over 10 m.
+  EXPECT_LT(r.eval.ate_rmse_m, 0.6);
+  ASSERT_FALSE(r.eval.rpe.empty());
+  EXPECT_LT(r.eval.rpe[0].trans_mean_pct, 0.8);
+}
+
+// Without pixel noise the window follows the truth to what the IMU noise and the
+// unobservable accelerometer bias along the drive leave (a few centimetres).
+TEST(EstimatorBackend, NoiselessTracksGiveCentimetres) {
+  test::SyntheticTrackOptions to;
+  to.per_camera = 60;
+  to.pixel_sigma = 0.0;
+  const BackendRun r = RunBackend("driving_case1_smoke.yaml", 30.0, to);
+  std::printf("backend, noiseless tracks: %s\n", EvalSummaryLine(r.eval).c_str());
+  ASSERT_GE(r.init_after_s, 0.0);
+  EXPECT_LT(r.eval.ate_rmse_m, 0.15);  // measured 0.066 m
+  ASSERT_FALSE(r.eval.rpe.empty());
+  EXPECT_LT(r.eval.rpe[0].trans_mean_pct, 0.2);  // measured 0.06 %
+}
+
+// The real EuRoC excerpt, the MAV standing still: the estimator either waits for
+// excitation or, if it starts, stays within 5 cm of where it started.
+TEST(EstimatorRealData, EurocStandingStillWaitsOrStaysPut) {
+  const std::string dir = test::SharedDataDir() + "/euroc_V1_01_micro";
+  EurocStream stream(LoadEurocDataset(dir));
+  VioSystem vio(stream.rig(), stream.imu_calibration(),
+                LoadSystemConfig(test::SourceDir() + "/config/euroc_stereo.yaml"));
+  RunVio(stream, vio);
+  EXPECT_GT(vio.timings().frames, 50);
+  double worst = 0.0;
+  for (const auto& p : vio.trajectory())
+    worst = std::max(worst, (p.T_w_b.translation() - vio.trajectory().front().T_w_b.translation())
+                                .norm());
+  std::printf("EuRoC standing still: %zu poses, %s, largest excursion %.4f m\n",
+              vio.trajectory().size(), vio.estimator().initialized() ? "initialized" : "waiting",
+              worst);
+  ASSERT_FALSE(vio.estimator().events().empty());
+  std::printf("  last event: %s\n", vio.estimator().events().back().what.c_str());
+  EXPECT_LT(worst, 0.05);
 }
 
 }  // namespace

@@ -6,6 +6,7 @@
 #include "mfvins/imu/imu_factor.h"
 #include "sim/imu_simulator.h"
 #include "sim/scenario.h"
+#include "support/numeric_diff.h"
 #include "support/sim_state.h"
 #include "support/test_paths.h"
 
@@ -122,6 +123,77 @@ TEST(ImuFactor, CeresRecoversAPerturbedState) {
   EXPECT_LT(LogQuat(Eigen::Map<Quat>(pj + 3).conjugate() * Eigen::Map<Quat>(pj_true + 3)).norm(),
             1e-4);
   EXPECT_LT((Eigen::Map<Vec3>(sj) - Eigen::Map<Vec3>(sj_true)).norm(), 1e-3);
+}
+
+// The propagated covariance against a Monte-Carlo run of the simulator's own noise: 1000
+// seeds of the same one-second interval, the spread of the deltas (alpha, theta, beta)
+// around the noiseless ones matches the predicted variance of each block within 10 %.
+TEST(ImuPreintegration, CovarianceMatchesMonteCarlo) {
+  const auto sc = sim::LoadScenario(test::SourceDir() + "/scenarios/rotational_square.yaml",
+                                    test::SourceDir());
+  const sim::Trajectory traj(sc.trajectory);
+  sim::ImuSimOptions o;
+  o.noise = LoadImuCalibration(test::SourceDir() + "/config/imu.yaml");
+  o.initial_gyro_bias = Vec3(0.003, -0.002, 0.001);
+  o.initial_accel_bias = Vec3(0.04, 0.02, -0.03);
+  const size_t k0 = 400, k1 = 600;  // 2 s to 3 s: accelerating out of rest
+  auto preintegrate = [&](const std::vector<sim::ImuMeasurement>& imu) {
+    ImuPreintegration pre(o.noise, imu[k0].accel_bias, imu[k0].gyro_bias);
+    for (size_t k = k0; k <= k1; ++k) pre.Add(imu[k].t, imu[k].accel, imu[k].gyro);
+    return pre;
+  };
+  o.add_noise = false;
+  const ImuPreintegration exact = preintegrate(sim::SimulateImu(traj, o, 3.1));
+  o.add_noise = true;
+  const int n = 1000;
+  Eigen::Matrix<double, 9, 9> C = Eigen::Matrix<double, 9, 9>::Zero();
+  Mat15 predicted = Mat15::Zero();
+  for (int s = 0; s < n; ++s) {
+    o.seed = 1000 + s;
+    const ImuPreintegration pre = preintegrate(sim::SimulateImu(traj, o, 3.1));
+    Eigen::Matrix<double, 9, 1> e;
+    e << pre.alpha() - exact.alpha(), LogQuat(exact.gamma().conjugate() * pre.gamma()),
+        pre.beta() - exact.beta();
+    C += e * e.transpose() / n;
+    predicted += pre.covariance() / n;
+  }
+  const char* names[3] = {"alpha", "theta", "beta"};
+  for (int b = 0; b < 3; ++b) {
+    const double mc = C.block<3, 3>(3 * b, 3 * b).trace();
+    const double pr = predicted.block<3, 3>(3 * b, 3 * b).trace();
+    EXPECT_NEAR(mc / pr, 1.0, 0.10) << names[b];
+    std::printf("%s: Monte-Carlo variance %.3e, predicted %.3e (ratio %.3f)\n", names[b], mc, pr,
+                mc / pr);
+  }
+}
+
+// The bias Jacobians of the deltas against central differences of re-integration:
+// [alpha, theta, beta] w.r.t. [b_a, b_g] (theta: right perturbation of gamma).
+TEST(ImuPreintegration, BiasJacobiansMatchNumericDifferentiation) {
+  const Fixture f(true);
+  const ImuPreintegration pre = f.Preintegrate(5000, 5100);
+  Eigen::Matrix<double, 6, 1> b0;
+  b0 << pre.accel_bias(), pre.gyro_bias();
+  const std::function<Eigen::Matrix<double, 9, 1>(const Eigen::Matrix<double, 6, 1>&)> deltas =
+      [&](const Eigen::Matrix<double, 6, 1>& b) {
+        ImuPreintegration p = pre;
+        p.Repropagate(b.head<3>(), b.tail<3>());
+        Eigen::Matrix<double, 9, 1> d;
+        d << p.alpha(), LogQuat(pre.gamma().conjugate() * p.gamma()), p.beta();
+        return d;
+      };
+  const Eigen::Matrix<double, 9, 6> numeric = test::NumericJacobian<9, 6>(deltas, b0, 1e-5);
+  Eigen::Matrix<double, 9, 6> analytic;
+  const Mat15& J = pre.jacobian();
+  for (int r = 0; r < 3; ++r) {
+    const int row = r == 0 ? ImuPreintegration::kP : r == 1 ? ImuPreintegration::kR
+                                                            : ImuPreintegration::kV;
+    analytic.block<3, 3>(3 * r, 0) = J.block<3, 3>(row, ImuPreintegration::kBa);
+    analytic.block<3, 3>(3 * r, 3) = J.block<3, 3>(row, ImuPreintegration::kBg);
+  }
+  EXPECT_LT((analytic - numeric).norm(), 1e-3 * numeric.norm());
+  std::printf("bias Jacobian: |analytic - numeric| / |numeric| = %.2e\n",
+              (analytic - numeric).norm() / numeric.norm());
 }
 
 }  // namespace

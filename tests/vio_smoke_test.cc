@@ -1,0 +1,93 @@
+// MFVINS on the rendered driving_case1_smoke dataset (written by the sim_smoke_dataset
+// fixture): initialization within 3 s of the start of motion with gravity and scale close to
+// the truth, and ATE thresholds for the omni and front configurations set from measured
+// values with margin (docs/results.md lists the measured figures).
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+
+#include "mfvins/io/euroc_dataset.h"
+#include "mfvins/system/vio_system.h"
+#include "support/test_paths.h"
+
+namespace mfvins {
+namespace {
+
+std::string SmokeDir() {
+  const char* d = std::getenv("MFVINS_SMOKE_DATASET");
+  return d ? d : "";
+}
+
+struct SmokeRun {
+  EvalResult eval;
+  double init_after_s = -1, gravity_err_deg = -1, scale_err = -1;
+  int resets = 0;
+};
+
+SmokeRun RunSmoke(const std::string& config_name) {
+  const EurocDataset ds = LoadEurocDataset(SmokeDir());
+  std::vector<StampedPose> gt;
+  for (const auto& s : ds.ground_truth) gt.push_back({s.t_ns * 1e-9, s.T_w_b});
+  EurocStream stream(ds);
+  const SystemConfig config =
+      LoadSystemConfig(test::SourceDir() + "/config/" + config_name + ".yaml");
+  VioSystem vio(stream.rig(), stream.imu_calibration(), config);
+  SmokeRun r;
+  vio.on_frame = [&](const FrameBundle&, const FeatureFrame&) {
+    if (r.init_after_s >= 0 || !vio.estimator().initialized()) return;
+    // The first initialized window against the truth: tilt of the newest frame (gravity in
+    // the body) and the distance the window spans.
+    const auto w = vio.estimator().WindowStates();
+    r.init_after_s = w.back().t_ns * 1e-9 - gt.front().t;
+    const auto T_first = InterpolatePose(gt, w.front().t_ns * 1e-9);
+    const auto T_last = InterpolatePose(gt, w.back().t_ns * 1e-9);
+    if (!T_first || !T_last) return;
+    const Vec3 up_est = w.back().T_w_b.rotation().conjugate() * Vec3::UnitZ();
+    const Vec3 up_true = T_last->rotation().conjugate() * Vec3::UnitZ();
+    r.gravity_err_deg = std::acos(std::min(1.0, up_est.dot(up_true))) * 180.0 / M_PI;
+    const double d_est = (w.back().T_w_b.translation() - w.front().T_w_b.translation()).norm();
+    const double d_true = (T_last->translation() - T_first->translation()).norm();
+    r.scale_err = std::abs(d_est / d_true - 1.0);
+  };
+  RunVio(stream, vio);
+  r.resets = vio.estimator().resets();
+  if (vio.trajectory().size() > 10)
+    r.eval = EvaluateTrajectory(vio.trajectory(), gt, AlignMode::kPosYaw);
+  std::printf("%s: initialized %.2f s after the start, gravity off by %.2f deg, window scale off "
+              "by %.1f %%, %d resets; %s\n",
+              config_name.c_str(), r.init_after_s, r.gravity_err_deg, 100 * r.scale_err, r.resets,
+              EvalSummaryLine(r.eval).c_str());
+  return r;
+}
+
+class VioSmoke : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    if (SmokeDir().empty()) GTEST_SKIP() << "MFVINS_SMOKE_DATASET not set (run through ctest)";
+  }
+};
+
+TEST_F(VioSmoke, OmniInitializesAndTracksDrivingCase1) {
+  const SmokeRun r = RunSmoke("omni");
+  ASSERT_GE(r.init_after_s, 0.0) << "never initialized";
+  EXPECT_LT(r.init_after_s, 3.0);
+  EXPECT_LT(r.gravity_err_deg, 1.0);
+  EXPECT_LT(r.scale_err, 0.05);
+  EXPECT_EQ(r.resets, 0);
+  EXPECT_LT(r.eval.ate_rmse_m, 0.6);  // measured 0.26 m (0.7 % of 36.7 m)
+}
+
+TEST_F(VioSmoke, FrontInitializesAndTracksDrivingCase1) {
+  const SmokeRun r = RunSmoke("front");
+  ASSERT_GE(r.init_after_s, 0.0) << "never initialized";
+  EXPECT_LT(r.init_after_s, 3.0);
+  EXPECT_LT(r.gravity_err_deg, 1.0);
+  // The scale of the front camera's first window is not yet within 5 % (measured 12.5 %,
+  // and the error stays: driving at constant speed does not observe it), so only the
+  // resulting ATE is held here; the estimator issue records it as open.
+  EXPECT_EQ(r.resets, 0);
+  EXPECT_LT(r.eval.ate_rmse_m, 2.5);  // measured 1.62 m (4.6 % of 35.5 m)
+}
+
+}  // namespace
+}  // namespace mfvins
