@@ -10,6 +10,7 @@
 #include <thread>
 
 #include "apps/frontend_run.h"
+#include "apps/vio_run.h"
 #include "mfvins/io/euroc_dataset.h"
 #include "sim/euroc_writer.h"
 
@@ -51,10 +52,12 @@ std::string MachineLine() {
          " cores, " + model + ", commit " + (commit.empty() ? "unknown" : commit);
 }
 
-// The scenario's dataset in the cache, rendered on first use (images only: no depth, no LiDAR).
-std::string CachedDataset(const BenchOptions& o, const std::string& scenario) {
+// The scenario's dataset in the cache, rendered on first use (no LiDAR; range images only
+// when asked for, and a cached copy without them is rendered again when they are).
+std::string CachedDataset(const BenchOptions& o, const std::string& scenario, bool depth = false) {
   const fs::path dir = fs::path(o.cache) / scenario;
-  if (fs::exists(dir / "sim_info.yaml") && fs::exists(dir / "mav0" / "cam0" / "data.csv")) {
+  if (fs::exists(dir / "sim_info.yaml") && fs::exists(dir / "mav0" / "cam0" / "data.csv") &&
+      (!depth || fs::exists(dir / "mav0" / "depth0" / "data.csv"))) {
     std::printf("[bench] using cached %s\n", dir.c_str());
     return dir.string();
   }
@@ -63,7 +66,7 @@ std::string CachedDataset(const BenchOptions& o, const std::string& scenario) {
       sim::LoadScenario((fs::path(o.root) / "scenarios" / (scenario + ".yaml")).string(), o.root));
   sim::ExportOptions eo;
   eo.out = dir.string();
-  eo.depth = false;
+  eo.depth = depth;
   eo.lidar = false;
   sim::ExportEuroc(sim, eo);
   return dir.string();
@@ -161,6 +164,195 @@ void Table4(const BenchOptions& o) {
   std::printf("%s", md.str().c_str());
 }
 
+struct JobResult {
+  std::string scenario, config;
+  VioRunOutput run;
+};
+
+JobResult RunJob(const BenchOptions& o, const std::string& table, const std::string& scenario,
+                 const std::string& config, const std::string& dataset,
+                 const std::function<void(SystemConfig&)>& tweak = nullptr,
+                 const std::string& label = "") {
+  VioRunInput in;
+  in.dataset = dataset;
+  in.config = (fs::path(o.root) / "config" / (config + ".yaml")).string();
+  in.out = (fs::path(o.out) / table / scenario / (label.empty() ? config : label)).string();
+  in.quiet = true;
+  in.tweak = tweak;
+  JobResult r{scenario, label.empty() ? config : label, RunVioJob(in)};
+  std::printf("[bench] %s %s: %s\n", scenario.c_str(), r.config.c_str(), r.run.summary.c_str());
+  return r;
+}
+
+std::string Cell(const VioRunOutput& r) {
+  if (!r.has_ground_truth) return "not initialized";
+  char b[64];
+  std::snprintf(b, sizeof(b), "%.3f", r.eval.ate_rmse_m);
+  return b;
+}
+
+std::string PaperCell(const YAML::Node& v) {
+  if (!v || v.IsNull()) return "-";
+  char b[32];
+  std::snprintf(b, sizeof(b), "%.3f", v.as<double>());
+  return b;
+}
+
+// The paper's orderings, as measured: a < b on every scenario where both ran.
+std::string Ordering(const std::vector<JobResult>& jobs, const std::string& a,
+                     const std::string& b) {
+  int holds = 0, total = 0;
+  std::string detail;
+  for (const auto& ja : jobs) {
+    if (ja.config != a || !ja.run.has_ground_truth) continue;
+    for (const auto& jb : jobs) {
+      if (jb.config != b || jb.scenario != ja.scenario || !jb.run.has_ground_truth) continue;
+      ++total;
+      if (ja.run.eval.ate_rmse_m < jb.run.eval.ate_rmse_m) ++holds;
+    }
+  }
+  return "- " + a + " < " + b + ": holds on " + std::to_string(holds) + " of " +
+         std::to_string(total) + " scenarios" +
+         (total && holds == total ? "" : " (does not hold everywhere)") + "\n";
+}
+
+std::string TimingTable(const std::vector<JobResult>& jobs) {
+  std::ostringstream md;
+  md << "\n### Timing (per frame, this machine)\n\n| scenario | config | frontend ms | estimator "
+        "ms "
+        "| of which solve ms | real-time factor |\n|---|---|---|---|---|---|\n";
+  for (const auto& j : jobs) {
+    char line[256];
+    std::snprintf(line, sizeof(line), "| %s | %s | %.1f | %.1f | %.1f | %.2f |\n",
+                  j.scenario.c_str(), j.config.c_str(), j.run.frontend_ms, j.run.estimator_ms,
+                  j.run.solve_ms, j.run.realtime_factor);
+    md << line;
+  }
+  return md.str();
+}
+
+std::string JobsJson(int table, const std::vector<JobResult>& jobs) {
+  std::ostringstream js;
+  js << "{\n  \"table\": " << table << ",\n  \"machine\": \"" << MachineLine()
+     << "\",\n  \"runs\": [";
+  for (size_t i = 0; i < jobs.size(); ++i) {
+    const auto& j = jobs[i];
+    js << (i ? "," : "") << "\n    {\"scenario\": \"" << j.scenario << "\", \"config\": \""
+       << j.config << "\", \"initialized\": " << (j.run.initialized ? "true" : "false")
+       << ", \"ate_rmse_m\": " << (j.run.has_ground_truth ? j.run.eval.ate_rmse_m : -1.0)
+       << ", \"path_length_m\": " << j.run.eval.path_length_m
+       << ", \"init_after_s\": " << j.run.init_after_s << ", \"resets\": " << j.run.resets
+       << ", \"frontend_ms\": " << j.run.frontend_ms << ", \"estimator_ms\": " << j.run.estimator_ms
+       << ", \"realtime_factor\": " << j.run.realtime_factor << "}";
+  }
+  js << "\n  ]\n}\n";
+  return js.str();
+}
+
+void Table2(const BenchOptions& o) {
+  const YAML::Node paper =
+      YAML::LoadFile((fs::path(o.root) / "bench" / "paper_figures.yaml").string());
+  const YAML::Node t2 = paper["table2_localization"];
+  std::vector<std::string> scenarios = {"driving_case1",  "driving_case2", "driving_case3",
+                                        "driving_case4",  "driving_case5", "occlusion_case1",
+                                        "occlusion_case2"};
+  if (o.quick) scenarios = {"driving_case1", "occlusion_case1"};
+  const std::vector<std::string> configs = {"front_pinhole",    "front",     "front_rear", "omni",
+                                            "front_rear_depth", "omni_depth"};
+  std::vector<JobResult> jobs;
+  for (const std::string& base : scenarios) {
+    const std::string scenario = o.quick ? base + "_smoke" : base;
+    const bool occlusion = base.rfind("occlusion", 0) == 0;
+    const std::string dataset = CachedDataset(o, scenario, !occlusion);
+    for (const std::string& c : configs) {
+      // The paper runs no depth variant on the occlusion sequences.
+      if (occlusion && c.find("_depth") != std::string::npos) continue;
+      jobs.push_back(RunJob(o, "table2", scenario, c, dataset));
+    }
+  }
+  std::ostringstream md;
+  md << "## Table 2: ATE RMSE [m] (posyaw alignment, before loop closure)\n\n"
+     << "Machine: " << MachineLine() << ". Command: `mfvins bench --table 2"
+     << (o.quick ? " --quick" : "") << "`. Paper: real garage, Jetson; ours: the simulated "
+     << "scenarios"
+     << (o.quick ? " (30 s smoke variants, so the paper's column is not comparable in length)" : "")
+     << ".\n\n| config | paper method |";
+  for (const auto& s : scenarios) md << " " << s << " paper | ours |";
+  md << "\n|---|---|";
+  for (size_t i = 0; i < scenarios.size(); ++i) md << "---|---|";
+  md << "\n";
+  const std::vector<std::string> cols = t2["columns"].as<std::vector<std::string>>();
+  for (const std::string& c : configs) {
+    std::string method = "-";
+    YAML::Node paper_row;
+    for (const auto& row : t2["rows"]) {
+      if (row["config"].as<std::string>() == c) {
+        method = row["method"].as<std::string>();
+        paper_row.reset(row);  // the last matching row: MFVINS where MCVIO shares the config
+      }
+    }
+    md << "| " << c << " | " << method << " |";
+    for (const auto& s : scenarios) {
+      const auto col = std::find(cols.begin(), cols.end(), s) - cols.begin();
+      md << " " << (paper_row ? PaperCell(paper_row["ate"][col]) : "-") << " | ";
+      std::string ours = "-";
+      for (const auto& j : jobs)
+        if (j.config == c && j.scenario == (o.quick ? s + "_smoke" : s)) ours = Cell(j.run);
+      md << ours << " |";
+    }
+    md << "\n";
+  }
+  md << "\n### The paper's orderings, as measured here\n\n"
+     << Ordering(jobs, "omni", "front_rear") << Ordering(jobs, "front_rear", "front")
+     << Ordering(jobs, "omni_depth", "omni") << Ordering(jobs, "front_rear_depth", "front_rear");
+  md << TimingTable(jobs);
+  fs::create_directories(o.out);
+  std::ofstream(fs::path(o.out) / "table2.md") << md.str();
+  std::ofstream(fs::path(o.out) / "table2.json") << JobsJson(2, jobs);
+  std::printf("%s", md.str().c_str());
+}
+
+void Table5(const BenchOptions& o) {
+  const YAML::Node paper =
+      YAML::LoadFile((fs::path(o.root) / "bench" / "paper_figures.yaml").string());
+  const YAML::Node t5 = paper["table5_outlier_filter"];
+  const std::vector<std::string> cols = t5["columns"].as<std::vector<std::string>>();
+  std::vector<std::string> scenarios = cols;
+  if (o.quick) scenarios = {"driving_case1", "occlusion_case1"};
+  std::vector<JobResult> jobs;
+  for (const std::string& base : scenarios) {
+    const std::string scenario = o.quick ? base + "_smoke" : base;
+    const std::string dataset = CachedDataset(o, scenario, base.rfind("occlusion", 0) != 0);
+    jobs.push_back(RunJob(
+        o, "table5", scenario, "omni", dataset,
+        [](SystemConfig& c) { c.frontend.normalized_plane_filter = false; }, "filter_off"));
+    jobs.push_back(RunJob(o, "table5", scenario, "omni", dataset, nullptr, "filter_on"));
+  }
+  std::ostringstream md;
+  md << "## Table 5: the normalized-plane outlier filter (omni), ATE RMSE [m]\n\n"
+     << "Machine: " << MachineLine() << ". Command: `mfvins bench --table 5"
+     << (o.quick ? " --quick" : "")
+     << "`.\n\n| scenario | off paper | off ours | on paper | on ours |\n|---|---|---|---|---|\n";
+  for (const std::string& base : scenarios) {
+    const auto col = std::find(cols.begin(), cols.end(), base) - cols.begin();
+    const std::string scenario = o.quick ? base + "_smoke" : base;
+    std::string off = "-", on = "-";
+    for (const auto& j : jobs) {
+      if (j.scenario != scenario) continue;
+      (j.config == "filter_off" ? off : on) = Cell(j.run);
+    }
+    md << "| " << scenario << " | " << PaperCell(t5["ate_off"][col]) << " | " << off << " | "
+       << PaperCell(t5["ate_on"][col]) << " | " << on << " |\n";
+  }
+  md << "\n### The paper's ordering, as measured here\n\n"
+     << Ordering(jobs, "filter_on", "filter_off");
+  md << TimingTable(jobs);
+  fs::create_directories(o.out);
+  std::ofstream(fs::path(o.out) / "table5.md") << md.str();
+  std::ofstream(fs::path(o.out) / "table5.json") << JobsJson(5, jobs);
+  std::printf("%s", md.str().c_str());
+}
+
 }  // namespace
 
 void AddBenchCommand(CLI::App& app) {
@@ -168,7 +360,8 @@ void AddBenchCommand(CLI::App& app) {
   CLI::App* cmd =
       app.add_subcommand("bench", "Regenerate the paper's tables on the simulated scenarios");
   cmd->add_option("--table", o->table,
-                  "3 (feature detection) or 4 (IMU-aided tracker); 2 and 5 need `run`")
+                  "2 (ATE per configuration), 3 (feature detection), 4 (IMU-aided tracker) or "
+                  "5 (outlier filter)")
       ->check(CLI::IsMember({2, 3, 4, 5}))
       ->required();
   cmd->add_flag("--quick", o->quick, "Use the _smoke variants");
@@ -179,8 +372,8 @@ void AddBenchCommand(CLI::App& app) {
   cmd->callback([o]() {
     if (o->table == 3) return Table3(*o);
     if (o->table == 4) return Table4(*o);
-    throw std::runtime_error("table " + std::to_string(o->table) +
-                             " needs the estimator (mfvins run), which has not landed yet");
+    if (o->table == 2) return Table2(*o);
+    return Table5(*o);
   });
 }
 

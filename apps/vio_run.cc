@@ -35,7 +35,8 @@ std::vector<StampedPose> FromStates(const std::vector<GroundTruthState>& gt) {
 }  // namespace
 
 VioRunOutput RunVioJob(const VioRunInput& in) {
-  const SystemConfig config = LoadSystemConfig(in.config);
+  SystemConfig config = LoadSystemConfig(in.config);
+  if (in.tweak) in.tweak(config);
   const bool with_depth = config.estimator.use_depth;
   std::unique_ptr<sim::Simulation> simulation;
   std::unique_ptr<SensorStream> stream;
@@ -109,7 +110,8 @@ VioRunOutput RunVioJob(const VioRunInput& in) {
   j << "{\n  \"config\": \"" << JsonEscape(config.name) << "\",\n  \"config_file\": \""
     << JsonEscape(in.config) << "\",\n  \"input\": \"" << JsonEscape(input_name) << "\",\n";
   j << "  \"cameras\": " << config.cameras.size() << ",\n  \"frames\": " << vt.frames
-    << ",\n  \"data_duration_s\": " << out.data_s << ",\n  \"wall_time_s\": " << out.wall_s << ",\n  \"processing_time_s\": " << out.processing_s
+    << ",\n  \"data_duration_s\": " << out.data_s << ",\n  \"wall_time_s\": " << out.wall_s
+    << ",\n  \"processing_time_s\": " << out.processing_s
     << ",\n  \"realtime_factor\": " << out.realtime_factor << ",\n";
   j << "  \"initialized\": " << (out.initialized ? "true" : "false")
     << ",\n  \"initialized_after_s\": " << out.init_after_s << ",\n  \"resets\": " << out.resets
@@ -120,9 +122,9 @@ VioRunOutput RunVioJob(const VioRunInput& in) {
     << ", \"triangulation\": " << et.triangulation_ms / nf << ", \"solve\": " << et.solve_ms / nf
     << ", \"marginalization\": " << et.marginalization_ms / nf
     << ", \"initialization\": " << et.initialization_ms / nf
-    << ", \"solve_build\": " << et.build_ms / nf << ", \"solve_evaluation\": " << et.jacobian_ms / nf
-    << ", \"solve_linear\": " << et.linear_solver_ms / nf
-    << ", \"solver_iterations_per_solve\": "
+    << ", \"solve_build\": " << et.build_ms / nf
+    << ", \"solve_evaluation\": " << et.jacobian_ms / nf
+    << ", \"solve_linear\": " << et.linear_solver_ms / nf << ", \"solver_iterations_per_solve\": "
     << (et.solves ? static_cast<double>(et.iterations) / et.solves : 0.0) << "},\n";
   j << "  \"features\": {\"detection_ms_per_camera\": " << m.MeanDetectionMs()
     << ", \"detected\": " << m.detected << ", \"untracked_pct\": " << m.UntrackedPercent()
@@ -156,14 +158,13 @@ VioRunOutput RunVioJob(const VioRunInput& in) {
   }
   char line[512];
   if (out.has_ground_truth) {
-    std::snprintf(line, sizeof(line),
-                  "%s: ATE %.3f m (%.2f %% of %.1f m, posyaw) over %d poses, initialized after "
-                  "%.1f s, %d resets, %.2fx real time",
-                  config.name.c_str(), out.eval.ate_rmse_m,
-                  out.eval.path_length_m > 0 ? 100 * out.eval.ate_rmse_m / out.eval.path_length_m
-                                             : 0.0,
-                  out.eval.path_length_m, out.eval.poses, out.init_after_s, out.resets,
-                  out.realtime_factor);
+    std::snprintf(
+        line, sizeof(line),
+        "%s: ATE %.3f m (%.2f %% of %.1f m, posyaw) over %d poses, initialized after "
+        "%.1f s, %d resets, %.2fx real time",
+        config.name.c_str(), out.eval.ate_rmse_m,
+        out.eval.path_length_m > 0 ? 100 * out.eval.ate_rmse_m / out.eval.path_length_m : 0.0,
+        out.eval.path_length_m, out.eval.poses, out.init_after_s, out.resets, out.realtime_factor);
   } else {
     std::snprintf(line, sizeof(line), "%s: %zu poses, %s, %d resets, %.2fx real time",
                   config.name.c_str(), traj.size(),
@@ -171,6 +172,10 @@ VioRunOutput RunVioJob(const VioRunInput& in) {
                   out.resets, out.realtime_factor);
   }
   out.summary = line;
+  out.config_name = config.name;
+  out.frontend_ms = vt.frontend_ms / nf;
+  out.estimator_ms = vt.estimator_ms / nf;
+  out.solve_ms = et.solve_ms / nf;
   return out;
 }
 

@@ -5,9 +5,11 @@
 //   result.json      configuration, timings, real-time factor, feature metrics, ATE/RPE
 //   trajectory.png   top view of the estimate (aligned, posyaw) against ground truth
 
+#include <functional>
 #include <string>
 
 #include "mfvins/eval/trajectory_eval.h"
+#include "mfvins/system/system_config.h"
 
 namespace mfvins::app {
 
@@ -20,6 +22,7 @@ struct VioRunInput {
   std::string out;
   std::string debug_frames;  // folder for frontend mosaics (empty: none)
   bool quiet = false;
+  std::function<void(SystemConfig&)> tweak;  // ablations: changes to the loaded configuration
 };
 
 struct VioRunOutput {
@@ -30,6 +33,8 @@ struct VioRunOutput {
   double init_after_s = -1.0;  // data seconds from the first frame to initialization
   int resets = 0;
   std::string summary;  // one line
+  std::string config_name;
+  double frontend_ms = 0.0, estimator_ms = 0.0, solve_ms = 0.0;  // per frame
 };
 
 VioRunOutput RunVioJob(const VioRunInput& in);

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The main job: install what is missing, build, simulate the default scenario, run MFVINS on
-# it, print the ATE and write a report. Stages that have not landed yet say so.
+# it, print the ATE and write a report.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 OUT=${OUT:-results/main}
@@ -9,8 +9,6 @@ bash ci/install_deps.sh
 bash ci/build.sh
 mkdir -p "$OUT"
 MFVINS=build/bin/mfvins
-subcommands=$("$MFVINS" --help | awk '/^Subcommands:/{on=1; next} on && NF {print $1}')
-has() { grep -qx "$1" <<<"$subcommands"; }
 
 report="$OUT/report.md"
 {
@@ -40,17 +38,20 @@ echo "[main] simulating $SCENARIO"
   echo "![four cameras and their range at t = 10 s](frame_t10.png)"
 } >> "$report"
 
-missing=()
-for sub in run eval; do has "$sub" || missing+=("$sub"); done
-if [ ${#missing[@]} -gt 0 ]; then
-  msg="not yet implemented: mfvins ${missing[*]} (the estimator and the ATE arrive with their issues); the dataset is in $OUT/dataset"
-  echo "[main] $msg"
-  { echo; echo "## Estimation"; echo; echo "$msg"; } >> "$report"
-  echo "[main] report: $report"
-  exit 0
-fi
-
-"$MFVINS" run --dataset "$OUT/dataset" --config config/omni.yaml --out "$OUT/run"
+echo "[main] running MFVINS (config/omni.yaml)"
+"$MFVINS" run --dataset "$OUT/dataset" --config config/omni.yaml --out "$OUT/run" | tee "$OUT/run.txt"
 "$MFVINS" eval --gt "$OUT/dataset/mav0/state_groundtruth_estimate0/data.csv" \
-  --est "$OUT/run/trajectory.tum" --out "$OUT/eval.json" | tee -a "$report"
+  --est "$OUT/run/trajectory.tum" --out "$OUT/eval.json" | tee "$OUT/eval.txt"
+{
+  echo
+  echo "## Estimation (config/omni.yaml)"
+  echo '```'
+  cat "$OUT/run.txt" "$OUT/eval.txt"
+  echo '```'
+  echo
+  echo "Trajectory, result.json (timings, real-time factor, feature metrics, events): run/"
+  echo
+  echo "![estimate against ground truth](run/trajectory.png)"
+} >> "$report"
+echo "[main] $(cat "$OUT/eval.txt")"
 echo "[main] report: $report"

@@ -44,17 +44,27 @@ mfvins_test(sfm_test LABEL unit SOURCES sfm_test.cc LIBS mfvins_estimator mfvins
 add_test(NAME bench_table3_quick
          COMMAND mfvins bench --table 3 --quick --out ${CMAKE_BINARY_DIR}/bench_quick
                  --cache ${CMAKE_BINARY_DIR}/bench_cache --root ${PROJECT_SOURCE_DIR})
-set_tests_properties(bench_table3_quick PROPERTIES LABELS integration
+set_tests_properties(bench_table3_quick PROPERTIES LABELS integration FIXTURES_REQUIRED smoke_dataset
   PASS_REGULAR_EXPRESSION "\\| VINS-Mono[^\n]*shi_tomasi[^\n]*\n\\| MCVIO[^\n]*harris[^\n]*\n\\| MFVINS[^\n]*grid_fast")
 mfvins_test(estimator_test LABEL accuracy SOURCES estimator_test.cc LIBS mfvins_system mfvins_sim)
 
-# The rendered smoke dataset the accuracy tests share (30 s of driving_case1, four cameras
-# with range images), written once per build tree.
+# The rendered smoke dataset the accuracy tests and the quick bench tables share (30 s of
+# driving_case1, four cameras with range images), written into the bench cache.
+set(MFVINS_SMOKE_DATASET ${CMAKE_BINARY_DIR}/bench_cache/driving_case1_smoke)
 add_test(NAME sim_smoke_dataset
          COMMAND mfvins sim --scenario scenarios/driving_case1_smoke.yaml
-                 --out ${CMAKE_BINARY_DIR}/test_data/driving_case1_smoke --no-lidar --quiet
+                 --out ${MFVINS_SMOKE_DATASET} --no-lidar --quiet
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(sim_smoke_dataset PROPERTIES LABELS accuracy FIXTURES_SETUP smoke_dataset)
 mfvins_test(vio_smoke_test LABEL accuracy SOURCES vio_smoke_test.cc LIBS mfvins_system
             PROPS FIXTURES_REQUIRED smoke_dataset
-                  ENVIRONMENT MFVINS_SMOKE_DATASET=${CMAKE_BINARY_DIR}/test_data/driving_case1_smoke)
+                  ENVIRONMENT MFVINS_SMOKE_DATASET=${MFVINS_SMOKE_DATASET})
+
+# The quick table 2: every configuration on the two smoke scenarios, the markdown with a row
+# per configuration (figures reported, not asserted: the accuracy tests hold the thresholds).
+add_test(NAME bench_table2_quick
+         COMMAND mfvins bench --table 2 --quick --out ${CMAKE_BINARY_DIR}/bench_quick
+                 --cache ${CMAKE_BINARY_DIR}/bench_cache --root ${PROJECT_SOURCE_DIR})
+set_tests_properties(bench_table2_quick PROPERTIES LABELS integration
+  FIXTURES_REQUIRED smoke_dataset
+  PASS_REGULAR_EXPRESSION "\\| front_pinhole[^\n]*\n\\| front [^\n]*\n\\| front_rear [^\n]*\n\\| omni [^\n]*\n\\| front_rear_depth[^\n]*\n\\| omni_depth")

@@ -26,9 +26,8 @@ BackendRun RunBackend(const std::string& scenario, double duration,
   sim::SimulationOptions so;
   so.render = false;
   so.duration = duration;
-  sim::Simulation sim(sim::LoadScenario(test::SourceDir() + "/scenarios/" + scenario,
-                                        test::SourceDir()),
-                      so);
+  sim::Simulation sim(
+      sim::LoadScenario(test::SourceDir() + "/scenarios/" + scenario, test::SourceDir()), so);
   test::SyntheticTracks tracks(sim, to);
   Estimator est(tracks.rig(), sim.imu_calibration(), eo);
   std::vector<StampedPose> traj, gt;
@@ -96,8 +95,8 @@ TEST(EstimatorRealData, EurocStandingStillWaitsOrStaysPut) {
   EXPECT_GT(vio.timings().frames, 50);
   double worst = 0.0;
   for (const auto& p : vio.trajectory())
-    worst = std::max(worst, (p.T_w_b.translation() - vio.trajectory().front().T_w_b.translation())
-                                .norm());
+    worst = std::max(worst,
+                     (p.T_w_b.translation() - vio.trajectory().front().T_w_b.translation()).norm());
   std::printf("EuRoC standing still: %zu poses, %s, largest excursion %.4f m\n",
               vio.trajectory().size(), vio.estimator().initialized() ? "initialized" : "waiting",
               worst);

@@ -129,8 +129,8 @@ TEST(ImuFactor, CeresRecoversAPerturbedState) {
 // seeds of the same one-second interval, the spread of the deltas (alpha, theta, beta)
 // around the noiseless ones matches the predicted variance of each block within 10 %.
 TEST(ImuPreintegration, CovarianceMatchesMonteCarlo) {
-  const auto sc = sim::LoadScenario(test::SourceDir() + "/scenarios/rotational_square.yaml",
-                                    test::SourceDir());
+  const auto sc =
+      sim::LoadScenario(test::SourceDir() + "/scenarios/rotational_square.yaml", test::SourceDir());
   const sim::Trajectory traj(sc.trajectory);
   sim::ImuSimOptions o;
   o.noise = LoadImuCalibration(test::SourceDir() + "/config/imu.yaml");
@@ -186,8 +186,9 @@ TEST(ImuPreintegration, BiasJacobiansMatchNumericDifferentiation) {
   Eigen::Matrix<double, 9, 6> analytic;
   const Mat15& J = pre.jacobian();
   for (int r = 0; r < 3; ++r) {
-    const int row = r == 0 ? ImuPreintegration::kP : r == 1 ? ImuPreintegration::kR
-                                                            : ImuPreintegration::kV;
+    const int row = r == 0   ? ImuPreintegration::kP
+                    : r == 1 ? ImuPreintegration::kR
+                             : ImuPreintegration::kV;
     analytic.block<3, 3>(3 * r, 0) = J.block<3, 3>(row, ImuPreintegration::kBa);
     analytic.block<3, 3>(3 * r, 3) = J.block<3, 3>(row, ImuPreintegration::kBg);
   }

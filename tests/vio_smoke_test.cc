@@ -53,10 +53,11 @@ SmokeRun RunSmoke(const std::string& config_name) {
   r.resets = vio.estimator().resets();
   if (vio.trajectory().size() > 10)
     r.eval = EvaluateTrajectory(vio.trajectory(), gt, AlignMode::kPosYaw);
-  std::printf("%s: initialized %.2f s after the start, gravity off by %.2f deg, window scale off "
-              "by %.1f %%, %d resets; %s\n",
-              config_name.c_str(), r.init_after_s, r.gravity_err_deg, 100 * r.scale_err, r.resets,
-              EvalSummaryLine(r.eval).c_str());
+  std::printf(
+      "%s: initialized %.2f s after the start, gravity off by %.2f deg, window scale off "
+      "by %.1f %%, %d resets; %s\n",
+      config_name.c_str(), r.init_after_s, r.gravity_err_deg, 100 * r.scale_err, r.resets,
+      EvalSummaryLine(r.eval).c_str());
   return r;
 }
 

@@ -70,7 +70,8 @@ struct GaugeResidual {
   GaugeResidual(const double* pose) : p0_(pose[0], pose[1], pose[2]), yaw0_(Yaw(pose)) {}
   template <typename T>
   static T Yaw(const T* b) {
-    return atan2(T(2.0) * (b[6] * b[5] + b[3] * b[4]), T(1.0) - T(2.0) * (b[4] * b[4] + b[5] * b[5]));
+    return atan2(T(2.0) * (b[6] * b[5] + b[3] * b[4]),
+                 T(1.0) - T(2.0) * (b[4] * b[4] + b[5] * b[5]));
   }
   template <typename T>
   bool operator()(const T* pose, T* r) const {
@@ -159,17 +160,16 @@ void Estimator::AddImu(const ImuSample& s) {
   // Keep what the window still needs (plus a second).
   if (imu_.size() > 4000 && !frames_.empty()) {
     const int64_t keep_from = frames_.front()->t_ns - 1000000000;
-    const auto it = std::lower_bound(
-        imu_.begin(), imu_.end(), keep_from,
-        [](const ImuSample& a, int64_t t) { return a.t_ns < t; });
+    const auto it = std::lower_bound(imu_.begin(), imu_.end(), keep_from,
+                                     [](const ImuSample& a, int64_t t) { return a.t_ns < t; });
     if (it - imu_.begin() > 1000) imu_.erase(imu_.begin(), it);
   }
 }
 
 std::unique_ptr<ImuPreintegration> Estimator::Preintegrate(double t0, double t1) const {
   const Frame& prev = *frames_.back();
-  auto pre = std::make_unique<ImuPreintegration>(imu_calibration_, Vec3(prev.sb + 3),
-                                                 Vec3(prev.sb + 6));
+  auto pre =
+      std::make_unique<ImuPreintegration>(imu_calibration_, Vec3(prev.sb + 3), Vec3(prev.sb + 6));
   if (imu_.empty()) return pre;
   auto at = [&](double t) -> ImuSample {
     const int64_t tn = static_cast<int64_t>(std::llround(t * 1e9));
@@ -222,8 +222,8 @@ void Estimator::AddFrame(const FeatureFrame& ff, const std::vector<cv::Mat>& dep
     if (initialized_) {
       Vec3 p, v;
       Quat q;
-      frame->pre->Predict(Vec3(prev.pose), Quat(prev.pose[6], prev.pose[3], prev.pose[4],
-                                                prev.pose[5]),
+      frame->pre->Predict(Vec3(prev.pose),
+                          Quat(prev.pose[6], prev.pose[3], prev.pose[4], prev.pose[5]),
                           Vec3(prev.sb), &p, &q, &v, options_.gravity);
       SE3ToBlock(SE3(q, p), frame->pose);
       frame->sb[0] = v.x();
@@ -253,9 +253,8 @@ void Estimator::AddFrame(const FeatureFrame& ff, const std::vector<cv::Mat>& dep
       ob.range = SampleRange(depth[o.camera], o.px, options_.depth_edge_rel);
     }
     auto it = tracks_.find(o.id);
-    if (it != tracks_.end() &&
-        (it->second.start + static_cast<int>(it->second.obs.size()) != idx ||
-         it->second.camera != o.camera)) {
+    if (it != tracks_.end() && (it->second.start + static_cast<int>(it->second.obs.size()) != idx ||
+                                it->second.camera != o.camera)) {
       tracks_.erase(it);
       it = tracks_.end();
     }
@@ -309,8 +308,7 @@ bool Estimator::IsKeyframe() const {
   if (n < 2) return true;
   // Before initialization a standing start must not fill the window with frames of one
   // instant: a frame also counts as a keyframe once it is far enough in time from the last.
-  if (!initialized_ &&
-      frames_[n - 1]->t - frames_[n - 2]->t >= options_.init_keyframe_interval_s)
+  if (!initialized_ && frames_[n - 1]->t - frames_[n - 2]->t >= options_.init_keyframe_interval_s)
     return true;
   int tracked = 0, common = 0;
   double parallax = 0.0;
@@ -387,8 +385,8 @@ bool Estimator::TryInitialize() {
   for (size_t k = 0; k + 1 < frames_.size(); ++k) {
     const Quat q_bk_bk1 = q_b_c * sfm.T_c0_c[k].rotation().conjugate() *
                           sfm.T_c0_c[k + 1].rotation() * q_b_c.conjugate();
-    worst_deg = std::max(worst_deg, q_bk_bk1.angularDistance(frames_[k + 1]->pre->gamma()) *
-                                        180.0 / M_PI);
+    worst_deg =
+        std::max(worst_deg, q_bk_bk1.angularDistance(frames_[k + 1]->pre->gamma()) * 180.0 / M_PI);
   }
   if (worst_deg > options_.init_max_rotation_error_deg)
     return wait("structure from motion disagrees with the gyroscope");
@@ -482,9 +480,9 @@ void Estimator::Optimize(int iterations) {
     problem.SetParameterBlockConstant(frames_[0]->pose);  // the gauge at the start
   } else {
     problem.AddResidualBlock(prior_->MakeFactor(), nullptr, prior_->kept_blocks());
-    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<GaugeResidual, 4, 7>(
-                                 new GaugeResidual(frames_[0]->pose)),
-                             nullptr, frames_[0]->pose);
+    problem.AddResidualBlock(
+        new ceres::AutoDiffCostFunction<GaugeResidual, 4, 7>(new GaugeResidual(frames_[0]->pose)),
+        nullptr, frames_[0]->pose);
   }
   if (bias_prior_sb_) problem.AddResidualBlock(MakeBiasPrior(), nullptr, bias_prior_sb_);
   for (size_t k = 1; k < frames_.size(); ++k) {
@@ -636,8 +634,9 @@ void Estimator::MarginalizeOldest() {
     for (auto& ex : extrinsics_) manifolds[ex.data()] = pose_manifold_.get();
     auto no_delete = [](ceres::LossFunction*) {};
     std::shared_ptr<ceres::LossFunction> loss(loss_.get(), no_delete);
-    if (prior_) res.push_back({std::shared_ptr<ceres::CostFunction>(prior_->MakeFactor()), nullptr,
-                               prior_->kept_blocks()});
+    if (prior_)
+      res.push_back({std::shared_ptr<ceres::CostFunction>(prior_->MakeFactor()), nullptr,
+                     prior_->kept_blocks()});
     if (bias_prior_sb_ == f0.sb) {
       res.push_back({std::shared_ptr<ceres::CostFunction>(MakeBiasPrior()), nullptr, {f0.sb}});
       bias_prior_sb_ = nullptr;  // from now on it lives in the marginalization prior
@@ -737,8 +736,8 @@ void Estimator::DropSecondNewest() {
 }
 
 ceres::CostFunction* Estimator::MakeBiasPrior() const {
-  return new ceres::AutoDiffCostFunction<BiasPriorResidual, 6, 9>(new BiasPriorResidual(
-      options_.accel_bias_prior_sigma, options_.gyro_bias_prior_sigma));
+  return new ceres::AutoDiffCostFunction<BiasPriorResidual, 6, 9>(
+      new BiasPriorResidual(options_.accel_bias_prior_sigma, options_.gyro_bias_prior_sigma));
 }
 
 void Estimator::Reset() {

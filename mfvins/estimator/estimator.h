@@ -57,16 +57,16 @@ struct EstimatorOptions {
   bool estimate_extrinsics = false;
   // Depth hook.
   bool use_depth = false;
-  double depth_delta = 20.0;          // [m] a range is adopted when 0 < D < delta
-  double depth_sigma_rel = 0.0;       // > 0: depth factor with sigma = rel * D (0: init only)
-  double depth_edge_rel = 0.05;       // reject a range whose 3x3 neighbourhood spreads more
+  double depth_delta = 20.0;     // [m] a range is adopted when 0 < D < delta
+  double depth_sigma_rel = 0.0;  // > 0: depth factor with sigma = rel * D (0: init only)
+  double depth_edge_rel = 0.05;  // reject a range whose 3x3 neighbourhood spreads more
   // Initialization.
   double init_min_accel_std = 0.1;  // [m/s^2] IMU excitation over the window
   double init_min_parallax_deg = 2.0;
   int init_min_shared = 30;
   int init_iterations = 30;  // the first window's adjustment
   double init_keyframe_interval_s = 0.25;
-  double init_max_gyro_bias = 0.1;          // [rad/s]
+  double init_max_gyro_bias = 0.1;           // [rad/s]
   double init_max_rotation_error_deg = 1.0;  // SfM rotations against the gyroscope
   double init_min_travel_m = 0.5;            // window's first to last frame, metric
   // Failure detection: any of these resets the estimator.
@@ -111,7 +111,7 @@ class Estimator {
   // One frontend frame; `depth[c]` (optional, CV_32F range [m]) per camera.
   void AddFrame(const FeatureFrame& frame, const std::vector<cv::Mat>& depth = {});
 
-  EstimatorState State() const;  // the newest frame
+  EstimatorState State() const;                      // the newest frame
   std::vector<EstimatorState> WindowStates() const;  // every frame of the window, oldest first
   bool initialized() const { return initialized_; }
   Vec3 gyro_bias() const;

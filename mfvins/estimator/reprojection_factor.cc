@@ -108,8 +108,7 @@ class SameCameraFactor final : public ceres::SizedCostFunction<2, 7, 7, 7, 1> {
       Eigen::Map<RowJ> J(jac[2]);
       const Eigen::Matrix<double, 2, 3> A_bc = A * R_bc.transpose();
       J.leftCols<3>() = M * R_i - A_bc;
-      J.rightCols<4>() =
-          QuatAmbient(-M * R_i * Hat(R_bc * P_ci) + A_bc * Hat(P_bj - t_bc), q_bc);
+      J.rightCols<4>() = QuatAmbient(-M * R_i * Hat(R_bc * P_ci) + A_bc * Hat(P_bj - t_bc), q_bc);
     }
     if (jac[3]) {
       Eigen::Map<Vec2>{jac[3]} = M * R_i * R_bc * (-f_i_ / (lambda * lambda));

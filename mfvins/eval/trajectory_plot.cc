@@ -36,16 +36,18 @@ cv::Mat DrawTrajectoryPlot(const std::vector<StampedPose>& est, const std::vecto
   if (!g.empty()) cv::circle(img, px(g.front()), 6, cv::Scalar(0, 160, 0), -1, cv::LINE_AA);
   // Scale bar: the largest power of ten (or 2, 5 times it) under a fifth of the view.
   double bar = std::pow(10.0, std::floor(std::log10(span / 5)));
-  if (bar * 5 <= span / 5) bar *= 5;
-  else if (bar * 2 <= span / 5) bar *= 2;
+  if (bar * 5 <= span / 5)
+    bar *= 5;
+  else if (bar * 2 <= span / 5)
+    bar *= 2;
   const cv::Point b0(static_cast<int>(margin), size - 20);
   cv::line(img, b0, b0 + cv::Point(static_cast<int>(bar * s), 0), cv::Scalar(0, 0, 0), 2);
   char label[32];
   std::snprintf(label, sizeof(label), "%g m", bar);
   cv::putText(img, label, b0 + cv::Point(static_cast<int>(bar * s) + 8, 5),
               cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
-  cv::putText(img, title, cv::Point(15, 25), cv::FONT_HERSHEY_SIMPLEX, 0.55, cv::Scalar(0, 0, 0),
-              1, cv::LINE_AA);
+  cv::putText(img, title, cv::Point(15, 25), cv::FONT_HERSHEY_SIMPLEX, 0.55, cv::Scalar(0, 0, 0), 1,
+              cv::LINE_AA);
   cv::putText(img, "ground truth", cv::Point(size - 190, 25), cv::FONT_HERSHEY_SIMPLEX, 0.5,
               cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
   cv::putText(img, "estimate", cv::Point(size - 190, 45), cv::FONT_HERSHEY_SIMPLEX, 0.5,

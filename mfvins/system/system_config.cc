@@ -13,8 +13,7 @@ namespace {
 
 class Section {
  public:
-  Section(const YAML::Node& node, std::string file, std::string prefix,
-          std::set<std::string> known)
+  Section(const YAML::Node& node, std::string file, std::string prefix, std::set<std::string> known)
       : node_(node), file_(std::move(file)), prefix_(std::move(prefix)), known_(std::move(known)) {
     if (node_ && !node_.IsMap()) throw ConfigError(file_, prefix_, "expected a mapping");
     if (!node_) return;
@@ -70,9 +69,9 @@ SystemConfig LoadSystemConfig(const std::string& path) {
 
   FrontendOptions& f = c.frontend;
   const Section fe(top.Child("frontend"), path, "frontend.",
-                   {"detector", "max_features", "imu_prediction", "ransac", "outlier_filter",
-                    "tau", "lens_fov_deg", "forward_backward", "fast_threshold", "grid_rows",
-                    "grid_cols", "mask_radius", "lk_window", "lk_levels", "parallel"});
+                   {"detector", "max_features", "imu_prediction", "ransac", "outlier_filter", "tau",
+                    "lens_fov_deg", "forward_backward", "fast_threshold", "grid_rows", "grid_cols",
+                    "mask_radius", "lk_window", "lk_levels", "parallel"});
   std::string detector = DetectorName(f.detector.type);
   fe.Get("detector", &detector);
   try {
@@ -97,13 +96,31 @@ SystemConfig LoadSystemConfig(const std::string& path) {
 
   EstimatorOptions& e = c.estimator;
   const Section es(top.Child("estimator"), path, "estimator.",
-                   {"window", "sfm_cameras", "sigma_px", "robust_px", "keyframe_parallax_px",
-                    "keyframe_min_tracked", "max_iterations", "max_solver_time_s", "threads",
-                    "min_depth", "max_depth", "outlier_px", "time_offset_compensation",
-                    "estimate_extrinsics", "use_depth", "depth_delta", "depth_sigma_rel",
-                    "init_min_accel_std", "init_min_parallax_deg", "init_min_shared",
-                    "init_min_travel_m", "init_max_gyro_bias", "init_max_rotation_error_deg",
-                    "accel_bias_prior_sigma", "gyro_bias_prior_sigma"});
+                   {"window",
+                    "sfm_cameras",
+                    "sigma_px",
+                    "robust_px",
+                    "keyframe_parallax_px",
+                    "keyframe_min_tracked",
+                    "max_iterations",
+                    "max_solver_time_s",
+                    "threads",
+                    "min_depth",
+                    "max_depth",
+                    "outlier_px",
+                    "time_offset_compensation",
+                    "estimate_extrinsics",
+                    "use_depth",
+                    "depth_delta",
+                    "depth_sigma_rel",
+                    "init_min_accel_std",
+                    "init_min_parallax_deg",
+                    "init_min_shared",
+                    "init_min_travel_m",
+                    "init_max_gyro_bias",
+                    "init_max_rotation_error_deg",
+                    "accel_bias_prior_sigma",
+                    "gyro_bias_prior_sigma"});
   es.Get("window", &e.window);
   es.Get("sfm_cameras", &e.sfm_cameras);
   es.Get("sigma_px", &e.sigma_px);

@@ -60,8 +60,7 @@ void VioSystem::AddFrame(const FrameBundle& frame) {
     sub.images.push_back(static_cast<size_t>(c) < frame.images.size() ? frame.images[c]
                                                                       : cv::Mat());
     if (!frame.depth.empty())
-      sub.depth.push_back(static_cast<size_t>(c) < frame.depth.size() ? frame.depth[c]
-                                                                      : cv::Mat());
+      sub.depth.push_back(static_cast<size_t>(c) < frame.depth.size() ? frame.depth[c] : cv::Mat());
   }
   if (!imu_.empty() && imu_.back().t_ns >= sub.t_ns + max_shift_ns_) {
     Process(sub);
