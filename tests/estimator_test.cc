@@ -43,7 +43,9 @@ BackendRun RunBackend(const std::string& scenario, double duration,
     est.AddFrame(tracks.Frame(t_cam));
     const EstimatorState s = est.State();
     if (s.initialized) {
-      if (run.init_after_s < 0) run.init_after_s = t_cam - sim.FrameTimes().front();
+      if (run.init_after_s < 0) {
+        run.init_after_s = t_cam - sim.FrameTimes().front();
+      }
       traj.push_back({t_cam, s.T_w_b});
     }
   }

@@ -64,7 +64,7 @@ struct EstimatorOptions {
   double init_min_accel_std = 0.1;  // [m/s^2] IMU excitation over the window
   double init_min_parallax_deg = 2.0;
   int init_min_shared = 30;
-  int init_iterations = 30;  // the first window's adjustment
+  int init_iterations = 100;  // the first window's adjustment
   double init_keyframe_interval_s = 0.25;
   double init_max_gyro_bias = 0.1;           // [rad/s]
   double init_max_rotation_error_deg = 1.0;  // SfM rotations against the gyroscope
