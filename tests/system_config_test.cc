@@ -1,0 +1,64 @@
+// The configuration files: every shipped one loads and names its row; mistakes are one-line
+// errors that name the file and the key.
+#include "mfvins/system/system_config.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "mfvins/io/config_error.h"
+#include "support/test_paths.h"
+
+namespace mfvins {
+namespace {
+
+std::string Write(const std::string& name, const std::string& text) {
+  const std::string path = (std::filesystem::temp_directory_path() / name).string();
+  std::ofstream(path) << text;
+  return path;
+}
+
+TEST(SystemConfig, ShippedConfigurationsLoad) {
+  for (const char* name : {"front_pinhole", "front", "front_rear", "omni", "front_rear_depth",
+                           "omni_depth", "euroc_stereo"}) {
+    const SystemConfig c = LoadSystemConfig(test::SourceDir() + "/config/" + name + ".yaml");
+    EXPECT_EQ(c.name, name);
+    EXPECT_FALSE(c.cameras.empty());
+    EXPECT_EQ(c.estimator.use_depth, std::string(name).find("_depth") != std::string::npos) << name;
+  }
+  const SystemConfig omni = LoadSystemConfig(test::SourceDir() + "/config/omni.yaml");
+  EXPECT_EQ(omni.cameras.size(), 4u);
+  EXPECT_TRUE(omni.frontend.normalized_plane_filter);
+  EXPECT_EQ(omni.frontend.detector.type, DetectorType::kGridFast);
+}
+
+TEST(SystemConfig, MistakesNameTheFileAndTheKey) {
+  auto message = [](const std::string& path) {
+    try {
+      LoadSystemConfig(path);
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  const std::string typo = Write("mfvins_typo.yaml", "name: x\nestimator: {windw: 5}\n");
+  EXPECT_NE(message(typo).find("estimator.windw"), std::string::npos) << message(typo);
+  EXPECT_NE(message(typo).find("did you mean 'window'"), std::string::npos);
+  const std::string type = Write("mfvins_type.yaml", "frontend: {max_features: many}\n");
+  EXPECT_NE(message(type).find("frontend.max_features"), std::string::npos) << message(type);
+  const std::string det = Write("mfvins_det.yaml", "frontend: {detector: sift}\n");
+  EXPECT_NE(message(det).find("grid_fast, shi_tomasi or harris"), std::string::npos);
+  const std::string sfm =
+      Write("mfvins_sfm.yaml", "cameras: [0, 2]\nestimator: {sfm_cameras: [1]}\n");
+  EXPECT_NE(message(sfm).find("not in 'cameras'"), std::string::npos) << message(sfm);
+  EXPECT_NE(message("/nonexistent/omni.yaml").find("file not found"), std::string::npos);
+  const std::string broken = Write("mfvins_broken.yaml", "name: [unclosed\n");
+  EXPECT_NE(message(broken).find("not valid YAML"), std::string::npos) << message(broken);
+  for (const std::string& p : {typo, type, det, sfm, broken}) {
+    EXPECT_EQ(message(p).find('\n'), std::string::npos) << "one line: " << message(p);
+  }
+}
+
+}  // namespace
+}  // namespace mfvins
