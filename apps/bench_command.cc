@@ -129,41 +129,6 @@ void Table3(const BenchOptions& o) {
   std::printf("%s", md.str().c_str());
 }
 
-void Table4(const BenchOptions& o) {
-  const YAML::Node paper =
-      YAML::LoadFile((fs::path(o.root) / "bench" / "paper_figures.yaml").string());
-  const YAML::Node t4 = paper["table4_imu_aided_tracker"];
-  std::ostringstream md, js;
-  md << "## Table 4: IMU-aided tracker, average frames per tracked feature\n\n"
-     << "Machine: " << MachineLine() << ". Command: `mfvins bench --table 4"
-     << (o.quick ? " --quick" : "") << "`. ATE columns wait for the estimator (`mfvins run`).\n\n"
-     << "| scenario | off paper | off ours | on paper | on ours |\n|---|---|---|---|---|\n";
-  js << "{\n  \"table\": 4,\n  \"machine\": \"" << MachineLine() << "\",\n  \"rows\": [";
-  for (size_t i = 0; i < t4["scenarios"].size(); ++i) {
-    const std::string base = t4["scenarios"][i].as<std::string>();
-    const std::string scenario = o.quick ? base + "_smoke" : base;
-    const std::string dataset = CachedDataset(o, scenario);
-    const FrontendMetrics off = Track(dataset, DetectorType::kGridFast, false);
-    const FrontendMetrics on = Track(dataset, DetectorType::kGridFast, true);
-    char line[512];
-    std::snprintf(line, sizeof(line), "| %s | %.2f | %.2f | %.2f | %.2f |\n", scenario.c_str(),
-                  t4["avg_tracked_frames_off"][i].as<double>(), off.AverageTrackedFrames(),
-                  t4["avg_tracked_frames_on"][i].as<double>(), on.AverageTrackedFrames());
-    md << line;
-    std::snprintf(line, sizeof(line),
-                  "%s\n    {\"scenario\": \"%s\", \"avg_tracked_frames_off\": %.4f, "
-                  "\"avg_tracked_frames_on\": %.4f}",
-                  i ? "," : "", scenario.c_str(), off.AverageTrackedFrames(),
-                  on.AverageTrackedFrames());
-    js << line;
-  }
-  js << "\n  ]\n}\n";
-  fs::create_directories(o.out);
-  std::ofstream(fs::path(o.out) / "table4.md") << md.str();
-  std::ofstream(fs::path(o.out) / "table4.json") << js.str();
-  std::printf("%s", md.str().c_str());
-}
-
 struct JobResult {
   std::string scenario, config;
   VioRunOutput run;
@@ -350,6 +315,58 @@ void Table5(const BenchOptions& o) {
   fs::create_directories(o.out);
   std::ofstream(fs::path(o.out) / "table5.md") << md.str();
   std::ofstream(fs::path(o.out) / "table5.json") << JobsJson(5, jobs);
+  std::printf("%s", md.str().c_str());
+}
+
+void Table4(const BenchOptions& o) {
+  const YAML::Node paper =
+      YAML::LoadFile((fs::path(o.root) / "bench" / "paper_figures.yaml").string());
+  const YAML::Node t4 = paper["table4_imu_aided_tracker"];
+  std::ostringstream md, js;
+  md << "## Table 4: IMU-aided tracker (omni, before loop closure)\n\n"
+     << "Machine: " << MachineLine() << ". Command: `mfvins bench --table 4"
+     << (o.quick ? " --quick" : "") << "`. Frames per tracked feature from the frontend alone "
+     << "(150 features per camera); ATE RMSE [m] (posyaw) from `config/omni.yaml` with the "
+     << "IMU prediction off and on.\n\n"
+     << "| scenario | frames off paper | off ours | frames on paper | on ours | ATE off paper | "
+        "off "
+        "ours | ATE on paper | on ours |\n|---|---|---|---|---|---|---|---|---|\n";
+  std::vector<JobResult> jobs;
+  js << "{\n  \"table\": 4,\n  \"machine\": \"" << MachineLine() << "\",\n  \"rows\": [";
+  for (size_t i = 0; i < t4["scenarios"].size(); ++i) {
+    const std::string base = t4["scenarios"][i].as<std::string>();
+    const std::string scenario = o.quick ? base + "_smoke" : base;
+    const std::string dataset = CachedDataset(o, scenario);
+    const FrontendMetrics off = Track(dataset, DetectorType::kGridFast, false);
+    const FrontendMetrics on = Track(dataset, DetectorType::kGridFast, true);
+    jobs.push_back(RunJob(
+        o, "table4", scenario, "omni", dataset,
+        [](SystemConfig& c) { c.frontend.imu_prediction = false; }, "imu_off"));
+    const JobResult& ate_off = jobs.back();
+    jobs.push_back(RunJob(o, "table4", scenario, "omni", dataset, nullptr, "imu_on"));
+    const JobResult& ate_on = jobs.back();
+    char line[512];
+    std::snprintf(line, sizeof(line), "| %s | %.2f | %.2f | %.2f | %.2f | %s | %s | %s | %s |\n",
+                  scenario.c_str(), t4["avg_tracked_frames_off"][i].as<double>(),
+                  off.AverageTrackedFrames(), t4["avg_tracked_frames_on"][i].as<double>(),
+                  on.AverageTrackedFrames(), PaperCell(t4["ate_off"][i]).c_str(),
+                  Cell(ate_off.run).c_str(), PaperCell(t4["ate_on"][i]).c_str(),
+                  Cell(ate_on.run).c_str());
+    md << line;
+    std::snprintf(line, sizeof(line),
+                  "%s\n    {\"scenario\": \"%s\", \"avg_tracked_frames_off\": %.4f, "
+                  "\"avg_tracked_frames_on\": %.4f}",
+                  i ? "," : "", scenario.c_str(), off.AverageTrackedFrames(),
+                  on.AverageTrackedFrames());
+    js << line;
+  }
+  js << "\n  ]\n}\n";
+  md << "\n### The paper's ordering, as measured here\n\n" << Ordering(jobs, "imu_on", "imu_off");
+  md << TimingTable(jobs);
+  fs::create_directories(o.out);
+  std::ofstream(fs::path(o.out) / "table4_runs.json") << JobsJson(4, jobs);
+  std::ofstream(fs::path(o.out) / "table4.md") << md.str();
+  std::ofstream(fs::path(o.out) / "table4.json") << js.str();
   std::printf("%s", md.str().c_str());
 }
 

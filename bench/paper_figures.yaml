@@ -8,6 +8,8 @@ table4_imu_aided_tracker:   # ROTATIONAL, omni, before PGO
   scenarios: [rotational_triangle, rotational_square, rotational_infinite]
   avg_tracked_frames_off: [16.3122, 18.7986, 17.3838]
   avg_tracked_frames_on: [16.3383, 18.8622, 17.7092]
+  ate_off: [0.5607, 0.9846, 0.5724]
+  ate_on: [0.4862, 0.9228, 0.5479]
 table2_localization:
   lengths_m: {driving_case1: 136.391, driving_case2: 295.630, driving_case3: 232.400, driving_case4: 196.798,
               driving_case5: 345.779, driving_mean: 241.400, occlusion_case1: 192.586, occlusion_case2: 132.192,
