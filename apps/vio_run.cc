@@ -73,12 +73,10 @@ VioRunOutput RunVioJob(const VioRunInput& in) {
     };
   }
   const auto t0 = std::chrono::steady_clock::now();
-  double first_t = -1;
   RunVio(*stream, vio, [&](int frames, double t) {
-    if (first_t < 0) first_t = vio.first_frame_s();
     if (!in.quiet)
       std::fprintf(stderr, "\r[run %s] %d frames, %.1f s of data%s", config.name.c_str(), frames,
-                   t - first_t, vio.estimator().initialized() ? "" : " (initializing)");
+                   t - vio.first_frame_s(), vio.estimator().initialized() ? "" : " (initializing)");
   });
   if (!in.quiet) std::fprintf(stderr, "\n");
   VioRunOutput out;

@@ -188,11 +188,14 @@ std::unique_ptr<ImuPreintegration> Estimator::Preintegrate(double t0, double t1)
   };
   const ImuSample s0 = at(t0);
   pre->Add(t0, s0.accel, s0.gyro);
-  for (const ImuSample& s : imu_) {
-    const double t = s.t_ns * 1e-9;
+  const int64_t t0_ns = static_cast<int64_t>(std::llround(t0 * 1e9));
+  for (auto it = std::upper_bound(imu_.begin(), imu_.end(), t0_ns,
+                                  [](int64_t x, const ImuSample&a) { return x < a.t_ns; });
+       it != imu_.end(); ++it) {
+    const double t = it->t_ns * 1e-9;
     if (t <= t0) continue;
     if (t >= t1) break;
-    pre->Add(t, s.accel, s.gyro);
+    pre->Add(t, it->accel, it->gyro);
   }
   const ImuSample s1 = at(t1);
   pre->Add(t1, s1.accel, s1.gyro);
@@ -210,7 +213,6 @@ void Estimator::AddFrame(const FeatureFrame& ff, const std::vector<cv::Mat>& dep
   auto frame = std::make_unique<Frame>();
   frame->t_ns = ff.t_ns;
   frame->t = ff.t_ns * 1e-9;
-  SE3 predicted;
   if (!frames_.empty()) {
     const Frame& prev = *frames_.back();
     if (frame->t <= prev.t) {
@@ -234,7 +236,7 @@ void Estimator::AddFrame(const FeatureFrame& ff, const std::vector<cv::Mat>& dep
     }
     if (frame->t - prev.t > 1.0) Event("no frame for more than a second");
   }
-  predicted = BlockToSE3(frame->pose);
+  const SE3 predicted = BlockToSE3(frame->pose);
   frames_.push_back(std::move(frame));
   timings_.preintegration_ms += MsSince(t_start);
 
@@ -491,7 +493,6 @@ void Estimator::Optimize(int iterations) {
     problem.AddResidualBlock(MakeImuFactor(pre, options_.gravity), nullptr, frames_[k - 1]->pose,
                              frames_[k - 1]->sb, frames_[k]->pose, frames_[k]->sb);
   }
-  int visual = 0;
   for (auto& [id, t] : tracks_) {
     if (!t.solved || t.obs.size() < 2) continue;
     const double sigma = options_.sigma_px / rig_.cameras[t.camera].intrinsics[0];
@@ -500,7 +501,6 @@ void Estimator::Optimize(int iterations) {
           MakeSameCameraReprojectionFactor(t.obs[0].bearing, t.obs[j].bearing, sigma), loss_.get(),
           frames_[t.start]->pose, frames_[t.start + j]->pose, extrinsics_[t.camera].data(),
           &t.inv_depth);
-      ++visual;
     }
     if (options_.depth_sigma_rel > 0 && t.from_depth) {
       problem.AddResidualBlock(new ceres::AutoDiffCostFunction<DepthResidual, 1, 1>(
@@ -527,7 +527,6 @@ void Estimator::Optimize(int iterations) {
   ++timings_.solves;
   timings_.iterations += static_cast<int>(summary.iterations.size());
   timings_.solve_ms += MsSince(t0);
-  (void)visual;
 }
 
 void Estimator::RejectOutliers() {
@@ -568,16 +567,11 @@ bool Estimator::FailureDetected(const SE3& predicted, std::string* why) const {
     return true;
   }
   for (const auto& fr : frames_) {
-    for (double x : fr->pose)
-      if (!std::isfinite(x)) {
-        *why = "non-finite state";
-        return true;
-      }
-    for (double x : fr->sb)
-      if (!std::isfinite(x)) {
-        *why = "non-finite state";
-        return true;
-      }
+    if (!Eigen::Map<const Eigen::Matrix<double, 7, 1>>(fr->pose).allFinite() ||
+        !Eigen::Map<const Eigen::Matrix<double, 9, 1>>(fr->sb).allFinite()) {
+      *why = "non-finite state";
+      return true;
+    }
   }
   const SE3 T = BlockToSE3(f.pose);
   if ((T.translation() - predicted.translation()).norm() > options_.max_step_m) {
@@ -615,6 +609,21 @@ void Estimator::Reanchor(Track& t, size_t j) {
   t.inv_depth = 1.0 / r;
 }
 
+bool Estimator::DropAnchor(Track& t) {
+  if (t.obs.size() < 2) return false;
+  Reanchor(t, 1);
+  t.obs.erase(t.obs.begin());
+  AdoptAnchorRange(t);
+  return true;
+}
+
+std::map<double*, const ceres::Manifold*> Estimator::PoseManifolds() {
+  std::map<double*, const ceres::Manifold*> m;
+  for (auto& f : frames_) m[f->pose] = pose_manifold_.get();
+  for (auto& ex : extrinsics_) m[ex.data()] = pose_manifold_.get();
+  return m;
+}
+
 void Estimator::AdoptAnchorRange(Track& t) const {
   const double D = t.obs[0].range;
   t.from_depth = options_.use_depth && D > 0.0 && D < options_.depth_delta;
@@ -629,9 +638,6 @@ void Estimator::MarginalizeOldest() {
   if (initialized_) {
     std::vector<LinearizableResidual> res;
     std::set<double*> drop = {f0.pose, f0.sb};
-    std::map<double*, const ceres::Manifold*> manifolds;
-    for (auto& f : frames_) manifolds[f->pose] = pose_manifold_.get();
-    for (auto& ex : extrinsics_) manifolds[ex.data()] = pose_manifold_.get();
     auto no_delete = [](ceres::LossFunction*) {};
     std::shared_ptr<ceres::LossFunction> loss(loss_.get(), no_delete);
     if (prior_)
@@ -667,19 +673,16 @@ void Estimator::MarginalizeOldest() {
     }
     // Blocks that only the dropped residuals reach are kept as they are; the prior must not
     // refer to inverse depths that will be re-anchored, so all of those are in `drop`.
-    prior_ = MarginalizationPrior::Build(res, drop, manifolds);
+    prior_ = MarginalizationPrior::Build(res, drop, PoseManifolds());
   }
   // Move the tracks one frame down; tracks anchored in the leaving frame move their anchor.
   for (auto it = tracks_.begin(); it != tracks_.end();) {
     Track& t = it->second;
     if (t.start == 0) {
-      if (t.obs.size() < 2) {
+      if (!DropAnchor(t)) {
         it = tracks_.erase(it);
         continue;
       }
-      Reanchor(t, 1);
-      t.obs.erase(t.obs.begin());
-      AdoptAnchorRange(t);
     } else {
       --t.start;
     }
@@ -695,12 +698,9 @@ void Estimator::RemoveFrameFromPrior(size_t k) {
   const bool involved = std::find(kept.begin(), kept.end(), f.pose) != kept.end() ||
                         std::find(kept.begin(), kept.end(), f.sb) != kept.end();
   if (!involved) return;
-  std::map<double*, const ceres::Manifold*> manifolds;
-  for (auto& fr : frames_) manifolds[fr->pose] = pose_manifold_.get();
-  for (auto& ex : extrinsics_) manifolds[ex.data()] = pose_manifold_.get();
   std::vector<LinearizableResidual> res = {
       {std::shared_ptr<ceres::CostFunction>(prior_->MakeFactor()), nullptr, kept}};
-  prior_ = MarginalizationPrior::Build(res, {f.pose, f.sb}, manifolds);
+  prior_ = MarginalizationPrior::Build(res, {f.pose, f.sb}, PoseManifolds());
 }
 
 void Estimator::DropSecondNewest() {
@@ -720,13 +720,10 @@ void Estimator::DropSecondNewest() {
     if (t.start == newest) {
       t.start = k;
     } else if (t.start == k) {
-      if (t.obs.size() < 2) {
+      if (!DropAnchor(t)) {
         it = tracks_.erase(it);
         continue;
       }
-      Reanchor(t, 1);
-      t.obs.erase(t.obs.begin());
-      AdoptAnchorRange(t);
     } else if (t.start < k && last >= k) {
       t.obs.erase(t.obs.begin() + (k - t.start));
     }

@@ -148,6 +148,10 @@ class Estimator {
   SE3 BodyPose(size_t k) const;
   SE3 CameraPose(size_t k, int camera) const;
   void AdoptAnchorRange(Track& t) const;
+  // The anchor frame leaves: the track moves its anchor to its next observation (false: it
+  // has none and must go).
+  bool DropAnchor(Track& t);
+  std::map<double*, const ceres::Manifold*> PoseManifolds();
 
   CameraRig rig_;
   ImuCalibration imu_calibration_;
