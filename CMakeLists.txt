@@ -34,6 +34,7 @@ find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs video features2
 find_package(embree 3 REQUIRED)
 find_package(opengv REQUIRED)
 find_package(CLI11 2 REQUIRED)
+find_package(Threads REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 

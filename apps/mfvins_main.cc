@@ -10,6 +10,7 @@
 #include "apps/run_command.h"
 #include "apps/sim_command.h"
 #include "apps/track_command.h"
+#include "apps/vocab_command.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"MFVINS: multiple-fisheye visual-inertial SLAM and its simulation harness"};
@@ -22,6 +23,7 @@ int main(int argc, char** argv) {
   mfvins::app::AddRunCommand(app);
   mfvins::app::AddEvalCommand(app);
   mfvins::app::AddBenchCommand(app);
+  mfvins::app::AddVocabCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -24,7 +24,14 @@ void AddRunCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--debug-frames", o->debug_frames, "Write per-frame frontend mosaics here");
   cmd->add_flag("--quiet", o->quiet, "No progress line");
-  cmd->callback([o]() {
+  auto loop = std::make_shared<std::string>();
+  cmd->add_option("--loop", *loop, "Loop closure on or off (default: the configuration's)")
+      ->check(CLI::IsMember({"on", "off"}));
+  cmd->callback([o, loop]() {
+    if (!loop->empty()) {
+      const bool on = *loop == "on";
+      o->tweak = [on](SystemConfig& c) { c.loop.enabled = on; };
+    }
     const VioRunOutput r = RunVioJob(*o);
     std::printf("%s -> %s/result.json\n", r.summary.c_str(), o->out.c_str());
   });

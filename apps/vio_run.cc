@@ -4,6 +4,8 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <sstream>
 #include <opencv2/imgcodecs.hpp>
 
 #include "mfvins/eval/trajectory_plot.h"
@@ -101,6 +103,66 @@ VioRunOutput RunVioJob(const VioRunInput& in) {
                                    config.name + " on " + fs::path(input_name).stem().string()));
   }
 
+  // Loop closure: the corrected trajectories, and each accepted loop checked against the truth.
+  std::string loop_json = "null";
+  if (vio.loop()) {
+    out.loop_enabled = true;
+    out.loop = vio.loop()->stats();
+    const std::vector<StampedPose> looped = vio.LoopTrajectory();
+    WriteTumTrajectory((fs::path(in.out) / "trajectory_loop.tum").string(), looped);
+    WriteTumTrajectory((fs::path(in.out) / "trajectory_relocalized.tum").string(),
+                       vio.relocalized_trajectory());
+    WriteTumTrajectory((fs::path(in.out) / "loop_keyframes.tum").string(), vio.loop()->Keyframes());
+    std::ostringstream lj;
+    const LoopStats& ls = out.loop;
+    lj << "{\"keyframes\": " << ls.keyframes << ", \"queries\": " << ls.queries
+       << ", \"candidates\": " << ls.candidates << ", \"verified\": " << ls.verified
+       << ", \"accepted\": " << ls.accepted << ", \"pose_graph_runs\": " << ls.pose_graph_runs
+       << ", \"ms_per_keyframe\": {\"describe\": " << ls.describe_ms / std::max(1, ls.keyframes)
+       << ", \"query\": " << ls.query_ms / std::max(1, ls.keyframes)
+       << ", \"verify\": " << ls.verify_ms / std::max(1, ls.keyframes)
+       << "}, \"pose_graph_ms_per_run\": "
+       << ls.pose_graph_ms / std::max(1, ls.pose_graph_runs);
+    if (out.has_ground_truth) {
+      out.eval_loop = EvaluateTrajectory(looped, gt, AlignMode::kPosYaw);
+      out.eval_relocalized = EvaluateTrajectory(vio.relocalized_trajectory(), gt, AlignMode::kPosYaw);
+      lj << ", \"ate_odometry_m\": " << out.eval.ate_rmse_m
+         << ", \"ate_loop_m\": " << out.eval_loop.ate_rmse_m
+         << ", \"ate_relocalized_m\": " << out.eval_relocalized.ate_rmse_m;
+    }
+    lj << ", \"loops\": [";
+    bool first = true;
+    for (const LoopCandidateLog& c : vio.loop()->log()) {
+      if (!c.accepted) continue;
+      lj << (first ? "\n    " : ",\n    ");
+      first = false;
+      lj << "{\"t_query\": " << c.query_ns * 1e-9 - vio.first_frame_s()
+         << ", \"t_match\": " << c.match_ns * 1e-9 - vio.first_frame_s()
+         << ", \"matches\": " << c.matches << ", \"inliers\": " << c.inliers;
+      const auto a = InterpolatePose(gt, c.query_ns * 1e-9), b = InterpolatePose(gt, c.match_ns * 1e-9);
+      if (a && b) {
+        const double d = (a->translation() - b->translation()).norm();
+        const double yaw =
+            std::abs(std::remainder(YawOf(a->R()) - YawOf(b->R()), 2 * M_PI)) * 180.0 / M_PI;
+        lj << ", \"true_distance_m\": " << d << ", \"true_yaw_deg\": " << yaw;
+        out.loop_max_error_m = std::max(out.loop_max_error_m, d);
+        if (d > 1.0 || yaw > 10.0) ++out.loops_false;
+      }
+      lj << "}";
+    }
+    std::map<std::string, int> refused;
+    for (const LoopCandidateLog& c : vio.loop()->log())
+      if (!c.accepted) ++refused[c.why];
+    lj << "], \"false_loops\": " << out.loops_false << ", \"refused\": {";
+    first = true;
+    for (const auto& [why, n] : refused) {
+      lj << (first ? "" : ", ") << "\"" << JsonEscape(why) << "\": " << n;
+      first = false;
+    }
+    lj << "}}";
+    loop_json = lj.str();
+  }
+
   const FrontendMetrics m = vio.frontend().Metrics();
   const EstimatorTimings& et = vio.estimator().timings();
   const double nf = std::max(vt.frames, 1);
@@ -146,7 +208,7 @@ VioRunOutput RunVioJob(const VioRunInput& in) {
     j << (i ? ",\n    " : "\n    ") << "{\"t\": " << ts << ", \"what\": \""
       << JsonEscape(ev[i].what) << "\"}";
   }
-  j << "\n  ],\n  \"evaluation\": ";
+  j << "\n  ],\n  \"loop\": " << loop_json << ",\n  \"evaluation\": ";
   if (out.has_ground_truth) {
     std::string e = EvalJson(out.eval, "trajectory.tum", "ground truth");
     while (!e.empty() && (e.back() == '\n')) e.pop_back();
@@ -170,6 +232,16 @@ VioRunOutput RunVioJob(const VioRunInput& in) {
                   out.resets, out.realtime_factor);
   }
   out.summary = line;
+  if (out.loop_enabled) {
+    std::snprintf(line, sizeof(line), "; loop closure: %d loops accepted (%d false by the truth)",
+                  out.loop.accepted, out.loops_false);
+    out.summary += line;
+    if (out.has_ground_truth) {
+      std::snprintf(line, sizeof(line), ", ATE after the pose graph %.3f m, relocalized live %.3f m",
+                    out.eval_loop.ate_rmse_m, out.eval_relocalized.ate_rmse_m);
+      out.summary += line;
+    }
+  }
   out.config_name = config.name;
   out.frontend_ms = vt.frontend_ms / nf;
   out.estimator_ms = vt.estimator_ms / nf;

@@ -4,6 +4,10 @@
 //   trajectory.tum   body pose in the estimator's world at every frame (TUM, seconds)
 //   result.json      configuration, timings, real-time factor, feature metrics, ATE/RPE
 //   trajectory.png   top view of the estimate (aligned, posyaw) against ground truth
+// and, with loop closure on,
+//   trajectory_loop.tum         every frame's pose moved by the final 4-DoF pose graph
+//   trajectory_relocalized.tum  the live output: each frame moved by the correction known then
+//   loop_keyframes.tum          the pose graph's keyframes after its final optimization
 
 #include <functional>
 #include <string>
@@ -35,6 +39,12 @@ struct VioRunOutput {
   std::string summary;  // one line
   std::string config_name;
   double frontend_ms = 0.0, estimator_ms = 0.0, solve_ms = 0.0;  // per frame
+  // Loop closure (when enabled).
+  bool loop_enabled = false;
+  LoopStats loop;
+  int loops_false = 0;          // accepted loops the ground truth refutes (> 1 m or > 10 deg)
+  double loop_max_error_m = 0;  // largest ground-truth distance between an accepted pair
+  EvalResult eval_loop, eval_relocalized;
 };
 
 VioRunOutput RunVioJob(const VioRunInput& in);

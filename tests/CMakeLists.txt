@@ -69,3 +69,4 @@ set_tests_properties(bench_table2_quick PROPERTIES LABELS integration
   FIXTURES_REQUIRED smoke_dataset
   PASS_REGULAR_EXPRESSION "\\| front_pinhole[^\n]*\n\\| front [^\n]*\n\\| front_rear [^\n]*\n\\| omni [^\n]*\n\\| front_rear_depth[^\n]*\n\\| omni_depth")
 mfvins_test(system_config_test LABEL unit SOURCES system_config_test.cc LIBS mfvins_system)
+mfvins_test(loop_test LABEL unit SOURCES loop_test.cc LIBS mfvins_loop)

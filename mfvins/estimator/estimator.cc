@@ -105,6 +105,7 @@ struct BiasPriorResidual {
 }  // namespace
 
 struct Estimator::Observation {
+  Vec2 px = Vec2::Zero();  // as measured
   Vec3 bearing = Vec3::UnitZ();
   double range = 0.0;  // from a depth source, 0 = none
 };
@@ -245,6 +246,7 @@ void Estimator::AddFrame(const FeatureFrame& ff, const std::vector<cv::Mat>& dep
   for (const FeatureObservation& o : ff.features) {
     if (o.camera < 0 || o.camera >= static_cast<int>(models_.size())) continue;
     Observation ob;
+    ob.px = o.px;
     ob.bearing = o.bearing;
     if (options_.time_offset_compensation && shift_s_[o.camera] != 0.0) {
       const Vec2 px = o.px - o.velocity * shift_s_[o.camera];
@@ -635,6 +637,7 @@ void Estimator::AdoptAnchorRange(Track& t) const {
 
 void Estimator::MarginalizeOldest() {
   Frame& f0 = *frames_[0];
+  if (initialized_ && on_keyframe_marginalized) on_keyframe_marginalized(KeyframeAt(0));
   if (initialized_) {
     std::vector<LinearizableResidual> res;
     std::set<double*> drop = {f0.pose, f0.sb};
@@ -783,6 +786,31 @@ int Estimator::SolvedTracks() const {
   int n = 0;
   for (const auto& [id, t] : tracks_) n += t.solved && t.obs.size() >= 2;
   return n;
+}
+
+WindowKeyframe Estimator::KeyframeAt(size_t k) const {
+  WindowKeyframe kf;
+  kf.t_ns = frames_[k]->t_ns;
+  kf.T_w_b = BodyPose(k);
+  kf.segment = resets_;
+  for (const auto& [id, t] : tracks_) {
+    const size_t start = static_cast<size_t>(t.start);
+    if (!t.solved || k < start || k >= start + t.obs.size()) continue;
+    KeyframePoint p;
+    p.id = id;
+    p.camera = t.camera;
+    p.px = t.obs[k - start].px;
+    p.p_w = CameraPose(start, t.camera) * (t.obs[0].bearing / t.inv_depth);
+    if (p.p_w.allFinite()) kf.points.push_back(p);
+  }
+  return kf;
+}
+
+std::vector<WindowKeyframe> Estimator::WindowKeyframes() const {
+  std::vector<WindowKeyframe> out;
+  if (!initialized_) return out;
+  for (size_t k = 0; k < frames_.size(); ++k) out.push_back(KeyframeAt(k));
+  return out;
 }
 
 std::vector<Vec3> Estimator::WindowPoints() const {

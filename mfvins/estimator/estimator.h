@@ -28,6 +28,7 @@
 #include <array>
 #include <cstdint>
 #include <deque>
+#include <functional>
 #include <map>
 #include <memory>
 #include <string>
@@ -94,6 +95,21 @@ struct EstimatorState {
   Vec3 accel_bias = Vec3::Zero(), gyro_bias = Vec3::Zero();
 };
 
+// A window frame as loop closure sees it: its stamp and body pose, and the solved tracks it
+// saw with their pixel there and their world point (the window's estimate when it was taken).
+struct KeyframePoint {
+  uint64_t id = 0;
+  int camera = 0;
+  Vec2 px = Vec2::Zero();
+  Vec3 p_w = Vec3::Zero();
+};
+struct WindowKeyframe {
+  int64_t t_ns = 0;
+  SE3 T_w_b;
+  int segment = 0;  // counts resets: poses of different segments share no frame
+  std::vector<KeyframePoint> points;
+};
+
 struct EstimatorEvent {
   int64_t t_ns = 0;
   std::string what;
@@ -119,6 +135,10 @@ class Estimator {
   // Initialization attempts, resets and other notable moments, in order.
   const std::vector<EstimatorEvent>& events() const { return events_; }
   int resets() const { return resets_; }
+  // Called with every keyframe that leaves the window by marginalization (once initialized).
+  std::function<void(const WindowKeyframe&)> on_keyframe_marginalized;
+  // The frames still in the window (oldest first), as keyframes; empty before initialization.
+  std::vector<WindowKeyframe> WindowKeyframes() const;
   // Tracks with a solved depth in the current window (for debugging and tests).
   int SolvedTracks() const;
   // Inverse-depth anchored world points of the solved tracks (debug view).
@@ -152,6 +172,7 @@ class Estimator {
   // has none and must go).
   bool DropAnchor(Track& t);
   std::map<double*, const ceres::Manifold*> PoseManifolds();
+  WindowKeyframe KeyframeAt(size_t k) const;
 
   CameraRig rig_;
   ImuCalibration imu_calibration_;

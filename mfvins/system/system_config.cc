@@ -62,7 +62,7 @@ SystemConfig LoadSystemConfig(const std::string& path) {
     throw ConfigError(path, "", std::string("not valid YAML: ") + e.what());
   }
   SystemConfig c;
-  const Section top(root, path, "", {"name", "cameras", "frontend", "estimator"});
+  const Section top(root, path, "", {"name", "cameras", "frontend", "estimator", "loop"});
   top.Get("name", &c.name);
   top.Get("cameras", &c.cameras);
   if (c.cameras.empty()) throw ConfigError(path, "cameras", "needs at least one camera");
@@ -153,6 +153,48 @@ SystemConfig LoadSystemConfig(const std::string& path) {
       throw ConfigError(path, "estimator.sfm_cameras",
                         "camera " + std::to_string(s) + " is not in 'cameras'");
   }
+
+  LoopOptions& l = c.loop;
+  const Section lo(top.Child("loop"), path, "loop.",
+                   {"enabled", "camera", "vocabulary", "threaded", "corners", "fast_threshold",
+                    "min_age_s", "min_normalized_score", "candidates", "consistency",
+                    "consistency_window", "max_hamming", "ratio", "min_inliers", "ransac_px",
+                    "max_roll_pitch_deg", "max_drift_yaw_deg", "max_drift_m", "max_distance_m",
+                    "sequential_edges", "sigma_t", "sigma_yaw_deg", "loop_huber"});
+  lo.Get("enabled", &l.enabled);
+  lo.Get("camera", &l.camera);
+  // The vocabulary: relative to the configuration file's folder; by default the one trained
+  // for the garage, in the repository's vocab/.
+  const std::filesystem::path dir = std::filesystem::path(path).parent_path();
+  l.vocabulary = (dir / ".." / "vocab" / "garage_k10_l5.mfvoc").lexically_normal().string();
+  std::string v;
+  lo.Get("vocabulary", &v);
+  if (!v.empty()) {
+    l.vocabulary = std::filesystem::path(v).is_absolute() ? v : (dir / v).lexically_normal().string();
+  }
+  lo.Get("threaded", &l.threaded);
+  lo.Get("corners", &l.corners);
+  lo.Get("fast_threshold", &l.fast_threshold);
+  lo.Get("min_age_s", &l.min_age_s);
+  lo.Get("min_normalized_score", &l.min_normalized_score);
+  lo.Get("candidates", &l.candidates);
+  lo.Get("consistency", &l.consistency);
+  lo.Get("consistency_window", &l.consistency_window);
+  lo.Get("max_hamming", &l.max_hamming);
+  lo.Get("ratio", &l.ratio);
+  lo.Get("min_inliers", &l.min_inliers);
+  lo.Get("ransac_px", &l.ransac_px);
+  lo.Get("max_roll_pitch_deg", &l.max_roll_pitch_deg);
+  lo.Get("max_drift_yaw_deg", &l.max_drift_yaw_deg);
+  lo.Get("max_drift_m", &l.max_drift_m);
+  lo.Get("max_distance_m", &l.max_distance_m);
+  lo.Get("sequential_edges", &l.pose_graph.sequential_edges);
+  lo.Get("sigma_t", &l.pose_graph.sigma_t);
+  lo.Get("sigma_yaw_deg", &l.pose_graph.sigma_yaw_deg);
+  lo.Get("loop_huber", &l.pose_graph.loop_huber);
+  if (l.enabled && std::find(c.cameras.begin(), c.cameras.end(), l.camera) == c.cameras.end())
+    throw ConfigError(path, "loop.camera", "camera " + std::to_string(l.camera) + " is not in 'cameras'");
+  if (l.min_inliers < 6) throw ConfigError(path, "loop.min_inliers", "must be at least 6");
   return c;
 }
 

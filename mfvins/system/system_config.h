@@ -7,6 +7,7 @@
 //   frontend: {detector: grid_fast, max_features: 120, imu_prediction: true, ransac: true,
 //              outlier_filter: true, tau: 6.0, lens_fov_deg: 183}
 //   estimator: {window: 10, sfm_cameras: [0, 1], sigma_px: 1.0, use_depth: false, ...}
+//   loop: {enabled: true, camera: 0, vocabulary: vocab/garage_k10_l5.mfvoc, threaded: true, ...}
 //
 // Every key is optional (the defaults are the paper's system); an unknown key is an error
 // that names the file and the key, with a hint when it is close to a known one.
@@ -16,6 +17,7 @@
 
 #include "mfvins/estimator/estimator.h"
 #include "mfvins/frontend/feature_tracker.h"
+#include "mfvins/loop/loop_closure.h"
 
 namespace mfvins {
 
@@ -24,6 +26,7 @@ struct SystemConfig {
   std::vector<int> cameras = {0, 1, 2, 3};
   FrontendOptions frontend;
   EstimatorOptions estimator;  // sfm_cameras as rig indices (mapped by VioSystem)
+  LoopOptions loop;            // camera as a rig index
 };
 
 SystemConfig LoadSystemConfig(const std::string& path);

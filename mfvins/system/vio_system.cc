@@ -38,6 +38,19 @@ VioSystem::VioSystem(const CameraRig& rig, const ImuCalibration& imu, const Syst
   }
   frontend_ = std::make_unique<Frontend>(rig_, config.frontend);
   estimator_ = std::make_unique<Estimator>(rig_, imu, eo);
+  if (config.loop.enabled) {
+    for (size_t k = 0; k < config.cameras.size(); ++k)
+      if (config.cameras[k] == config.loop.camera) loop_camera_ = static_cast<int>(k);
+    if (loop_camera_ < 0) {
+      throw std::runtime_error("configuration '" + config.name + "': loop camera " +
+                               std::to_string(config.loop.camera) + " is not among its cameras");
+    }
+    loop_ = std::make_unique<LoopClosure>(rig_.cameras[loop_camera_], config.loop);
+    estimator_->on_keyframe_marginalized = [this](const WindowKeyframe& kf) {
+      const auto it = loop_images_.find(kf.t_ns);
+      if (it != loop_images_.end()) loop_->AddKeyframe(kf, it->second, loop_camera_);
+    };
+  }
 }
 
 VioSystem::~VioSystem() = default;
@@ -75,6 +88,18 @@ void VioSystem::Finish() {
     pending_.pop_front();
     Process(f);
   }
+  if (loop_) {
+    for (const WindowKeyframe& kf : estimator_->WindowKeyframes()) {
+      const auto it = loop_images_.find(kf.t_ns);
+      if (it != loop_images_.end()) loop_->AddKeyframe(kf, it->second, loop_camera_);
+    }
+    loop_images_.clear();
+    loop_->Finish();
+  }
+}
+
+std::vector<StampedPose> VioSystem::LoopTrajectory() const {
+  return loop_ ? loop_->CorrectTrajectory(trajectory_) : trajectory_;
 }
 
 void VioSystem::Process(const FrameBundle& frame) {
@@ -83,6 +108,8 @@ void VioSystem::Process(const FrameBundle& frame) {
   const FeatureFrame ff = frontend_->Process(frame, imu_, estimator_->gyro_bias());
   timings_.frontend_ms += MsSince(t0);
   t0 = std::chrono::steady_clock::now();
+  if (loop_ && static_cast<size_t>(loop_camera_) < frame.images.size())
+    loop_images_[frame.t_ns] = frame.images[loop_camera_];
   estimator_->AddFrame(ff, frame.depth);
   timings_.estimator_ms += MsSince(t0);
   ++timings_.frames;
@@ -90,6 +117,12 @@ void VioSystem::Process(const FrameBundle& frame) {
   if (s.initialized && s.t_ns == frame.t_ns) {
     if (initialized_at_s_ < 0) initialized_at_s_ = frame.t_ns * 1e-9;
     trajectory_.push_back({frame.t_ns * 1e-9, s.T_w_b});
+    if (loop_) relocalized_.push_back({frame.t_ns * 1e-9, loop_->Correction() * s.T_w_b});
+  }
+  if (loop_) {  // images of frames that left the window are no longer needed
+    const std::vector<EstimatorState> window = estimator_->WindowStates();
+    const int64_t oldest = window.empty() ? frame.t_ns : window.front().t_ns;
+    loop_images_.erase(loop_images_.begin(), loop_images_.lower_bound(oldest));
   }
   if (on_frame) on_frame(frame, ff);
 }

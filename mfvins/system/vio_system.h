@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <deque>
 #include <functional>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -42,6 +43,11 @@ class VioSystem {
   // First frame stamp [s] and the stamp at which the estimator first initialized (< 0: never).
   double first_frame_s() const { return first_frame_s_; }
   double initialized_at_s() const { return initialized_at_s_; }
+  // Loop closure (null unless the configuration enables it). After Finish(), the odometry's
+  // trajectory moved by the final pose graph; meanwhile, the live (relocalized) poses.
+  const LoopClosure* loop() const { return loop_.get(); }
+  std::vector<StampedPose> LoopTrajectory() const;
+  const std::vector<StampedPose>& relocalized_trajectory() const { return relocalized_; }
   // Called after every processed frame with its frontend output (for debug views).
   std::function<void(const FrameBundle&, const FeatureFrame&)> on_frame;
 
@@ -56,6 +62,10 @@ class VioSystem {
   std::deque<FrameBundle> pending_;
   int64_t max_shift_ns_ = 0;
   std::vector<StampedPose> trajectory_;
+  std::unique_ptr<LoopClosure> loop_;
+  int loop_camera_ = -1;                  // position among the configured cameras
+  std::map<int64_t, cv::Mat> loop_images_;  // the loop camera's images of window frames
+  std::vector<StampedPose> relocalized_;
   VioTimings timings_;
   double first_frame_s_ = -1.0, initialized_at_s_ = -1.0;
 };
