@@ -70,3 +70,15 @@ set_tests_properties(bench_table2_quick PROPERTIES LABELS integration
   PASS_REGULAR_EXPRESSION "\\| front_pinhole[^\n]*\n\\| front [^\n]*\n\\| front_rear [^\n]*\n\\| omni [^\n]*\n\\| front_rear_depth[^\n]*\n\\| omni_depth")
 mfvins_test(system_config_test LABEL unit SOURCES system_config_test.cc LIBS mfvins_system)
 mfvins_test(loop_test LABEL unit SOURCES loop_test.cc LIBS mfvins_loop)
+
+# The loop-closure smoke dataset (loop_smoke: 50 s, images only) and the loop tests on it
+# and on the driving smoke dataset (which has no revisit).
+set(MFVINS_LOOP_DATASET ${CMAKE_BINARY_DIR}/bench_cache/loop_smoke)
+add_test(NAME sim_loop_dataset
+         COMMAND mfvins sim --scenario scenarios/loop_smoke.yaml --out ${MFVINS_LOOP_DATASET}
+                 --no-depth --no-lidar --quiet
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(sim_loop_dataset PROPERTIES LABELS accuracy FIXTURES_SETUP loop_dataset)
+mfvins_test(loop_smoke_test LABEL accuracy SOURCES loop_smoke_test.cc LIBS mfvins_system
+            PROPS FIXTURES_REQUIRED "smoke_dataset;loop_dataset"
+                  ENVIRONMENT "MFVINS_SMOKE_DATASET=${MFVINS_SMOKE_DATASET};MFVINS_LOOP_DATASET=${MFVINS_LOOP_DATASET}")
