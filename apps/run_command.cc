@@ -24,6 +24,8 @@ void AddRunCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--debug-frames", o->debug_frames, "Write per-frame frontend mosaics here");
   cmd->add_flag("--quiet", o->quiet, "No progress line");
+  cmd->add_flag("--loop-log-all", o->loop_log_all,
+                "result.json lists every verified loop candidate (accepted or not)");
   auto loop = std::make_shared<std::string>();
   cmd->add_option("--loop", *loop, "Loop closure on or off (default: the configuration's)")
       ->check(CLI::IsMember({"on", "off"}));

@@ -1,5 +1,6 @@
 #include "apps/vio_run.h"
 
+#include <array>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -41,7 +42,8 @@ VioRunOutput RunVioJob(const VioRunInput& in) {
   if (in.tweak) in.tweak(config);
   const bool with_depth = config.estimator.use_depth;
   std::unique_ptr<sim::Simulation> simulation;
-  std::unique_ptr<SensorStream> stream;
+  std::unique_ptr<SensorStream> clean_stream, stream;  // clean_stream: under injected faults
+  std::array<int, 3> reader_drops = {0, 0, 0};  // IMU out of order, IMU non-finite, frames
   std::vector<StampedPose> gt;
   std::string input_name;
   if (!in.dataset.empty()) {
@@ -52,6 +54,8 @@ VioRunOutput RunVioJob(const VioRunInput& in) {
                                "' uses depth but the dataset has no depth{i} folders");
     gt = FromStates(ds.ground_truth);
     input_name = in.dataset;
+    reader_drops = {ds.dropped_imu_out_of_order, ds.dropped_imu_non_finite,
+                    ds.dropped_frames_out_of_order};
     stream = std::make_unique<EurocStream>(std::move(ds), with_depth);
   } else {
     sim::SimulationOptions so;
@@ -62,6 +66,11 @@ VioRunOutput RunVioJob(const VioRunInput& in) {
     }
     input_name = in.scenario;
     stream = std::make_unique<sim::SimulatedStream>(*simulation, with_depth);
+    if (!simulation->scenario().faults.empty()) {
+      clean_stream = std::move(stream);
+      stream = std::make_unique<sim::FaultInjectingStream>(*clean_stream,
+                                                           simulation->scenario().faults);
+    }
   }
   fs::create_directories(in.out);
   VioSystem vio(stream->rig(), stream->imu_calibration(), config);
@@ -133,20 +142,22 @@ VioRunOutput RunVioJob(const VioRunInput& in) {
     lj << ", \"loops\": [";
     bool first = true;
     for (const LoopCandidateLog& c : vio.loop()->log()) {
-      if (!c.accepted) continue;
+      if (!c.accepted && !in.loop_log_all) continue;
       lj << (first ? "\n    " : ",\n    ");
       first = false;
       lj << "{\"t_query\": " << c.query_ns * 1e-9 - vio.first_frame_s()
          << ", \"t_match\": " << c.match_ns * 1e-9 - vio.first_frame_s()
-         << ", \"matches\": " << c.matches << ", \"inliers\": " << c.inliers;
+         << ", \"matches\": " << c.matches << ", \"inliers\": " << c.inliers
+         << ", \"accepted\": " << (c.accepted ? "true" : "false");
+      if (!c.accepted) lj << ", \"why\": \"" << JsonEscape(c.why) << "\"";
       const auto a = InterpolatePose(gt, c.query_ns * 1e-9), b = InterpolatePose(gt, c.match_ns * 1e-9);
       if (a && b) {
         const double d = (a->translation() - b->translation()).norm();
         const double yaw =
             std::abs(std::remainder(YawOf(a->R()) - YawOf(b->R()), 2 * M_PI)) * 180.0 / M_PI;
         lj << ", \"true_distance_m\": " << d << ", \"true_yaw_deg\": " << yaw;
-        out.loop_max_error_m = std::max(out.loop_max_error_m, d);
-        if (d > 1.0 || yaw > 10.0) ++out.loops_false;
+        if (c.accepted) out.loop_max_error_m = std::max(out.loop_max_error_m, d);
+        if (c.accepted && (d > 1.0 || yaw > 10.0)) ++out.loops_false;
       }
       lj << "}";
     }
@@ -161,6 +172,51 @@ VioRunOutput RunVioJob(const VioRunInput& in) {
     }
     lj << "}}";
     loop_json = lj.str();
+  }
+
+  // Faults: what the reader dropped, what the system dropped or bridged, what each camera
+  // showed, and (for a scenario with a fault plan) what was injected.
+  std::ostringstream fj;
+  {
+    const InputFaults& f = vio.faults();
+    const FrontendMetrics fm = vio.frontend().Metrics();
+    fj << "{\"reader\": {\"imu_out_of_order\": " << reader_drops[0]
+       << ", \"imu_non_finite\": " << reader_drops[1]
+       << ", \"frames_out_of_order\": " << reader_drops[2];
+    if (auto* es = dynamic_cast<EurocStream*>(stream.get()))
+      fj << ", \"unreadable_images\": " << es->warnings().size();
+    fj << "}, \"imu\": {\"duplicates_dropped\": " << f.imu_duplicates
+       << ", \"out_of_order_dropped\": " << f.imu_out_of_order
+       << ", \"non_finite_dropped\": " << f.imu_non_finite
+       << ", \"saturated_dropped\": " << f.imu_saturated << ", \"gaps_bridged\": " << f.imu_gaps
+       << ", \"longest_gap_s\": " << f.imu_longest_gap_s
+       << "}, \"frames_out_of_order_dropped\": " << f.frames_out_of_order << ", \"cameras\": [";
+    for (size_t c = 0; c < fm.camera_faults.size(); ++c) {
+      fj << (c ? ", " : "") << "{\"camera\": " << config.cameras[c]
+         << ", \"excluded\": " << fm.camera_exclusions[c]
+         << ", \"exposure_compensated\": " << fm.exposure_compensations[c] << ", \"frames\": {";
+      bool first = true;
+      for (const auto& [what, n] : fm.camera_faults[c]) {
+        fj << (first ? "" : ", ") << "\"" << what << "\": " << n;
+        first = false;
+      }
+      fj << "}}";
+    }
+    fj << "], \"injected\": {";
+    if (auto* fs = dynamic_cast<sim::FaultInjectingStream*>(stream.get())) {
+      bool first = true;
+      for (const auto& [what, n] : fs->injector().injected()) {
+        fj << (first ? "" : ", ") << "\"" << what << "\": " << n;
+        first = false;
+      }
+    }
+    fj << "}, \"warnings\": [";
+    for (size_t i = 0; i < f.warnings.size(); ++i)
+      fj << (i ? ", " : "") << "\"" << JsonEscape(f.warnings[i]) << "\"";
+    fj << "]}";
+    if (!in.quiet)
+      for (size_t i = 0; i < f.warnings.size() && i < 5; ++i)
+        std::fprintf(stderr, "warning: %s\n", f.warnings[i].c_str());
   }
 
   const FrontendMetrics m = vio.frontend().Metrics();
@@ -208,7 +264,8 @@ VioRunOutput RunVioJob(const VioRunInput& in) {
     j << (i ? ",\n    " : "\n    ") << "{\"t\": " << ts << ", \"what\": \""
       << JsonEscape(ev[i].what) << "\"}";
   }
-  j << "\n  ],\n  \"loop\": " << loop_json << ",\n  \"evaluation\": ";
+  j << "\n  ],\n  \"faults\": " << fj.str() << ",\n  \"loop\": " << loop_json
+    << ",\n  \"evaluation\": ";
   if (out.has_ground_truth) {
     std::string e = EvalJson(out.eval, "trajectory.tum", "ground truth");
     while (!e.empty() && (e.back() == '\n')) e.pop_back();

@@ -26,6 +26,7 @@ struct VioRunInput {
   std::string out;
   std::string debug_frames;  // folder for frontend mosaics (empty: none)
   bool quiet = false;
+  bool loop_log_all = false;  // result.json lists every verified loop candidate, not only accepted
   std::function<void(SystemConfig&)> tweak;  // ablations: changes to the loaded configuration
 };
 

@@ -119,10 +119,20 @@ ExportSummary ExportEuroc(Simulation& sim, const ExportOptions& o) {
       "b_a_RS_S_z [m s^-2]");
   std::ofstream tum(root / "groundtruth.tum");
   tum.precision(9);
+  // The scenario's faults go into the files (the ground truth stays true).
+  FaultInjector faults(sim.scenario().faults);
+  auto write_imu = [&](const ImuSample& s) {
+    std::fprintf(imu, "%lld,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n",
+                 static_cast<long long>(s.t_ns), s.gyro.x(), s.gyro.y(), s.gyro.z(), s.accel.x(),
+                 s.accel.y(), s.accel.z());
+  };
   for (const ImuMeasurement& m : sim.imu()) {
     const long long ns = static_cast<long long>(sim.ToNs(m.t));
-    std::fprintf(imu, "%lld,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n", ns, m.gyro.x(), m.gyro.y(),
-                 m.gyro.z(), m.accel.x(), m.accel.y(), m.accel.z());
+    ImuSample sample;
+    sample.t_ns = ns;
+    sample.gyro = m.gyro;
+    sample.accel = m.accel;
+    for (const ImuSample& s : faults.Imu(sample)) write_imu(s);
     const BodyState s = sim.trajectory().StateAt(m.t);
     const Quat& q = s.T_w_b.rotation();
     const Vec3& p = s.T_w_b.translation();
@@ -137,6 +147,7 @@ ExportSummary ExportEuroc(Simulation& sim, const ExportOptions& o) {
         << ' ' << q.y() << ' ' << q.z() << ' ' << q.w() << '\n';
     ++summary.imu_samples;
   }
+  for (const ImuSample& s : faults.Flush()) write_imu(s);
   std::fclose(imu);
   std::fclose(gt);
   {
@@ -200,11 +211,16 @@ ExportSummary ExportEuroc(Simulation& sim, const ExportOptions& o) {
     const long long ns = static_cast<long long>(sim.ToNs(frames[k]));
     const std::string name = std::to_string(ns) + ".png";
     const std::vector<render::CameraFrame> f = sim.RenderFrame(frames[k]);
+    FrameBundle bundle;
+    bundle.t_ns = ns;
+    for (const auto& c : f) bundle.images.push_back(c.gray.clone());
+    const bool keep = faults.Frame(bundle);
     tbb::parallel_for(size_t(0), 2 * ncam, [&](size_t job) {
       const size_t i = job / 2;
+      if (!keep || bundle.images[i].empty()) return;  // a dropped frame: no file, no row
       if (job % 2 == 0) {
         const fs::path p = mav0 / ("cam" + std::to_string(i)) / "data" / name;
-        if (!cv::imwrite(p.string(), f[i].gray))
+        if (!cv::imwrite(p.string(), bundle.images[i]))
           throw std::runtime_error(p.string() + ": cannot write");
       } else if (o.depth) {
         cv::Mat mm;
@@ -214,6 +230,7 @@ ExportSummary ExportEuroc(Simulation& sim, const ExportOptions& o) {
       }
     });
     for (size_t i = 0; i < ncam; ++i) {
+      if (!keep || bundle.images[i].empty()) continue;
       std::fprintf(cam_csv[i], "%lld,%s\n", ns, name.c_str());
       if (o.depth) std::fprintf(depth_csv[i], "%lld,%s\n", ns, name.c_str());
     }

@@ -59,7 +59,7 @@ Scenario LoadScenario(const std::string& path, const std::string& root) {
   }
   CheckKnown(doc,
              {"name", "description", "world", "trajectory", "duration", "rig", "sensor", "extends",
-              "occluder"},
+              "occluder", "faults"},
              path, "");
   Scenario sc;
   if (doc["extends"]) {
@@ -81,6 +81,7 @@ Scenario LoadScenario(const std::string& path, const std::string& root) {
   Get(doc, "description", &sc.description, path, "");
   Get(doc, "duration", &sc.duration, path, "");
   if (sc.duration < 0) throw ConfigError(path, "duration", "must be >= 0");
+  if (doc["faults"]) sc.faults = ParseFaults(doc["faults"], path);
   if (doc["extends"]) {
     if (doc["sensor"]) ReadSensor(doc["sensor"], path, &sc.sensor);
     return sc;

@@ -31,6 +31,7 @@
 //   rig:              # paths relative to the repository root (or absolute)
 //     camchain: config/camchain-imucam.yaml
 //     imu: config/imu.yaml
+//   faults: {cameras: [...], imu: [...]}   # optional, see sim/faults.h (allowed in variants)
 //   sensor:
 //     noise_std_dn: 1.5
 //     vignetting: 0.2
@@ -39,6 +40,7 @@
 #include <string>
 #include <vector>
 
+#include "sim/faults.h"
 #include "sim/parking_garage.h"
 #include "sim/trajectory.h"
 
@@ -67,6 +69,7 @@ struct Scenario {
   std::string imu = "config/imu.yaml";
   SensorSettings sensor;
   OccluderOptions occluder;
+  FaultPlan faults;
 };
 
 // Loads and validates a scenario; relative rig paths are resolved against `root`.

@@ -82,3 +82,6 @@ set_tests_properties(sim_loop_dataset PROPERTIES LABELS accuracy FIXTURES_SETUP 
 mfvins_test(loop_smoke_test LABEL accuracy SOURCES loop_smoke_test.cc LIBS mfvins_system
             PROPS FIXTURES_REQUIRED "smoke_dataset;loop_dataset"
                   ENVIRONMENT "MFVINS_SMOKE_DATASET=${MFVINS_SMOKE_DATASET};MFVINS_LOOP_DATASET=${MFVINS_LOOP_DATASET}")
+mfvins_test(fault_test LABEL accuracy SOURCES fault_test.cc LIBS mfvins_system mfvins_sim
+            PROPS FIXTURES_REQUIRED smoke_dataset
+                  ENVIRONMENT MFVINS_SMOKE_DATASET=${MFVINS_SMOKE_DATASET})

@@ -172,6 +172,20 @@ std::unique_ptr<ImuPreintegration> Estimator::Preintegrate(double t0, double t1)
   auto pre =
       std::make_unique<ImuPreintegration>(imu_calibration_, Vec3(prev.sb + 3), Vec3(prev.sb + 6));
   if (imu_.empty()) return pre;
+  {
+    // An IMU gap anywhere under the interval (samples spanning it further apart than
+    // max_imu_gap_s) marks every step of it: the motion there was not measured.
+    const int64_t a_ns = std::llround(t0 * 1e9), b_ns = std::llround(t1 * 1e9);
+    auto lo = std::upper_bound(imu_.begin(), imu_.end(), a_ns,
+                               [](int64_t x, const ImuSample& s) { return x < s.t_ns; });
+    if (lo != imu_.begin()) --lo;
+    int64_t worst = 0;
+    for (auto it = lo; it + 1 != imu_.end() && it->t_ns < b_ns; ++it)
+      worst = std::max(worst, (it + 1)->t_ns - it->t_ns);
+    if (worst * 1e-9 > options_.max_imu_gap_s) {
+      pre->SetGapModel(1e-9, options_.gap_accel_sigma, options_.gap_gyro_sigma);
+    }
+  }
   auto at = [&](double t) -> ImuSample {
     const int64_t tn = static_cast<int64_t>(std::llround(t * 1e9));
     const auto it = std::lower_bound(imu_.begin(), imu_.end(), tn,

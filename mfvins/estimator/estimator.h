@@ -78,6 +78,14 @@ struct EstimatorOptions {
   double accel_bias_prior_sigma = 0.05;  // [m/s^2]
   double gyro_bias_prior_sigma = 0.01;   // [rad/s]
   double gravity = 9.81;
+  // IMU faults. Samples at the sensor's range (saturated) or not finite are dropped by the
+  // system; a step between samples longer than max_imu_gap_s is a gap whose unseen motion
+  // gets these sigmas on the held inputs.
+  double accel_range = 200.0;  // [m/s^2] (MTi-100)
+  double gyro_range = 7.85;    // [rad/s] (450 deg/s)
+  double max_imu_gap_s = 0.05;
+  double gap_accel_sigma = 0.5;  // [m/s^2]
+  double gap_gyro_sigma = 0.05;  // [rad/s]
 };
 
 struct EstimatorTimings {

@@ -18,7 +18,11 @@ struct Frontend::CameraState {
   cv::Mat lens_mask;    // 255 where the lens sees and LK has room: where tracks may go
   cv::Mat detect_mask;  // where new corners may start (inside tau when the filter is on)
   cv::Mat prev_image;
+  cv::Mat prev_raw;  // the last image as received (frozen-frame check)
+  double prev_mean = -1.0;
   int64_t prev_t_ns = -1;
+  CameraHealth health = CameraHealth::kOk;
+  bool was_ok = true;  // the last frame with an image was usable
   std::vector<uint64_t> ids;
   std::vector<Vec2> px;
   std::vector<int> length;
@@ -37,6 +41,17 @@ double FrontendMetrics::MeanDetectionMs() const {
     calls += detection_calls[i];
   }
   return calls ? ms / calls : 0.0;
+}
+
+std::string CameraHealthName(CameraHealth h) {
+  switch (h) {
+    case CameraHealth::kOk: return "ok";
+    case CameraHealth::kMissing: return "missing";
+    case CameraHealth::kDark: return "dark";
+    case CameraHealth::kFrozen: return "frozen";
+    case CameraHealth::kCovered: return "covered";
+  }
+  return "?";
 }
 
 cv::Mat ToGray8(const cv::Mat& image) {
@@ -82,6 +97,9 @@ Frontend::Frontend(const CameraRig& rig, const FrontendOptions& options)
   }
   metrics_.detection_ms_total.assign(cams_.size(), 0.0);
   metrics_.detection_calls.assign(cams_.size(), 0);
+  metrics_.camera_faults.assign(cams_.size(), {});
+  metrics_.camera_exclusions.assign(cams_.size(), 0);
+  metrics_.exposure_compensations.assign(cams_.size(), 0);
 }
 
 Frontend::~Frontend() = default;
@@ -101,9 +119,54 @@ FeatureFrame Frontend::Process(const FrameBundle& frame, const std::vector<ImuSa
     st.new_corners.clear();
     st.finished_lengths.clear();
     st.debug = CameraFrontendDebug();
-    if (c >= frame.images.size() || frame.images[c].empty()) return;  // no image: tracks wait
+    if (c >= frame.images.size() || frame.images[c].empty()) {  // no image: tracks wait
+      st.health = st.debug.health = CameraHealth::kMissing;
+      return;
+    }
     const cv::Mat image = ToGray8(frame.images[c]);
-    if (image.cols != st.lens_mask.cols || image.rows != st.lens_mask.rows) return;
+    if (image.cols != st.lens_mask.cols || image.rows != st.lens_mask.rows) {
+      st.health = st.debug.health = CameraHealth::kMissing;
+      return;
+    }
+    double mean = cv::mean(image, st.lens_mask)[0];
+    if (options_.health_checks) {
+      CameraHealth h = CameraHealth::kOk;
+      cv::Mat thumb;
+      cv::resize(image, thumb, cv::Size(40, 23), 0, 0, cv::INTER_AREA);
+      cv::Scalar m, sd;
+      cv::meanStdDev(thumb, m, sd);
+      if (mean < options_.dark_mean) {
+        h = CameraHealth::kDark;
+      } else if (!st.prev_raw.empty() && st.prev_raw.size() == frame.images[c].size() &&
+                 st.prev_raw.type() == frame.images[c].type() &&
+                 cv::norm(st.prev_raw, frame.images[c], cv::NORM_INF) == 0.0) {
+        h = CameraHealth::kFrozen;
+      } else if (sd[0] < options_.covered_contrast) {
+        h = CameraHealth::kCovered;
+      }
+      st.prev_raw = frame.images[c];
+      st.health = st.debug.health = h;
+      if (h != CameraHealth::kOk) {  // out of the window until it recovers
+        for (int l : st.length) st.finished_lengths.push_back(l);
+        st.ids.clear();
+        st.px.clear();
+        st.length.clear();
+        st.velocity.clear();
+        st.prev_image.release();
+        st.prev_mean = -1.0;
+        return;
+      }
+    }
+    // A sudden exposure change: bring the previous image to this one's brightness for LK.
+    cv::Mat prev_for_lk = st.prev_image;
+    if (!st.prev_image.empty() && st.prev_mean > 0 && mean > 0) {
+      const double r = mean / st.prev_mean;
+      if (r > options_.exposure_jump_ratio || r < 1.0 / options_.exposure_jump_ratio) {
+        st.prev_image.convertTo(prev_for_lk, CV_8U, r);
+        st.debug.exposure_compensated = true;
+      }
+    }
+    st.prev_mean = mean;
 
     if (!st.prev_image.empty() && !st.px.empty()) {
       const int64_t shift = static_cast<int64_t>(std::llround(st.timeshift_s * 1e9));
@@ -120,11 +183,11 @@ FeatureFrame Frontend::Process(const FrameBundle& frame, const std::vector<ImuSa
       std::vector<float> err;
       const cv::Size win(options_.lk_window, options_.lk_window);
       const cv::TermCriteria crit(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 30, 0.01);
-      cv::calcOpticalFlowPyrLK(st.prev_image, image, p0, p1, status, err, win, options_.lk_levels,
+      cv::calcOpticalFlowPyrLK(prev_for_lk, image, p0, p1, status, err, win, options_.lk_levels,
                                crit, cv::OPTFLOW_USE_INITIAL_FLOW);
       if (options_.forward_backward) {
         back = p0;
-        cv::calcOpticalFlowPyrLK(image, st.prev_image, p1, back, status_back, err, win,
+        cv::calcOpticalFlowPyrLK(image, prev_for_lk, p1, back, status_back, err, win,
                                  options_.lk_levels, crit, cv::OPTFLOW_USE_INITIAL_FLOW);
       }
       std::vector<size_t> alive;
@@ -225,6 +288,12 @@ FeatureFrame Frontend::Process(const FrameBundle& frame, const std::vector<ImuSa
   ++metrics_.frames;
   for (size_t c = 0; c < cams_.size(); ++c) {
     CameraState& st = *cams_[c];
+    if (st.debug.health != CameraHealth::kOk) {
+      ++metrics_.camera_faults[c][CameraHealthName(st.debug.health)];
+      if (st.debug.health != CameraHealth::kMissing && st.was_ok) ++metrics_.camera_exclusions[c];
+    }
+    if (st.debug.exposure_compensated) ++metrics_.exposure_compensations[c];
+    if (st.debug.health != CameraHealth::kMissing) st.was_ok = st.debug.health == CameraHealth::kOk;
     for (int l : st.finished_lengths) {
       if (l >= 2) {
         ++metrics_.tracked_features;
@@ -243,6 +312,10 @@ FeatureFrame Frontend::Process(const FrameBundle& frame, const std::vector<ImuSa
       st.length.push_back(1);
       st.velocity.push_back(Vec2::Zero());
       ++metrics_.detected;
+    }
+    if (st.debug.health != CameraHealth::kOk) {  // nothing from this camera this frame
+      out.cameras[c] = st.debug;
+      continue;
     }
     for (size_t i = 0; i < st.px.size(); ++i) {
       FeatureObservation o;

@@ -6,6 +6,7 @@
 // either way (feature ids are assigned in camera order after the parallel part).
 
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -33,7 +34,18 @@ struct FrontendOptions {
   int lk_window = 21;
   int lk_levels = 3;
   bool parallel = true;
+  // Camera health: a camera whose image is missing, dark, frozen (identical to its previous
+  // image) or covered (no large-scale contrast: a lens behind something close) gives no
+  // features that frame and drops its tracks; it rejoins with fresh corners once it
+  // recovers. A sudden brightness change is compensated on the previous image before LK.
+  bool health_checks = true;
+  double dark_mean = 8.0;           // [DN] mean below this: dark
+  double covered_contrast = 4.0;    // [DN] std of a 40 x 23 thumbnail below this: covered
+  double exposure_jump_ratio = 1.25;  // mean ratio beyond this (or its inverse): compensate
 };
+
+enum class CameraHealth { kOk, kMissing, kDark, kFrozen, kCovered };
+std::string CameraHealthName(CameraHealth h);
 
 struct FeatureObservation {
   uint64_t id = 0;
@@ -51,6 +63,8 @@ struct CameraFrontendDebug {
   std::vector<Vec2> predicted;  // where the IMU predicted the tracked ones (green)
   double detection_ms = 0.0;
   int rejected_fb = 0, rejected_tau = 0, rejected_ransac = 0, lost_klt = 0;
+  CameraHealth health = CameraHealth::kOk;
+  bool exposure_compensated = false;
 };
 
 struct FeatureFrame {
@@ -70,6 +84,10 @@ struct FrontendMetrics {
   int64_t tracked_features = 0;    // features seen in >= 2 frames
   int64_t tracked_frames_sum = 0;  // sum of their track lengths
   double duration_s = 0.0;         // time spanned by the frames
+  // Per camera: frames by health (kOk excluded), times it left the window (became unusable
+  // after a usable frame), and exposure jumps compensated.
+  std::vector<std::map<std::string, int>> camera_faults;
+  std::vector<int> camera_exclusions, exposure_compensations;
   double MeanDetectionMs() const;
   double UntrackedPercent() const { return detected ? 100.0 * untracked / detected : 0.0; }
   double UntrackedPer100s() const { return duration_s > 0 ? untracked * 100.0 / duration_s : 0.0; }

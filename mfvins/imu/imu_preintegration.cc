@@ -24,6 +24,7 @@ void ImuPreintegration::Repropagate(const Vec3& ba, const Vec3& bg) {
   gamma_.setIdentity();
   cov_.setZero();
   jac_.setIdentity();
+  gap_steps_ = 0;
   for (size_t k = 1; k < samples_.size(); ++k) {
     Step(samples_[k].t - samples_[k - 1].t, samples_[k - 1].a, samples_[k - 1].w, samples_[k].a,
          samples_[k].w);
@@ -83,9 +84,13 @@ void ImuPreintegration::Step(double dt, const Vec3& a0, const Vec3& w0, const Ve
   // each is given twice the per-sample variance sigma^2 / dt: the interval's total is then
   // sigma^2 T, as for the simulated (and real) sensor.
   Eigen::Matrix<double, 18, 1> q;
-  const double sa2 =
-      2.0 * noise_.accelerometer_noise_density * noise_.accelerometer_noise_density / dt;
-  const double sg2 = 2.0 * noise_.gyroscope_noise_density * noise_.gyroscope_noise_density / dt;
+  double sa2 = 2.0 * noise_.accelerometer_noise_density * noise_.accelerometer_noise_density / dt;
+  double sg2 = 2.0 * noise_.gyroscope_noise_density * noise_.gyroscope_noise_density / dt;
+  if (gap_step_s_ > 0.0 && dt > gap_step_s_) {
+    sa2 += 2.0 * gap_accel_sigma_ * gap_accel_sigma_;
+    sg2 += 2.0 * gap_gyro_sigma_ * gap_gyro_sigma_;
+    ++gap_steps_;
+  }
   const double sba2 = noise_.accelerometer_random_walk * noise_.accelerometer_random_walk * dt;
   const double sbg2 = noise_.gyroscope_random_walk * noise_.gyroscope_random_walk * dt;
   q << Vec3::Constant(sa2), Vec3::Constant(sg2), Vec3::Constant(sa2), Vec3::Constant(sg2),

@@ -43,6 +43,15 @@ class ImuPreintegration {
   // interval's last), at this interval's biases: two intervals become one.
   void Append(const ImuPreintegration& next);
   int samples() const { return static_cast<int>(samples_.size()); }
+  // IMU gaps: a step longer than `max_step_s` crosses samples that never arrived; the motion
+  // in it is unseen, so its held accelerometer and gyro inputs get these extra sigmas (the
+  // interval is marked uncertain instead of trusted).
+  void SetGapModel(double max_step_s, double accel_sigma, double gyro_sigma) {
+    gap_step_s_ = max_step_s;
+    gap_accel_sigma_ = accel_sigma;
+    gap_gyro_sigma_ = gyro_sigma;
+  }
+  int gap_steps() const { return gap_steps_; }
 
   double dt() const { return sum_dt_; }
   const Vec3& alpha() const { return alpha_; }
@@ -76,6 +85,8 @@ class ImuPreintegration {
   Vec3 alpha_ = Vec3::Zero(), beta_ = Vec3::Zero();
   Quat gamma_ = Quat::Identity();
   Mat15 cov_ = Mat15::Zero(), jac_ = Mat15::Identity();
+  double gap_step_s_ = 0.0, gap_accel_sigma_ = 0.0, gap_gyro_sigma_ = 0.0;  // 0: no gap model
+  int gap_steps_ = 0;
 };
 
 }  // namespace mfvins

@@ -71,7 +71,8 @@ SystemConfig LoadSystemConfig(const std::string& path) {
   const Section fe(top.Child("frontend"), path, "frontend.",
                    {"detector", "max_features", "imu_prediction", "ransac", "outlier_filter", "tau",
                     "lens_fov_deg", "forward_backward", "fast_threshold", "grid_rows", "grid_cols",
-                    "mask_radius", "lk_window", "lk_levels", "parallel"});
+                    "mask_radius", "lk_window", "lk_levels", "parallel", "health_checks",
+                    "dark_mean", "covered_contrast", "exposure_jump_ratio"});
   std::string detector = DetectorName(f.detector.type);
   fe.Get("detector", &detector);
   try {
@@ -93,6 +94,10 @@ SystemConfig LoadSystemConfig(const std::string& path) {
   fe.Get("lk_window", &f.lk_window);
   fe.Get("lk_levels", &f.lk_levels);
   fe.Get("parallel", &f.parallel);
+  fe.Get("health_checks", &f.health_checks);
+  fe.Get("dark_mean", &f.dark_mean);
+  fe.Get("covered_contrast", &f.covered_contrast);
+  fe.Get("exposure_jump_ratio", &f.exposure_jump_ratio);
 
   EstimatorOptions& e = c.estimator;
   const Section es(top.Child("estimator"), path, "estimator.",
@@ -120,7 +125,12 @@ SystemConfig LoadSystemConfig(const std::string& path) {
                     "init_max_gyro_bias",
                     "init_max_rotation_error_deg",
                     "accel_bias_prior_sigma",
-                    "gyro_bias_prior_sigma"});
+                    "gyro_bias_prior_sigma",
+                    "accel_range",
+                    "gyro_range",
+                    "max_imu_gap_s",
+                    "gap_accel_sigma",
+                    "gap_gyro_sigma"});
   es.Get("window", &e.window);
   es.Get("sfm_cameras", &e.sfm_cameras);
   es.Get("sigma_px", &e.sigma_px);
@@ -144,6 +154,11 @@ SystemConfig LoadSystemConfig(const std::string& path) {
   es.Get("init_min_travel_m", &e.init_min_travel_m);
   es.Get("accel_bias_prior_sigma", &e.accel_bias_prior_sigma);
   es.Get("gyro_bias_prior_sigma", &e.gyro_bias_prior_sigma);
+  es.Get("accel_range", &e.accel_range);
+  es.Get("gyro_range", &e.gyro_range);
+  es.Get("max_imu_gap_s", &e.max_imu_gap_s);
+  es.Get("gap_accel_sigma", &e.gap_accel_sigma);
+  es.Get("gap_gyro_sigma", &e.gap_gyro_sigma);
   es.Get("init_max_gyro_bias", &e.init_max_gyro_bias);
   es.Get("init_max_rotation_error_deg", &e.init_max_rotation_error_deg);
   if (e.window < 4) throw ConfigError(path, "estimator.window", "must be at least 4");

@@ -1,6 +1,8 @@
 #include "mfvins/system/vio_system.h"
 
+#include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <cmath>
 #include <stdexcept>
 
@@ -55,8 +57,46 @@ VioSystem::VioSystem(const CameraRig& rig, const ImuCalibration& imu, const Syst
 
 VioSystem::~VioSystem() = default;
 
+void VioSystem::Warn(const std::string& what) {
+  if (faults_.warnings.size() < 20) faults_.warnings.push_back(what);
+}
+
 void VioSystem::AddImu(const ImuSample& s) {
-  if (!imu_.empty() && s.t_ns <= imu_.back().t_ns) return;
+  const double t = s.t_ns * 1e-9;
+  char where[64];
+  std::snprintf(where, sizeof(where), "IMU sample at %.3f s", t);
+  if (!s.accel.allFinite() || !s.gyro.allFinite()) {
+    ++faults_.imu_non_finite;
+    Warn(std::string(where) + ": not finite, dropped");
+    return;
+  }
+  const EstimatorOptions& eo = config_.estimator;
+  if (s.accel.cwiseAbs().maxCoeff() >= 0.999 * eo.accel_range ||
+      s.gyro.cwiseAbs().maxCoeff() >= 0.999 * eo.gyro_range) {
+    ++faults_.imu_saturated;
+    Warn(std::string(where) + ": at the sensor's range (saturated), dropped");
+    return;
+  }
+  if (!imu_.empty() && s.t_ns <= imu_.back().t_ns) {
+    if (s.t_ns == imu_.back().t_ns) {
+      ++faults_.imu_duplicates;
+      Warn(std::string(where) + ": duplicate stamp, dropped");
+    } else {
+      ++faults_.imu_out_of_order;
+      Warn(std::string(where) + ": before the previous sample, dropped");
+    }
+    return;
+  }
+  if (!imu_.empty()) {
+    const double gap = (s.t_ns - imu_.back().t_ns) * 1e-9;
+    if (gap > eo.max_imu_gap_s) {
+      ++faults_.imu_gaps;
+      faults_.imu_longest_gap_s = std::max(faults_.imu_longest_gap_s, gap);
+      char b[96];
+      std::snprintf(b, sizeof(b), ": %.0f ms since the previous sample, gap bridged", 1e3 * gap);
+      Warn(where + std::string(b));
+    }
+  }
   imu_.push_back(s);
   estimator_->AddImu(s);
   while (!pending_.empty() && imu_.back().t_ns >= pending_.front().t_ns + max_shift_ns_) {
@@ -67,6 +107,15 @@ void VioSystem::AddImu(const ImuSample& s) {
 }
 
 void VioSystem::AddFrame(const FrameBundle& frame) {
+  const int64_t last = !pending_.empty() ? pending_.back().t_ns : last_frame_ns_;
+  if (frame.t_ns <= last) {
+    ++faults_.frames_out_of_order;
+    char b[96];
+    std::snprintf(b, sizeof(b), "frame at %.3f s: not after the previous frame, dropped",
+                  frame.t_ns * 1e-9);
+    Warn(b);
+    return;
+  }
   FrameBundle sub;
   sub.t_ns = frame.t_ns;
   for (int c : config_.cameras) {
@@ -83,6 +132,7 @@ void VioSystem::AddFrame(const FrameBundle& frame) {
 }
 
 void VioSystem::Finish() {
+  faults_.frames_without_imu += static_cast<int>(pending_.size());
   while (!pending_.empty()) {
     const FrameBundle f = std::move(pending_.front());
     pending_.pop_front();
@@ -103,6 +153,7 @@ std::vector<StampedPose> VioSystem::LoopTrajectory() const {
 }
 
 void VioSystem::Process(const FrameBundle& frame) {
+  last_frame_ns_ = std::max(last_frame_ns_, frame.t_ns);
   if (first_frame_s_ < 0) first_frame_s_ = frame.t_ns * 1e-9;
   auto t0 = std::chrono::steady_clock::now();
   const FeatureFrame ff = frontend_->Process(frame, imu_, estimator_->gyro_bias());

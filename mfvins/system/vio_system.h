@@ -4,6 +4,7 @@
 // their latest exposure (stamp + largest time shift), so both the IMU-aided tracker and the
 // preintegration see every sample of the interval; Finish() drains what is left.
 
+#include <climits>
 #include <cstdint>
 #include <deque>
 #include <functional>
@@ -24,6 +25,17 @@ struct VioTimings {
   int frames = 0;
 };
 
+// Input faults the system saw and what it did with them (result.json "faults").
+struct InputFaults {
+  int imu_duplicates = 0, imu_out_of_order = 0;  // dropped
+  int imu_non_finite = 0, imu_saturated = 0;     // dropped, never reach the optimizer
+  int imu_gaps = 0;                              // bridged, interval marked uncertain
+  double imu_longest_gap_s = 0.0;
+  int frames_out_of_order = 0;                   // dropped
+  int frames_without_imu = 0;                    // a frame the IMU never covered (at the end)
+  std::vector<std::string> warnings;             // the first few, one line each
+};
+
 class VioSystem {
  public:
   // `rig`: the full rig of the data; the configuration picks its cameras.
@@ -39,6 +51,7 @@ class VioSystem {
   const Estimator& estimator() const { return *estimator_; }
   const Frontend& frontend() const { return *frontend_; }
   const VioTimings& timings() const { return timings_; }
+  const InputFaults& faults() const { return faults_; }
   const CameraRig& rig() const { return rig_; }  // the configured cameras
   // First frame stamp [s] and the stamp at which the estimator first initialized (< 0: never).
   double first_frame_s() const { return first_frame_s_; }
@@ -61,12 +74,15 @@ class VioSystem {
   std::vector<ImuSample> imu_;
   std::deque<FrameBundle> pending_;
   int64_t max_shift_ns_ = 0;
+  int64_t last_frame_ns_ = INT64_MIN;
   std::vector<StampedPose> trajectory_;
   std::unique_ptr<LoopClosure> loop_;
   int loop_camera_ = -1;                  // position among the configured cameras
   std::map<int64_t, cv::Mat> loop_images_;  // the loop camera's images of window frames
   std::vector<StampedPose> relocalized_;
   VioTimings timings_;
+  InputFaults faults_;
+  void Warn(const std::string& what);
   double first_frame_s_ = -1.0, initialized_at_s_ = -1.0;
 };
 
