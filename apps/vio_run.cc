@@ -6,8 +6,8 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
-#include <sstream>
 #include <opencv2/imgcodecs.hpp>
+#include <sstream>
 
 #include "mfvins/eval/trajectory_plot.h"
 #include "mfvins/frontend/frontend_debug.h"
@@ -43,7 +43,7 @@ VioRunOutput RunVioJob(const VioRunInput& in) {
   const bool with_depth = config.estimator.use_depth;
   std::unique_ptr<sim::Simulation> simulation;
   std::unique_ptr<SensorStream> clean_stream, stream;  // clean_stream: under injected faults
-  std::array<int, 3> reader_drops = {0, 0, 0};  // IMU out of order, IMU non-finite, frames
+  std::array<int, 3> reader_drops = {0, 0, 0};         // IMU out of order, IMU non-finite, frames
   std::vector<StampedPose> gt;
   std::string input_name;
   if (!in.dataset.empty()) {
@@ -68,8 +68,8 @@ VioRunOutput RunVioJob(const VioRunInput& in) {
     stream = std::make_unique<sim::SimulatedStream>(*simulation, with_depth);
     if (!simulation->scenario().faults.empty()) {
       clean_stream = std::move(stream);
-      stream = std::make_unique<sim::FaultInjectingStream>(*clean_stream,
-                                                           simulation->scenario().faults);
+      stream =
+          std::make_unique<sim::FaultInjectingStream>(*clean_stream, simulation->scenario().faults);
     }
   }
   fs::create_directories(in.out);
@@ -130,11 +130,11 @@ VioRunOutput RunVioJob(const VioRunInput& in) {
        << ", \"ms_per_keyframe\": {\"describe\": " << ls.describe_ms / std::max(1, ls.keyframes)
        << ", \"query\": " << ls.query_ms / std::max(1, ls.keyframes)
        << ", \"verify\": " << ls.verify_ms / std::max(1, ls.keyframes)
-       << "}, \"pose_graph_ms_per_run\": "
-       << ls.pose_graph_ms / std::max(1, ls.pose_graph_runs);
+       << "}, \"pose_graph_ms_per_run\": " << ls.pose_graph_ms / std::max(1, ls.pose_graph_runs);
     if (out.has_ground_truth) {
       out.eval_loop = EvaluateTrajectory(looped, gt, AlignMode::kPosYaw);
-      out.eval_relocalized = EvaluateTrajectory(vio.relocalized_trajectory(), gt, AlignMode::kPosYaw);
+      out.eval_relocalized =
+          EvaluateTrajectory(vio.relocalized_trajectory(), gt, AlignMode::kPosYaw);
       lj << ", \"ate_odometry_m\": " << out.eval.ate_rmse_m
          << ", \"ate_loop_m\": " << out.eval_loop.ate_rmse_m
          << ", \"ate_relocalized_m\": " << out.eval_relocalized.ate_rmse_m;
@@ -150,7 +150,8 @@ VioRunOutput RunVioJob(const VioRunInput& in) {
          << ", \"matches\": " << c.matches << ", \"inliers\": " << c.inliers
          << ", \"accepted\": " << (c.accepted ? "true" : "false");
       if (!c.accepted) lj << ", \"why\": \"" << JsonEscape(c.why) << "\"";
-      const auto a = InterpolatePose(gt, c.query_ns * 1e-9), b = InterpolatePose(gt, c.match_ns * 1e-9);
+      const auto a = InterpolatePose(gt, c.query_ns * 1e-9),
+                 b = InterpolatePose(gt, c.match_ns * 1e-9);
       if (a && b) {
         const double d = (a->translation() - b->translation()).norm();
         const double yaw =
@@ -294,7 +295,8 @@ VioRunOutput RunVioJob(const VioRunInput& in) {
                   out.loop.accepted, out.loops_false);
     out.summary += line;
     if (out.has_ground_truth) {
-      std::snprintf(line, sizeof(line), ", ATE after the pose graph %.3f m, relocalized live %.3f m",
+      std::snprintf(line, sizeof(line),
+                    ", ATE after the pose graph %.3f m, relocalized live %.3f m",
                     out.eval_loop.ate_rmse_m, out.eval_relocalized.ate_rmse_m);
       out.summary += line;
     }

@@ -16,3 +16,7 @@ estimator:
   sfm_cameras: [0, 1]
   sigma_px: 1.5
   use_depth: false
+  # A MAV often starts standing on the ground: zero-velocity detection initializes it there
+  # and holds it still (the rotors shake the images by up to ~0.8 px).
+  zero_velocity: true
+  zupt_max_px: 1.0

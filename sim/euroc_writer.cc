@@ -122,9 +122,8 @@ ExportSummary ExportEuroc(Simulation& sim, const ExportOptions& o) {
   // The scenario's faults go into the files (the ground truth stays true).
   FaultInjector faults(sim.scenario().faults);
   auto write_imu = [&](const ImuSample& s) {
-    std::fprintf(imu, "%lld,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n",
-                 static_cast<long long>(s.t_ns), s.gyro.x(), s.gyro.y(), s.gyro.z(), s.accel.x(),
-                 s.accel.y(), s.accel.z());
+    std::fprintf(imu, "%lld,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n", static_cast<long long>(s.t_ns),
+                 s.gyro.x(), s.gyro.y(), s.gyro.z(), s.accel.x(), s.accel.y(), s.accel.z());
   };
   for (const ImuMeasurement& m : sim.imu()) {
     const long long ns = static_cast<long long>(sim.ToNs(m.t));

@@ -87,7 +87,8 @@ FaultPlan ParseFaults(const YAML::Node& node, const std::string& file) {
       f.to = Read<double>(n, "to", 0.0, file, p);
       f.gain = Read<double>(n, "gain", f.gain, file, p);
       if (!(f.to > f.from)) throw ConfigError(file, p + "to", "must be after 'from'");
-      if (f.camera < -1) throw ConfigError(file, p + "camera", "must be -1 (all) or a camera index");
+      if (f.camera < -1)
+        throw ConfigError(file, p + "camera", "must be -1 (all) or a camera index");
       plan.cameras.push_back(f);
     }
   }

@@ -83,7 +83,8 @@ class FaultInjector {
 // Any stream with a plan applied.
 class FaultInjectingStream : public SensorStream {
  public:
-  FaultInjectingStream(SensorStream& inner, FaultPlan plan) : inner_(inner), injector_(std::move(plan)) {}
+  FaultInjectingStream(SensorStream& inner, FaultPlan plan)
+      : inner_(inner), injector_(std::move(plan)) {}
   std::optional<SensorEvent> Next() override;
   const CameraRig& rig() const override { return inner_.rig(); }
   const ImuCalibration& imu_calibration() const override { return inner_.imu_calibration(); }

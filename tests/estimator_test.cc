@@ -86,25 +86,32 @@ TEST(EstimatorBackend, NoiselessTracksGiveCentimetres) {
   EXPECT_LT(r.eval.rpe[0].trans_mean_pct, 0.2);  // measured 0.06 %
 }
 
-// The real EuRoC excerpt, the MAV standing still: the estimator either waits for
-// excitation or, if it starts, stays within 5 cm of where it started.
-TEST(EstimatorRealData, EurocStandingStillWaitsOrStaysPut) {
+// The real EuRoC excerpt, the MAV standing still on the ground (rotors shaking it by up to
+// ~0.8 px, ground truth within 3 mm): zero-velocity detection must initialize it at once,
+// give poses from its first frame, and hold it within 1 cm.
+TEST(EstimatorRealData, EurocStandingStillGetsPosesFromTheStartAndStaysPut) {
   const std::string dir = test::SharedDataDir() + "/euroc_V1_01_micro";
-  EurocStream stream(LoadEurocDataset(dir));
+  const EurocDataset ds = LoadEurocDataset(dir);
+  const double first_frame_s = ds.cameras[0].frames.front().first * 1e-9;
+  EurocStream stream(ds);
   VioSystem vio(stream.rig(), stream.imu_calibration(),
                 LoadSystemConfig(test::SourceDir() + "/config/euroc_stereo.yaml"));
   RunVio(stream, vio);
   EXPECT_GT(vio.timings().frames, 50);
+  ASSERT_FALSE(vio.trajectory().empty()) << "never initialized";
   double worst = 0.0;
   for (const auto& p : vio.trajectory())
     worst = std::max(worst,
                      (p.T_w_b.translation() - vio.trajectory().front().T_w_b.translation()).norm());
-  std::printf("EuRoC standing still: %zu poses, %s, largest excursion %.4f m\n",
-              vio.trajectory().size(), vio.estimator().initialized() ? "initialized" : "waiting",
-              worst);
+  std::printf(
+      "EuRoC standing still: %zu poses from %.2f s after the first frame, largest excursion %.4f "
+      "m\n",
+      vio.trajectory().size(), vio.trajectory().front().t - first_frame_s, worst);
   ASSERT_FALSE(vio.estimator().events().empty());
-  std::printf("  last event: %s\n", vio.estimator().events().back().what.c_str());
-  EXPECT_LT(worst, 0.05);
+  std::printf("  events: %s\n", vio.estimator().events().back().what.c_str());
+  EXPECT_EQ(vio.estimator().resets(), 0);
+  EXPECT_LT(vio.trajectory().front().t - first_frame_s, 0.06);  // the first frame has a pose
+  EXPECT_LT(worst, 0.01);
 }
 
 }  // namespace

@@ -47,7 +47,8 @@ FaultRun RunFault(const std::string& scenario) {
   FaultRun r;
   r.resets = vio.estimator().resets();
   for (const EstimatorEvent& e : vio.estimator().events())  // say why, should a test fail
-    if (r.resets > 0) std::printf("  event at %.2f s: %s\n", e.t_ns * 1e-9 - gt.front().t, e.what.c_str());
+    if (r.resets > 0)
+      std::printf("  event at %.2f s: %s\n", e.t_ns * 1e-9 - gt.front().t, e.what.c_str());
   r.faults = vio.faults();
   r.frontend = vio.frontend().Metrics();
   r.injected = stream.injector().injected();
@@ -104,9 +105,9 @@ TEST_F(Faults, FaultFreeRunReportsNoFault) {
 
 TEST_F(Faults, BlackFrontCameraIsExcludedAndRejoins) {
   const FaultRun r = RunFault("camera_black");
-  EXPECT_EQ(r.injected.at("black"), 100);                    // 5 s at 20 Hz
-  EXPECT_EQ(r.frontend.camera_faults[0].at("dark"), 100);    // every one seen
-  EXPECT_EQ(r.frontend.camera_exclusions[0], 1);             // left once, came back
+  EXPECT_EQ(r.injected.at("black"), 100);                  // 5 s at 20 Hz
+  EXPECT_EQ(r.frontend.camera_faults[0].at("dark"), 100);  // every one seen
+  EXPECT_EQ(r.frontend.camera_exclusions[0], 1);           // left once, came back
   ExpectSurvived(r, 1.5);
 }
 

@@ -34,7 +34,8 @@ LoopRun RunWithLoops(const std::string& dataset) {
   for (const LoopCandidateLog& c : vio.loop()->log()) {
     if (!c.accepted) continue;
     ++r.accepted;
-    const auto a = InterpolatePose(gt, c.query_ns * 1e-9), b = InterpolatePose(gt, c.match_ns * 1e-9);
+    const auto a = InterpolatePose(gt, c.query_ns * 1e-9),
+               b = InterpolatePose(gt, c.match_ns * 1e-9);
     if (!a || !b) {
       ++r.false_loops;
       continue;
@@ -45,8 +46,9 @@ LoopRun RunWithLoops(const std::string& dataset) {
     r.worst_distance_m = std::max(r.worst_distance_m, d);
     r.worst_yaw_deg = std::max(r.worst_yaw_deg, yaw);
     if (d >= 1.0 || yaw >= 10.0) ++r.false_loops;
-    std::printf("loop: keyframe at %.2f s matches %.2f s (%d inliers), truly %.3f m and %.2f deg apart\n",
-                c.query_ns * 1e-9 - gt.front().t, c.match_ns * 1e-9 - gt.front().t, c.inliers, d, yaw);
+    std::printf(
+        "loop: keyframe at %.2f s matches %.2f s (%d inliers), truly %.3f m and %.2f deg apart\n",
+        c.query_ns * 1e-9 - gt.front().t, c.match_ns * 1e-9 - gt.front().t, c.inliers, d, yaw);
   }
   if (vio.trajectory().size() > 10) {
     r.ate_odometry = EvaluateTrajectory(vio.trajectory(), gt, AlignMode::kPosYaw).ate_rmse_m;
@@ -66,7 +68,8 @@ std::string Env(const char* name) {
 }
 
 TEST(LoopSmoke, RevisitIsFoundEveryLoopIsTrueAndThePoseGraphLowersAte) {
-  if (Env("MFVINS_LOOP_DATASET").empty()) GTEST_SKIP() << "MFVINS_LOOP_DATASET not set (run through ctest)";
+  if (Env("MFVINS_LOOP_DATASET").empty())
+    GTEST_SKIP() << "MFVINS_LOOP_DATASET not set (run through ctest)";
   const LoopRun r = RunWithLoops(Env("MFVINS_LOOP_DATASET"));
   EXPECT_GE(r.accepted, 1);
   EXPECT_EQ(r.false_loops, 0);
@@ -77,7 +80,8 @@ TEST(LoopSmoke, RevisitIsFoundEveryLoopIsTrueAndThePoseGraphLowersAte) {
 }
 
 TEST(LoopSmoke, NoRevisitAcceptsNoLoop) {
-  if (Env("MFVINS_SMOKE_DATASET").empty()) GTEST_SKIP() << "MFVINS_SMOKE_DATASET not set (run through ctest)";
+  if (Env("MFVINS_SMOKE_DATASET").empty())
+    GTEST_SKIP() << "MFVINS_SMOKE_DATASET not set (run through ctest)";
   const LoopRun r = RunWithLoops(Env("MFVINS_SMOKE_DATASET"));
   EXPECT_GT(r.stats.queries, 20);  // the database was really queried
   EXPECT_EQ(r.accepted, 0);

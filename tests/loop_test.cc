@@ -150,7 +150,8 @@ TEST(Vocabulary, FileRoundTripAndBrokenFilesAreOneLineErrors) {
     f << "not a vocabulary at all";
   }
   EXPECT_NE(error_of(dir + "/bad.mfvoc").find("bad magic"), std::string::npos);
-  std::filesystem::copy_file(path, dir + "/short.mfvoc", std::filesystem::copy_options::overwrite_existing);
+  std::filesystem::copy_file(path, dir + "/short.mfvoc",
+                             std::filesystem::copy_options::overwrite_existing);
   std::filesystem::resize_file(dir + "/short.mfvoc", std::filesystem::file_size(path) / 2);
   EXPECT_NE(error_of(dir + "/short.mfvoc").find("truncated"), std::string::npos);
   for (const std::string& m : {error_of(dir + "/bad.mfvoc"), error_of(dir + "/short.mfvoc")})
@@ -166,10 +167,14 @@ TEST(PoseGraph, OneTrueLoopUndoesInjectedDrift) {
     const double s = 64.0 * i / n;  // perimeter position [m]
     Vec3 p;
     double yaw;
-    if (s < 20) p = Vec3(s, 0, 0), yaw = 0;
-    else if (s < 32) p = Vec3(20, s - 20, 0), yaw = M_PI / 2;
-    else if (s < 52) p = Vec3(20 - (s - 32), 12, 0), yaw = M_PI;
-    else p = Vec3(0, 12 - (s - 52), 0), yaw = -M_PI / 2;
+    if (s < 20)
+      p = Vec3(s, 0, 0), yaw = 0;
+    else if (s < 32)
+      p = Vec3(20, s - 20, 0), yaw = M_PI / 2;
+    else if (s < 52)
+      p = Vec3(20 - (s - 32), 12, 0), yaw = M_PI;
+    else
+      p = Vec3(0, 12 - (s - 52), 0), yaw = -M_PI / 2;
     const Mat3 R = RotZ(yaw) * Eigen::AngleAxisd(0.02, Vec3::UnitX()).toRotationMatrix();
     truth.emplace_back(R, p + Vec3(0, 0, 0.45));
   }

@@ -5,6 +5,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <opencv2/imgcodecs.hpp>
 #include <regex>
 
 #include "mfvins/io/config_error.h"
@@ -321,6 +322,32 @@ TEST(EurocReader, BrokenFilesAreNamedWithTheirLine) {
   std::ofstream(dir / "mav0" / "imu0" / "data.csv") << "#t\n100,0,0,0,0,0,9.8\n";
   const EurocDataset ds = LoadEurocDataset(dir.string());
   EXPECT_THROW(ds.LoadImage(0, 0), ConfigError);  // listed but missing
+  fs::remove_all(dir);
+}
+
+TEST(EurocReader, CorruptAndMissingImagesAreSkippedWithOneLineEach) {
+  const fs::path dir = MinimalEurocFolder("mfvins_corrupt_png_");
+  const fs::path data = dir / "mav0" / "cam0" / "data";
+  cv::Mat img(360, 640, CV_8U);
+  cv::randu(img, 0, 255);
+  ASSERT_TRUE(cv::imwrite((data / "100.png").string(), img));
+  {  // the same PNG cut off after 200 bytes
+    std::ifstream in(data / "100.png", std::ios::binary);
+    std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    std::ofstream(data / "150.png", std::ios::binary) << bytes.substr(0, 200);
+  }
+  std::ofstream(dir / "mav0" / "cam0" / "data.csv")
+      << "#t,f\n100,100.png\n150,150.png\n200,200.png\n";
+  std::ofstream(dir / "mav0" / "imu0" / "data.csv") << "#t\n90,0,0,0,0,0,9.8\n210,0,0,0,0,0,9.8\n";
+  EurocStream stream(LoadEurocDataset(dir.string()));
+  std::vector<bool> has_image;
+  while (auto e = stream.Next())
+    if (e->type == SensorEvent::Type::kFrame) has_image.push_back(!e->frame.images[0].empty());
+  EXPECT_EQ(has_image, (std::vector<bool>{true, false, false}));  // the run goes on
+  ASSERT_EQ(stream.warnings().size(), 2u);
+  EXPECT_NE(stream.warnings()[0].find("150.png"), std::string::npos) << stream.warnings()[0];
+  EXPECT_NE(stream.warnings()[1].find("200.png"), std::string::npos) << stream.warnings()[1];
+  for (const std::string& w : stream.warnings()) EXPECT_EQ(w.find('\n'), std::string::npos) << w;
   fs::remove_all(dir);
 }
 

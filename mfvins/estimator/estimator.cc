@@ -86,20 +86,49 @@ struct GaugeResidual {
   double yaw0_;
 };
 
+// Standing still: zero velocity.
+struct ZeroVelocityResidual {
+  explicit ZeroVelocityResidual(double sigma) : w_(1.0 / sigma) {}
+  template <typename T>
+  bool operator()(const T* sb, T* r) const {
+    for (int i = 0; i < 3; ++i) r[i] = sb[i] * T(w_);
+    return true;
+  }
+  double w_;
+};
+
+// Standing still: two frames share one pose.
+struct NoMotionResidual {
+  NoMotionResidual(double sigma_p, double sigma_rad) : wp_(1.0 / sigma_p), wq_(1.0 / sigma_rad) {}
+  template <typename T>
+  bool operator()(const T* a, const T* b, T* r) const {
+    for (int i = 0; i < 3; ++i) r[i] = (b[i] - a[i]) * T(wp_);
+    const Eigen::Quaternion<T> qa(a[6], a[3], a[4], a[5]), qb(b[6], b[3], b[4], b[5]);
+    const Eigen::Quaternion<T> d = qa.conjugate() * qb;
+    const T sign = d.w() < T(0) ? T(-1) : T(1);
+    r[3] = T(2) * sign * d.x() * T(wq_);
+    r[4] = T(2) * sign * d.y() * T(wq_);
+    r[5] = T(2) * sign * d.z() * T(wq_);
+    return true;
+  }
+  double wp_, wq_;
+};
+
 // The biases at initialization: N(0, sigma) per axis. Driving straight leaves the
 // accelerometer bias and roll/pitch (nearly) unobservable together; without an absolute
 // anchor the pair wanders along that direction.
 struct BiasPriorResidual {
-  BiasPriorResidual(double sa, double sg) : sa_(sa), sg_(sg) {}
+  BiasPriorResidual(double sa, double sg, const Vec3& bg0) : sa_(sa), sg_(sg), bg0_(bg0) {}
   template <typename T>
   bool operator()(const T* sb, T* r) const {
     for (int i = 0; i < 3; ++i) {
       r[i] = sb[3 + i] / T(sa_);
-      r[3 + i] = sb[6 + i] / T(sg_);
+      r[3 + i] = (sb[6 + i] - T(bg0_[i])) / T(sg_);
     }
     return true;
   }
   double sa_, sg_;
+  Vec3 bg0_;  // a standing start measures the gyro bias: the prior is centred there
 };
 
 }  // namespace
@@ -125,6 +154,7 @@ struct Estimator::Frame {
   double pose[7] = {0, 0, 0, 0, 0, 0, 1};
   double sb[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
   std::unique_ptr<ImuPreintegration> pre;  // previous window frame -> this one
+  bool stationary = false;                 // the interval from the previous frame
 };
 
 Estimator::Estimator(const CameraRig& rig, const ImuCalibration& imu,
@@ -284,10 +314,17 @@ void Estimator::AddFrame(const FeatureFrame& ff, const std::vector<cv::Mat>& dep
     }
     it->second.obs.push_back(ob);
   }
+  if (idx > 0) frames_.back()->stationary = Stationary(idx);
 
   const bool keyframe = IsKeyframe();
   const size_t full = static_cast<size_t>(options_.window) + 1;
   if (!initialized_) {
+    if (options_.zero_velocity && TryStaticInitialize()) {
+      initialized_ = true;
+      Optimize(options_.init_iterations);
+      SlideWindow(keyframe);
+      return;
+    }
     if (frames_.size() >= full) {
       const auto t0 = Clock::now();
       const bool ok = TryInitialize();
@@ -342,6 +379,76 @@ bool Estimator::IsKeyframe() const {
   }
   if (tracked < options_.keyframe_min_tracked || common == 0) return true;
   return focal_ * parallax / common >= options_.keyframe_parallax_px;
+}
+
+bool Estimator::Stationary(size_t k) const {
+  if (k == 0 || k >= frames_.size()) return false;
+  std::vector<double> moved;
+  for (const auto& [id, t] : tracks_) {
+    const int start = t.start, last = t.start + static_cast<int>(t.obs.size()) - 1;
+    if (start > static_cast<int>(k) - 1 || last < static_cast<int>(k)) continue;
+    moved.push_back((t.obs[k - start].px - t.obs[k - 1 - start].px).norm());
+  }
+  if (static_cast<int>(moved.size()) < options_.zupt_min_tracks) return false;
+  std::nth_element(moved.begin(), moved.begin() + moved.size() / 2, moved.end());
+  if (moved[moved.size() / 2] > options_.zupt_max_px) return false;
+  const ImuPreintegration* pre = frames_[k]->pre.get();
+  if (!pre || pre->dt() <= 0) return false;
+  // Mean specific force and rate over the interval from the raw samples.
+  Vec3 a = Vec3::Zero(), w = Vec3::Zero();
+  int n = 0;
+  for (const ImuSample& s : imu_) {
+    if (s.t_ns < frames_[k - 1]->t_ns || s.t_ns > frames_[k]->t_ns) continue;
+    a += s.accel;
+    w += s.gyro;
+    ++n;
+  }
+  if (n < 2) return false;
+  a /= n;
+  w /= n;
+  return std::abs(a.norm() - options_.gravity) < options_.zupt_max_accel_dev &&
+         w.norm() < options_.zupt_max_gyro;
+}
+
+bool Estimator::TryStaticInitialize() {
+  if (frames_.size() < 2) return false;
+  for (size_t k = 1; k < frames_.size(); ++k)
+    if (!frames_[k]->stationary) return false;
+  if (frames_.back()->t - frames_.front()->t < options_.static_init_min_s) return false;
+  Vec3 a = Vec3::Zero(), w = Vec3::Zero();
+  int n = 0;
+  for (const ImuSample& s : imu_) {
+    if (s.t_ns < frames_.front()->t_ns || s.t_ns > frames_.back()->t_ns) continue;
+    a += s.accel;
+    w += s.gyro;
+    ++n;
+  }
+  if (n < 10) return false;
+  a /= n;
+  w /= n;
+  // The body's up is the mean specific force; yaw zero.
+  Quat q = Quat::FromTwoVectors(a.normalized(), Vec3::UnitZ());
+  const Mat3 R = q.toRotationMatrix();
+  q = Quat(Eigen::AngleAxisd(-std::atan2(R(1, 0), R(0, 0)), Vec3::UnitZ())) * q;
+  for (auto& f : frames_) {
+    SE3ToBlock(SE3(q, Vec3::Zero()), f->pose);
+    for (int i = 0; i < 3; ++i) {
+      f->sb[i] = 0.0;
+      f->sb[3 + i] = 0.0;
+      f->sb[6 + i] = w[i];
+    }
+  }
+  for (size_t k = 1; k < frames_.size(); ++k) frames_[k]->pre->Repropagate(Vec3::Zero(), w);
+  for (auto& [id, t] : tracks_) t.solved = false;
+  bias_prior_sb_ = frames_[0]->sb;
+  gyro_prior_mean_ = w;
+  char msg[200];
+  std::snprintf(msg, sizeof(msg),
+                "initialized standing still: %.2f s without motion, gravity from %d samples "
+                "(|a| %.3f m/s^2), gyro bias [%.4f %.4f %.4f]",
+                frames_.back()->t - frames_.front()->t, n, a.norm(), w.x(), w.y(), w.z());
+  Event(msg);
+  return true;
 }
 
 bool Estimator::TryInitialize() {
@@ -503,6 +610,18 @@ void Estimator::Optimize(int iterations) {
         nullptr, frames_[0]->pose);
   }
   if (bias_prior_sb_) problem.AddResidualBlock(MakeBiasPrior(), nullptr, bias_prior_sb_);
+  if (options_.zero_velocity) {
+    for (size_t k = 1; k < frames_.size(); ++k) {
+      if (!frames_[k]->stationary) continue;
+      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<ZeroVelocityResidual, 3, 9>(
+                                   new ZeroVelocityResidual(options_.zupt_sigma_v)),
+                               nullptr, frames_[k]->sb);
+      problem.AddResidualBlock(
+          new ceres::AutoDiffCostFunction<NoMotionResidual, 6, 7, 7>(
+              new NoMotionResidual(options_.zupt_sigma_p, options_.zupt_sigma_deg * M_PI / 180.0)),
+          nullptr, frames_[k - 1]->pose, frames_[k]->pose);
+    }
+  }
   for (size_t k = 1; k < frames_.size(); ++k) {
     const ImuPreintegration* pre = frames_[k]->pre.get();
     if (!pre || pre->dt() <= 0.0 || pre->dt() > 10.0) continue;
@@ -725,6 +844,7 @@ void Estimator::DropSecondNewest() {
   const int k = n - 2, newest = n - 1;
   if (initialized_) RemoveFrameFromPrior(k);
   // The newest frame's interval now starts where the dropped frame's began.
+  frames_[newest]->stationary = frames_[newest]->stationary && frames_[k]->stationary;
   if (frames_[k]->pre) {
     frames_[k]->pre->Append(*frames_[newest]->pre);
     frames_[newest]->pre = std::move(frames_[k]->pre);
@@ -750,12 +870,13 @@ void Estimator::DropSecondNewest() {
 }
 
 ceres::CostFunction* Estimator::MakeBiasPrior() const {
-  return new ceres::AutoDiffCostFunction<BiasPriorResidual, 6, 9>(
-      new BiasPriorResidual(options_.accel_bias_prior_sigma, options_.gyro_bias_prior_sigma));
+  return new ceres::AutoDiffCostFunction<BiasPriorResidual, 6, 9>(new BiasPriorResidual(
+      options_.accel_bias_prior_sigma, options_.gyro_bias_prior_sigma, gyro_prior_mean_));
 }
 
 void Estimator::Reset() {
   bias_prior_sb_ = nullptr;
+  gyro_prior_mean_ = Vec3::Zero();
   frames_.clear();
   tracks_.clear();
   prior_.reset();

@@ -78,6 +78,25 @@ struct EstimatorOptions {
   double accel_bias_prior_sigma = 0.05;  // [m/s^2]
   double gyro_bias_prior_sigma = 0.01;   // [rad/s]
   double gravity = 9.81;
+  // Standing still (off by default; config/euroc_stereo.yaml turns it on). An interval
+  // between window frames is stationary when its tracked features move less than
+  // zupt_max_px (median, at least zupt_min_tracks of them; a MAV on the ground with its
+  // rotors on shakes its images by up to ~0.8 px) and its
+  // IMU reads gravity and no turn on average (vibration is allowed: a MAV's rotors shake its
+  // accelerometer by metres per second squared). A stationary start initializes at once,
+  // gravity from the accelerometer and the gyro bias from the gyroscope; every stationary
+  // interval gets zero-velocity and no-motion factors. Off for the garage rigs: with a
+  // 196 px focal length a vehicle ramping off from rest moves its features by less than a
+  // pixel per frame for its first half second, and pixels alone then call it stationary.
+  bool zero_velocity = false;
+  double zupt_max_px = 1.0;
+  int zupt_min_tracks = 20;
+  double zupt_max_accel_dev = 0.3;  // [m/s^2] | |mean accel| - g |
+  double zupt_max_gyro = 0.15;      // [rad/s] |mean gyro| (the bias included)
+  double static_init_min_s = 0.5;   // stationary this long before a static initialization
+  double zupt_sigma_v = 0.005;      // [m/s]
+  double zupt_sigma_p = 0.001;      // [m] between stationary frames
+  double zupt_sigma_deg = 0.01;     // between stationary frames
   // IMU faults. Samples at the sensor's range (saturated) or not finite are dropped by the
   // system; a step between samples longer than max_imu_gap_s is a gap whose unseen motion
   // gets these sigmas on the held inputs.
@@ -161,6 +180,8 @@ class Estimator {
   std::unique_ptr<ImuPreintegration> Preintegrate(double t0, double t1) const;
   bool IsKeyframe() const;
   bool TryInitialize();
+  bool TryStaticInitialize();
+  bool Stationary(size_t k) const;  // the interval from window frame k-1 to k
   void TriangulateTracks();
   void Optimize(int iterations = 0);
   void RejectOutliers();
@@ -197,6 +218,7 @@ class Estimator {
   std::unique_ptr<ceres::Manifold> pose_manifold_;
   std::unique_ptr<ceres::LossFunction> loss_;
   double* bias_prior_sb_ = nullptr;  // the speed-bias block the bias prior is on, if any
+  Vec3 gyro_prior_mean_ = Vec3::Zero();
   bool initialized_ = false;
   int resets_ = 0;
   EstimatorTimings timings_;

@@ -45,11 +45,16 @@ double FrontendMetrics::MeanDetectionMs() const {
 
 std::string CameraHealthName(CameraHealth h) {
   switch (h) {
-    case CameraHealth::kOk: return "ok";
-    case CameraHealth::kMissing: return "missing";
-    case CameraHealth::kDark: return "dark";
-    case CameraHealth::kFrozen: return "frozen";
-    case CameraHealth::kCovered: return "covered";
+    case CameraHealth::kOk:
+      return "ok";
+    case CameraHealth::kMissing:
+      return "missing";
+    case CameraHealth::kDark:
+      return "dark";
+    case CameraHealth::kFrozen:
+      return "frozen";
+    case CameraHealth::kCovered:
+      return "covered";
   }
   return "?";
 }

@@ -39,8 +39,8 @@ struct FrontendOptions {
   // features that frame and drops its tracks; it rejoins with fresh corners once it
   // recovers. A sudden brightness change is compensated on the previous image before LK.
   bool health_checks = true;
-  double dark_mean = 8.0;           // [DN] mean below this: dark
-  double covered_contrast = 4.0;    // [DN] std of a 40 x 23 thumbnail below this: covered
+  double dark_mean = 8.0;             // [DN] mean below this: dark
+  double covered_contrast = 4.0;      // [DN] std of a 40 x 23 thumbnail below this: covered
   double exposure_jump_ratio = 1.25;  // mean ratio beyond this (or its inverse): compensate
 };
 

@@ -136,7 +136,8 @@ void LoopClosure::Process(const WindowKeyframe& wk, const cv::Mat& image, int ca
   std::vector<Vec3> query_w;
   std::vector<cv::Point2f> existing;
   for (size_t i = 0; i < tracked_px.size(); ++i) {
-    existing.emplace_back(static_cast<float>(tracked_px[i].x()), static_cast<float>(tracked_px[i].y()));
+    existing.emplace_back(static_cast<float>(tracked_px[i].x()),
+                          static_cast<float>(tracked_px[i].y()));
     if (!valid[i]) continue;
     const auto f = model_->Unproject(tracked_px[i]);
     if (!f) continue;
@@ -206,7 +207,8 @@ void LoopClosure::Process(const WindowKeyframe& wk, const cv::Mat& image, int ca
   t0 = std::chrono::steady_clock::now();
   std::vector<LoopCandidateLog> logs;
   bool accepted = false;
-  if (consistent_ >= options_.consistency && query_desc.size() >= static_cast<size_t>(options_.min_inliers)) {
+  if (consistent_ >= options_.consistency &&
+      query_desc.size() >= static_cast<size_t>(options_.min_inliers)) {
     Keyframe query = *kf;  // with its 3-D points for verification
     query.desc = query_desc;
     query.bearing.clear();
@@ -293,7 +295,8 @@ bool LoopClosure::Verify(const Keyframe& query, const Keyframe& match, SE3* T_m_
   }
   adapter.sett(ransac.model_coefficients_.col(3));
   adapter.setR(ransac.model_coefficients_.block<3, 3>(0, 0));
-  const opengv::transformation_t T = opengv::absolute_pose::optimize_nonlinear(adapter, ransac.inliers_);
+  const opengv::transformation_t T =
+      opengv::absolute_pose::optimize_nonlinear(adapter, ransac.inliers_);
   // Count the inliers of the refined pose.
   const SE3 T_w_c(Mat3(T.block<3, 3>(0, 0)), Vec3(T.col(3)));
   const SE3 T_c_w = T_w_c.Inverse();
@@ -347,8 +350,9 @@ std::vector<StampedPose> LoopClosure::CorrectTrajectory(const std::vector<Stampe
     SE3 c;
     if (!keyframes_.empty()) {
       const int64_t t_ns = std::llround(p.t * 1e9);
-      auto it = std::upper_bound(keyframes_.begin(), keyframes_.end(), t_ns,
-                                 [](int64_t t, const std::unique_ptr<Keyframe>& k) { return t < k->t_ns; });
+      auto it = std::upper_bound(
+          keyframes_.begin(), keyframes_.end(), t_ns,
+          [](int64_t t, const std::unique_ptr<Keyframe>& k) { return t < k->t_ns; });
       const Keyframe& k = it == keyframes_.begin() ? **it : **(it - 1);
       c = graph_.Correction(k.node);
     }

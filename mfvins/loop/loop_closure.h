@@ -41,22 +41,22 @@ namespace mfvins {
 
 struct LoopOptions {
   bool enabled = false;
-  int camera = 0;  // rig index of the loop camera
+  int camera = 0;                                        // rig index of the loop camera
   std::string vocabulary = "vocab/garage_k10_l5.mfvoc";  // relative to the repository root
   bool threaded = true;
-  int corners = 600;            // FAST corners per keyframe for the database
+  int corners = 600;  // FAST corners per keyframe for the database
   int fast_threshold = 20;
-  double min_age_s = 20.0;      // candidates at least this much older than the query
+  double min_age_s = 20.0;  // candidates at least this much older than the query
   double min_normalized_score = 0.35;
-  int candidates = 3;           // best scores tried per query
-  int consistency = 2;          // consecutive keyframes that must agree
-  int consistency_window = 6;   // [keyframes] how close their candidates must lie
-  int max_hamming = 60;         // descriptor match threshold (of 256 bits)
-  double ratio = 1.0;           // best / second best Hamming distance (1: no ratio test;
-                                // the garage repeats itself, and RANSAC sorts the matches)
+  int candidates = 3;          // best scores tried per query
+  int consistency = 2;         // consecutive keyframes that must agree
+  int consistency_window = 6;  // [keyframes] how close their candidates must lie
+  int max_hamming = 60;        // descriptor match threshold (of 256 bits)
+  double ratio = 1.0;          // best / second best Hamming distance (1: no ratio test;
+                               // the garage repeats itself, and RANSAC sorts the matches)
   int min_inliers = 25;
-  double ransac_px = 2.0;       // P3P inlier threshold, in pixels of the focal length
-  double max_roll_pitch_deg = 3.0;   // candidate's tilt from PnP against its odometry tilt
+  double ransac_px = 2.0;           // P3P inlier threshold, in pixels of the focal length
+  double max_roll_pitch_deg = 3.0;  // candidate's tilt from PnP against its odometry tilt
   double max_drift_yaw_deg = 30.0;
   double max_drift_m = 15.0;
   double max_distance_m = 6.0;  // between the two keyframes' bodies

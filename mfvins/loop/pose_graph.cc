@@ -96,8 +96,9 @@ double PoseGraph::Optimize() {
     for (int k = 1; k <= options_.sequential_edges && k <= static_cast<int>(j); ++k) {
       const Node &a = nodes_[j - k], &b = nodes_[j];
       if (a.segment != b.segment) break;
-      problem.AddResidualBlock(FourDofEdge::Make(a.vio, a.vio.Inverse() * b.vio, options_.sigma_t, sy),
-                               nullptr, nodes_[j - k].x, nodes_[j].x);
+      problem.AddResidualBlock(
+          FourDofEdge::Make(a.vio, a.vio.Inverse() * b.vio, options_.sigma_t, sy), nullptr,
+          nodes_[j - k].x, nodes_[j].x);
     }
   }
   // Segments tied to an earlier one by a loop move with it; the others hold their first node.

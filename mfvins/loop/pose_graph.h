@@ -20,10 +20,10 @@ double YawOf(const Mat3& R);  // z-y-x yaw
 Mat3 RotZ(double yaw);
 
 struct PoseGraphOptions {
-  int sequential_edges = 4;     // each keyframe to this many before it
-  double sigma_t = 0.1;         // [m] edge translation noise
-  double sigma_yaw_deg = 1.0;   // edge yaw noise
-  double loop_huber = 1.0;      // robust loss on loop edges (in sigmas)
+  int sequential_edges = 4;    // each keyframe to this many before it
+  double sigma_t = 0.1;        // [m] edge translation noise
+  double sigma_yaw_deg = 1.0;  // edge yaw noise
+  double loop_huber = 1.0;     // robust loss on loop edges (in sigmas)
   int max_iterations = 50;
 };
 
@@ -41,7 +41,7 @@ class PoseGraph {
 
   size_t size() const { return nodes_.size(); }
   size_t loops() const { return loops_.size(); }
-  SE3 Pose(int i) const;      // optimized (or initial) body pose
+  SE3 Pose(int i) const;  // optimized (or initial) body pose
   SE3 VioPose(int i) const { return nodes_[i].vio; }
   int64_t Stamp(int i) const { return nodes_[i].t_ns; }
   // Maps an odometry pose of node i's time into the corrected frame: yaw and translation of

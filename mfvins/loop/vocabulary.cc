@@ -210,7 +210,9 @@ void Vocabulary::Save(const std::string& path) const {
 
 Vocabulary Vocabulary::Load(const std::string& path) {
   std::ifstream f(path, std::ios::binary);
-  if (!f) throw std::runtime_error(path + ": cannot open the vocabulary (train one with `mfvins vocab train`)");
+  if (!f)
+    throw std::runtime_error(path +
+                             ": cannot open the vocabulary (train one with `mfvins vocab train`)");
   char magic[8];
   if (!f.read(magic, 8) || std::memcmp(magic, kMagic, 8) != 0)
     throw std::runtime_error(path + ": not an MFVINS vocabulary (bad magic)");
@@ -234,8 +236,8 @@ Vocabulary Vocabulary::Load(const std::string& path) {
     const bool bad_children =
         n.first_child >= 0 && (n.children == 0 || static_cast<uint32_t>(n.first_child) <= i ||
                                static_cast<uint64_t>(n.first_child) + n.children > nodes);
-    const bool bad_word =
-        (n.first_child < 0) != (n.word >= 0) || (n.word >= 0 && static_cast<uint32_t>(n.word) >= words);
+    const bool bad_word = (n.first_child < 0) != (n.word >= 0) ||
+                          (n.word >= 0 && static_cast<uint32_t>(n.word) >= words);
     if (bad_children || bad_word || !std::isfinite(n.idf))
       throw std::runtime_error(path + ": corrupt vocabulary node " + std::to_string(i));
     if (n.word >= 0) v.word_node_[n.word] = static_cast<int32_t>(i);

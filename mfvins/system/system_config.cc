@@ -130,7 +130,16 @@ SystemConfig LoadSystemConfig(const std::string& path) {
                     "gyro_range",
                     "max_imu_gap_s",
                     "gap_accel_sigma",
-                    "gap_gyro_sigma"});
+                    "gap_gyro_sigma",
+                    "zero_velocity",
+                    "zupt_max_px",
+                    "zupt_min_tracks",
+                    "zupt_max_accel_dev",
+                    "zupt_max_gyro",
+                    "static_init_min_s",
+                    "zupt_sigma_v",
+                    "zupt_sigma_p",
+                    "zupt_sigma_deg"});
   es.Get("window", &e.window);
   es.Get("sfm_cameras", &e.sfm_cameras);
   es.Get("sigma_px", &e.sigma_px);
@@ -159,6 +168,15 @@ SystemConfig LoadSystemConfig(const std::string& path) {
   es.Get("max_imu_gap_s", &e.max_imu_gap_s);
   es.Get("gap_accel_sigma", &e.gap_accel_sigma);
   es.Get("gap_gyro_sigma", &e.gap_gyro_sigma);
+  es.Get("zero_velocity", &e.zero_velocity);
+  es.Get("zupt_max_px", &e.zupt_max_px);
+  es.Get("zupt_min_tracks", &e.zupt_min_tracks);
+  es.Get("zupt_max_accel_dev", &e.zupt_max_accel_dev);
+  es.Get("zupt_max_gyro", &e.zupt_max_gyro);
+  es.Get("static_init_min_s", &e.static_init_min_s);
+  es.Get("zupt_sigma_v", &e.zupt_sigma_v);
+  es.Get("zupt_sigma_p", &e.zupt_sigma_p);
+  es.Get("zupt_sigma_deg", &e.zupt_sigma_deg);
   es.Get("init_max_gyro_bias", &e.init_max_gyro_bias);
   es.Get("init_max_rotation_error_deg", &e.init_max_rotation_error_deg);
   if (e.window < 4) throw ConfigError(path, "estimator.window", "must be at least 4");
@@ -171,11 +189,29 @@ SystemConfig LoadSystemConfig(const std::string& path) {
 
   LoopOptions& l = c.loop;
   const Section lo(top.Child("loop"), path, "loop.",
-                   {"enabled", "camera", "vocabulary", "threaded", "corners", "fast_threshold",
-                    "min_age_s", "min_normalized_score", "candidates", "consistency",
-                    "consistency_window", "max_hamming", "ratio", "min_inliers", "ransac_px",
-                    "max_roll_pitch_deg", "max_drift_yaw_deg", "max_drift_m", "max_distance_m",
-                    "sequential_edges", "sigma_t", "sigma_yaw_deg", "loop_huber"});
+                   {"enabled",
+                    "camera",
+                    "vocabulary",
+                    "threaded",
+                    "corners",
+                    "fast_threshold",
+                    "min_age_s",
+                    "min_normalized_score",
+                    "candidates",
+                    "consistency",
+                    "consistency_window",
+                    "max_hamming",
+                    "ratio",
+                    "min_inliers",
+                    "ransac_px",
+                    "max_roll_pitch_deg",
+                    "max_drift_yaw_deg",
+                    "max_drift_m",
+                    "max_distance_m",
+                    "sequential_edges",
+                    "sigma_t",
+                    "sigma_yaw_deg",
+                    "loop_huber"});
   lo.Get("enabled", &l.enabled);
   lo.Get("camera", &l.camera);
   // The vocabulary: relative to the configuration file's folder; by default the one trained
@@ -185,7 +221,8 @@ SystemConfig LoadSystemConfig(const std::string& path) {
   std::string v;
   lo.Get("vocabulary", &v);
   if (!v.empty()) {
-    l.vocabulary = std::filesystem::path(v).is_absolute() ? v : (dir / v).lexically_normal().string();
+    l.vocabulary =
+        std::filesystem::path(v).is_absolute() ? v : (dir / v).lexically_normal().string();
   }
   lo.Get("threaded", &l.threaded);
   lo.Get("corners", &l.corners);
@@ -208,7 +245,8 @@ SystemConfig LoadSystemConfig(const std::string& path) {
   lo.Get("sigma_yaw_deg", &l.pose_graph.sigma_yaw_deg);
   lo.Get("loop_huber", &l.pose_graph.loop_huber);
   if (l.enabled && std::find(c.cameras.begin(), c.cameras.end(), l.camera) == c.cameras.end())
-    throw ConfigError(path, "loop.camera", "camera " + std::to_string(l.camera) + " is not in 'cameras'");
+    throw ConfigError(path, "loop.camera",
+                      "camera " + std::to_string(l.camera) + " is not in 'cameras'");
   if (l.min_inliers < 6) throw ConfigError(path, "loop.min_inliers", "must be at least 6");
   return c;
 }

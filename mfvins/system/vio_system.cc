@@ -2,8 +2,8 @@
 
 #include <algorithm>
 #include <chrono>
-#include <cstdio>
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
 
 namespace mfvins {
@@ -166,7 +166,14 @@ void VioSystem::Process(const FrameBundle& frame) {
   ++timings_.frames;
   const EstimatorState s = estimator_->State();
   if (s.initialized && s.t_ns == frame.t_ns) {
-    if (initialized_at_s_ < 0) initialized_at_s_ = frame.t_ns * 1e-9;
+    if (initialized_at_s_ < 0) {
+      initialized_at_s_ = frame.t_ns * 1e-9;
+      // The first initialized window also gives poses to its earlier frames (a standing
+      // start then has poses from its first frame on).
+      const std::vector<EstimatorState> window = estimator_->WindowStates();
+      for (size_t k = 0; k + 1 < window.size(); ++k)
+        trajectory_.push_back({window[k].t_ns * 1e-9, window[k].T_w_b});
+    }
     trajectory_.push_back({frame.t_ns * 1e-9, s.T_w_b});
     if (loop_) relocalized_.push_back({frame.t_ns * 1e-9, loop_->Correction() * s.T_w_b});
   }

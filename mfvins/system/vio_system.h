@@ -31,9 +31,9 @@ struct InputFaults {
   int imu_non_finite = 0, imu_saturated = 0;     // dropped, never reach the optimizer
   int imu_gaps = 0;                              // bridged, interval marked uncertain
   double imu_longest_gap_s = 0.0;
-  int frames_out_of_order = 0;                   // dropped
-  int frames_without_imu = 0;                    // a frame the IMU never covered (at the end)
-  std::vector<std::string> warnings;             // the first few, one line each
+  int frames_out_of_order = 0;        // dropped
+  int frames_without_imu = 0;         // a frame the IMU never covered (at the end)
+  std::vector<std::string> warnings;  // the first few, one line each
 };
 
 class VioSystem {
@@ -77,7 +77,7 @@ class VioSystem {
   int64_t last_frame_ns_ = INT64_MIN;
   std::vector<StampedPose> trajectory_;
   std::unique_ptr<LoopClosure> loop_;
-  int loop_camera_ = -1;                  // position among the configured cameras
+  int loop_camera_ = -1;                    // position among the configured cameras
   std::map<int64_t, cv::Mat> loop_images_;  // the loop camera's images of window frames
   std::vector<StampedPose> relocalized_;
   VioTimings timings_;
