@@ -78,10 +78,16 @@ add_test(NAME sim_loop_dataset
          COMMAND mfvins sim --scenario scenarios/loop_smoke.yaml --out ${MFVINS_LOOP_DATASET}
                  --no-depth --no-lidar --quiet
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-set_tests_properties(sim_loop_dataset PROPERTIES LABELS accuracy FIXTURES_SETUP loop_dataset)
+set_tests_properties(sim_loop_dataset PROPERTIES LABELS accuracy FIXTURES_SETUP loop_dataset
+                     FIXTURES_REQUIRED smoke_dataset)
+# One fixture and one variable each (gtest_discover_tests flattens lists in PROPERTIES): the
+# loop fixture's setup requires the smoke fixture, and both datasets live in the bench cache.
 mfvins_test(loop_smoke_test LABEL accuracy SOURCES loop_smoke_test.cc LIBS mfvins_system
-            PROPS FIXTURES_REQUIRED "smoke_dataset;loop_dataset"
-                  ENVIRONMENT "MFVINS_SMOKE_DATASET=${MFVINS_SMOKE_DATASET};MFVINS_LOOP_DATASET=${MFVINS_LOOP_DATASET}")
-mfvins_test(fault_test LABEL accuracy SOURCES fault_test.cc LIBS mfvins_system mfvins_sim
-            PROPS FIXTURES_REQUIRED smoke_dataset
-                  ENVIRONMENT MFVINS_SMOKE_DATASET=${MFVINS_SMOKE_DATASET})
+            PROPS FIXTURES_REQUIRED loop_dataset
+                  ENVIRONMENT MFVINS_BENCH_CACHE=${CMAKE_BINARY_DIR}/bench_cache)
+# The fault tests share one fault-free baseline run, so they run as one process.
+add_executable(fault_test fault_test.cc)
+target_link_libraries(fault_test PRIVATE mfvins_test_support mfvins_system mfvins_sim)
+add_test(NAME fault_test COMMAND fault_test WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(fault_test PROPERTIES LABELS accuracy FIXTURES_REQUIRED smoke_dataset
+                     ENVIRONMENT MFVINS_SMOKE_DATASET=${MFVINS_SMOKE_DATASET})

@@ -381,6 +381,20 @@ bool Estimator::IsKeyframe() const {
   return focal_ * parallax / common >= options_.keyframe_parallax_px;
 }
 
+int Estimator::MeanImu(int64_t t0_ns, int64_t t1_ns, Vec3* accel, Vec3* gyro) const {
+  Vec3 a = Vec3::Zero(), w = Vec3::Zero();
+  int n = 0;
+  for (const ImuSample& s : imu_) {
+    if (s.t_ns < t0_ns || s.t_ns > t1_ns) continue;
+    a += s.accel;
+    w += s.gyro;
+    ++n;
+  }
+  *accel = n ? Vec3(a / n) : a;
+  *gyro = n ? Vec3(w / n) : w;
+  return n;
+}
+
 bool Estimator::Stationary(size_t k) const {
   if (k == 0 || k >= frames_.size()) return false;
   std::vector<double> moved;
@@ -394,18 +408,8 @@ bool Estimator::Stationary(size_t k) const {
   if (moved[moved.size() / 2] > options_.zupt_max_px) return false;
   const ImuPreintegration* pre = frames_[k]->pre.get();
   if (!pre || pre->dt() <= 0) return false;
-  // Mean specific force and rate over the interval from the raw samples.
-  Vec3 a = Vec3::Zero(), w = Vec3::Zero();
-  int n = 0;
-  for (const ImuSample& s : imu_) {
-    if (s.t_ns < frames_[k - 1]->t_ns || s.t_ns > frames_[k]->t_ns) continue;
-    a += s.accel;
-    w += s.gyro;
-    ++n;
-  }
-  if (n < 2) return false;
-  a /= n;
-  w /= n;
+  Vec3 a, w;
+  if (MeanImu(frames_[k - 1]->t_ns, frames_[k]->t_ns, &a, &w) < 2) return false;
   return std::abs(a.norm() - options_.gravity) < options_.zupt_max_accel_dev &&
          w.norm() < options_.zupt_max_gyro;
 }
@@ -415,17 +419,9 @@ bool Estimator::TryStaticInitialize() {
   for (size_t k = 1; k < frames_.size(); ++k)
     if (!frames_[k]->stationary) return false;
   if (frames_.back()->t - frames_.front()->t < options_.static_init_min_s) return false;
-  Vec3 a = Vec3::Zero(), w = Vec3::Zero();
-  int n = 0;
-  for (const ImuSample& s : imu_) {
-    if (s.t_ns < frames_.front()->t_ns || s.t_ns > frames_.back()->t_ns) continue;
-    a += s.accel;
-    w += s.gyro;
-    ++n;
-  }
+  Vec3 a, w;
+  const int n = MeanImu(frames_.front()->t_ns, frames_.back()->t_ns, &a, &w);
   if (n < 10) return false;
-  a /= n;
-  w /= n;
   // The body's up is the mean specific force; yaw zero.
   Quat q = Quat::FromTwoVectors(a.normalized(), Vec3::UnitZ());
   const Mat3 R = q.toRotationMatrix();

@@ -182,6 +182,8 @@ class Estimator {
   bool TryInitialize();
   bool TryStaticInitialize();
   bool Stationary(size_t k) const;  // the interval from window frame k-1 to k
+  // Mean accelerometer and gyro readings of the samples in [t0, t1]; returns their number.
+  int MeanImu(int64_t t0_ns, int64_t t1_ns, Vec3* accel, Vec3* gyro) const;
   void TriangulateTracks();
   void Optimize(int iterations = 0);
   void RejectOutliers();
