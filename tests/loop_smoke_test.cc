@@ -69,9 +69,9 @@ std::string Env(const char* name) {
 }
 
 TEST(LoopSmoke, RevisitIsFoundEveryLoopIsTrueAndThePoseGraphLowersAte) {
-  if (Env("MFVINS_LOOP_DATASET").empty())
-    GTEST_SKIP() << "MFVINS_LOOP_DATASET not set (run through ctest)";
-  const LoopRun r = RunWithLoops(Env("MFVINS_LOOP_DATASET"));
+  if (Env("MFVINS_BENCH_CACHE").empty())
+    GTEST_SKIP() << "MFVINS_BENCH_CACHE not set (run through ctest)";
+  const LoopRun r = RunWithLoops(Env("MFVINS_BENCH_CACHE") + "/loop_smoke");
   EXPECT_GE(r.accepted, 1);
   EXPECT_EQ(r.false_loops, 0);
   EXPECT_LT(r.worst_distance_m, 1.0);
@@ -81,9 +81,9 @@ TEST(LoopSmoke, RevisitIsFoundEveryLoopIsTrueAndThePoseGraphLowersAte) {
 }
 
 TEST(LoopSmoke, NoRevisitAcceptsNoLoop) {
-  if (Env("MFVINS_SMOKE_DATASET").empty())
-    GTEST_SKIP() << "MFVINS_SMOKE_DATASET not set (run through ctest)";
-  const LoopRun r = RunWithLoops(Env("MFVINS_SMOKE_DATASET"));
+  if (Env("MFVINS_BENCH_CACHE").empty())
+    GTEST_SKIP() << "MFVINS_BENCH_CACHE not set (run through ctest)";
+  const LoopRun r = RunWithLoops(Env("MFVINS_BENCH_CACHE") + "/driving_case1_smoke");
   EXPECT_GT(r.stats.queries, 20);  // the database was really queried
   EXPECT_EQ(r.accepted, 0);
 }
