@@ -183,14 +183,16 @@ std::string Ordering(const std::vector<JobResult>& jobs, const std::string& a,
 
 std::string TimingTable(const std::vector<JobResult>& jobs) {
   std::ostringstream md;
-  md << "\n### Timing (per frame, this machine)\n\n| scenario | config | frontend ms | estimator "
-        "ms "
-        "| of which solve ms | real-time factor |\n|---|---|---|---|---|---|\n";
+  md << "\n### Timing (per frame, this machine)\n\n| scenario | config | frontend ms | learned "
+        "depth ms (per camera) | estimator ms | of which solve ms | real-time factor |\n"
+        "|---|---|---|---|---|---|---|\n";
   for (const auto& j : jobs) {
-    char line[256];
-    std::snprintf(line, sizeof(line), "| %s | %s | %.1f | %.1f | %.1f | %.2f |\n",
-                  j.scenario.c_str(), j.config.c_str(), j.run.frontend_ms, j.run.estimator_ms,
-                  j.run.solve_ms, j.run.realtime_factor);
+    char line[256], depth[64] = "-";
+    if (j.run.depth_ms > 0)
+      std::snprintf(depth, sizeof(depth), "%.1f (%.1f)", j.run.depth_ms, j.run.depth_ms_per_camera);
+    std::snprintf(line, sizeof(line), "| %s | %s | %.1f | %s | %.1f | %.1f | %.2f |\n",
+                  j.scenario.c_str(), j.config.c_str(), j.run.frontend_ms, depth,
+                  j.run.estimator_ms, j.run.solve_ms, j.run.realtime_factor);
     md << line;
   }
   return md.str();
@@ -222,8 +224,10 @@ void Table2(const BenchOptions& o) {
                                         "driving_case4",  "driving_case5", "occlusion_case1",
                                         "occlusion_case2"};
   if (o.quick) scenarios = {"driving_case1", "occlusion_case1"};
-  const std::vector<std::string> configs = {"front_pinhole",    "front",     "front_rear", "omni",
-                                            "front_rear_depth", "omni_depth"};
+  // The paper's six rows, then the RGB-D pinhole baseline (VINS-RGBD-like, not in the paper).
+  const std::vector<std::string> configs = {
+      "front_pinhole",    "front",      "front_rear",         "omni",
+      "front_rear_depth", "omni_depth", "front_pinhole_depth"};
   std::vector<JobResult> jobs;
   for (const std::string& base : scenarios) {
     const std::string scenario = o.quick ? base + "_smoke" : base;
@@ -256,6 +260,7 @@ void Table2(const BenchOptions& o) {
         paper_row.reset(row);  // the last matching row: MFVINS where MCVIO shares the config
       }
     }
+    if (c == "front_pinhole_depth") method = "RGB-D baseline (not in the paper)";
     md << "| " << c << " | " << method << " |";
     for (const auto& s : scenarios) {
       const auto col = std::find(cols.begin(), cols.end(), s) - cols.begin();
@@ -269,7 +274,8 @@ void Table2(const BenchOptions& o) {
   }
   md << "\n### The paper's orderings, as measured here\n\n"
      << Ordering(jobs, "omni", "front_rear") << Ordering(jobs, "front_rear", "front")
-     << Ordering(jobs, "omni_depth", "omni") << Ordering(jobs, "front_rear_depth", "front_rear");
+     << Ordering(jobs, "omni_depth", "omni") << Ordering(jobs, "front_rear_depth", "front_rear")
+     << Ordering(jobs, "front_pinhole_depth", "front_pinhole");
   md << TimingTable(jobs);
   fs::create_directories(o.out);
   std::ofstream(fs::path(o.out) / "table2.md") << md.str();

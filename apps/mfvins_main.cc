@@ -5,6 +5,7 @@
 
 #include "apps/bench_command.h"
 #include "apps/calib_command.h"
+#include "apps/depth_command.h"
 #include "apps/eval_command.h"
 #include "apps/render_command.h"
 #include "apps/run_command.h"
@@ -24,6 +25,7 @@ int main(int argc, char** argv) {
   mfvins::app::AddEvalCommand(app);
   mfvins::app::AddBenchCommand(app);
   mfvins::app::AddVocabCommand(app);
+  mfvins::app::AddDepthCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

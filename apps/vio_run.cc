@@ -13,6 +13,7 @@
 #include "mfvins/frontend/frontend_debug.h"
 #include "mfvins/io/euroc_dataset.h"
 #include "mfvins/system/vio_system.h"
+#include "sim/depth_sensor.h"
 #include "sim/simulation.h"
 
 namespace mfvins::app {
@@ -40,7 +41,7 @@ std::vector<StampedPose> FromStates(const std::vector<GroundTruthState>& gt) {
 VioRunOutput RunVioJob(const VioRunInput& in) {
   SystemConfig config = LoadSystemConfig(in.config);
   if (in.tweak) in.tweak(config);
-  const bool with_depth = config.estimator.use_depth;
+  const bool with_depth = config.NeedsSensorDepth();
   std::unique_ptr<sim::Simulation> simulation;
   std::unique_ptr<SensorStream> clean_stream, stream;  // clean_stream: under injected faults
   std::array<int, 3> reader_drops = {0, 0, 0};         // IMU out of order, IMU non-finite, frames
@@ -72,6 +73,11 @@ VioRunOutput RunVioJob(const VioRunInput& in) {
           std::make_unique<sim::FaultInjectingStream>(*clean_stream, simulation->scenario().faults);
     }
   }
+  std::unique_ptr<SensorStream> depth_sensor;  // exact range through a sensor model
+  if (with_depth && config.depth.sensor_noise == "d455") {
+    depth_sensor = std::make_unique<sim::DepthSensorStream>(*stream, sim::DepthSensorModel{});
+    std::swap(depth_sensor, stream);  // `depth_sensor` now owns the inner stream
+  }
   fs::create_directories(in.out);
   VioSystem vio(stream->rig(), stream->imu_calibration(), config);
   int frame_no = 0;
@@ -95,9 +101,9 @@ VioRunOutput RunVioJob(const VioRunInput& in) {
   const auto& traj = vio.trajectory();
   const VioTimings& vt = vio.timings();
   out.data_s = vio.frontend().Metrics().duration_s;  // first to last processed frame
-  // Real time is judged on the odometry's own work (frontend and estimator), not on reading
-  // or rendering the input.
-  out.processing_s = (vt.frontend_ms + vt.estimator_ms) * 1e-3;
+  // Real time is judged on the odometry's own work (frontend, learned depth and estimator),
+  // not on reading or rendering the input.
+  out.processing_s = (vt.frontend_ms + vt.depth_ms + vt.estimator_ms) * 1e-3;
   out.realtime_factor = out.processing_s > 0 ? out.data_s / out.processing_s : 0.0;
   out.initialized = !traj.empty();
   out.resets = vio.estimator().resets();
@@ -234,7 +240,8 @@ VioRunOutput RunVioJob(const VioRunInput& in) {
     << ",\n  \"initialized_after_s\": " << out.init_after_s << ",\n  \"resets\": " << out.resets
     << ",\n  \"poses\": " << traj.size() << ",\n";
   j << "  \"timing_ms_per_frame\": {\"frontend\": " << vt.frontend_ms / nf
-    << ", \"estimator\": " << vt.estimator_ms / nf
+    << ", \"estimator\": " << vt.estimator_ms / nf << ", \"learned_depth\": " << vt.depth_ms / nf
+    << ", \"learned_depth_per_camera\": " << (vt.depth_images ? vt.depth_ms / vt.depth_images : 0.0)
     << ", \"preintegration\": " << et.preintegration_ms / nf
     << ", \"triangulation\": " << et.triangulation_ms / nf << ", \"solve\": " << et.solve_ms / nf
     << ", \"marginalization\": " << et.marginalization_ms / nf
@@ -304,6 +311,8 @@ VioRunOutput RunVioJob(const VioRunInput& in) {
   out.config_name = config.name;
   out.frontend_ms = vt.frontend_ms / nf;
   out.estimator_ms = vt.estimator_ms / nf;
+  out.depth_ms = vt.depth_ms / nf;
+  out.depth_ms_per_camera = vt.depth_images ? vt.depth_ms / vt.depth_images : 0.0;
   out.solve_ms = et.solve_ms / nf;
   return out;
 }

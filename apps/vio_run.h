@@ -40,6 +40,7 @@ struct VioRunOutput {
   std::string summary;  // one line
   std::string config_name;
   double frontend_ms = 0.0, estimator_ms = 0.0, solve_ms = 0.0;  // per frame
+  double depth_ms = 0.0, depth_ms_per_camera = 0.0;              // learned depth, per frame / image
   // Loop closure (when enabled).
   bool loop_enabled = false;
   LoopStats loop;

@@ -1,4 +1,4 @@
-# MFVINS(D), omnidirectional: the four fisheye cameras with a per-camera depth source.
+# MFVINS(D), omnidirectional: the four fisheye cameras, each with the learned depth network.
 name: omni_depth
 cameras: [0, 1, 2, 3]   # front, left, rear, right (config/camchain-imucam.yaml)
 frontend:
@@ -15,4 +15,6 @@ estimator:
   max_iterations: 5
   use_depth: true
   depth_delta: 20.0      # a range is adopted when 0 < D < delta [m]
-  depth_sigma_rel: 0.05  # then kept near it with this relative sigma
+  depth_sigma_rel: 0.15  # then kept near it with this relative sigma (the network's error)
+depth:
+  source: learned        # the fisheye depth network, models/fisheye_depth.pt

@@ -91,3 +91,5 @@ target_link_libraries(fault_test PRIVATE mfvins_test_support mfvins_system mfvin
 add_test(NAME fault_test COMMAND fault_test WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(fault_test PROPERTIES LABELS accuracy FIXTURES_REQUIRED smoke_dataset
                      ENVIRONMENT MFVINS_SMOKE_DATASET=${MFVINS_SMOKE_DATASET})
+mfvins_test(depth_test LABEL unit SOURCES depth_test.cc LIBS mfvins_depth mfvins_system)
+mfvins_test(depth_accuracy_test LABEL accuracy SOURCES depth_accuracy_test.cc LIBS mfvins_depth mfvins_sim)

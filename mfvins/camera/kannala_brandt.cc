@@ -169,6 +169,8 @@ std::optional<Vec2> KannalaBrandt4::Project(const Vec3& p_c, Mat23* d_px_d_p) co
   const auto& k = intr_.k;
 
   if (r < 1e-9 * std::sqrt(norm2)) {
+    // Straight behind the lens (theta = pi) the image direction is undefined.
+    if (z < 0.0) return std::nullopt;
     // On the optical axis theta_d / r -> 1 / z (z > 0 here since theta is ~0).
     if (d_px_d_p) {
       *d_px_d_p << intr_.fx / z, 0.0, -intr_.fx * x / (z * z),  //

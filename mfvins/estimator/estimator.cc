@@ -163,7 +163,8 @@ Estimator::Estimator(const CameraRig& rig, const ImuCalibration& imu,
       imu_calibration_(imu),
       options_(options),
       pose_manifold_(MakePoseManifold()),
-      loss_(new ceres::HuberLoss(options.robust_px / options.sigma_px)) {
+      loss_(new ceres::HuberLoss(options.robust_px / options.sigma_px)),
+      depth_loss_(options.depth_huber > 0 ? new ceres::HuberLoss(options.depth_huber) : nullptr) {
   for (size_t c = 0; c < rig.cameras.size(); ++c) {
     const CameraCalibration& cal = rig.cameras[c];
     models_.push_back(MakeCameraModel(cal, "camera " + cal.label));
@@ -636,7 +637,7 @@ void Estimator::Optimize(int iterations) {
     if (options_.depth_sigma_rel > 0 && t.from_depth) {
       problem.AddResidualBlock(new ceres::AutoDiffCostFunction<DepthResidual, 1, 1>(
                                    new DepthResidual(t.obs[0].range, options_.depth_sigma_rel)),
-                               nullptr, &t.inv_depth);
+                               depth_loss_.get(), &t.inv_depth);
     }
     problem.SetParameterLowerBound(&t.inv_depth, 0, 1.0 / options_.max_depth);
   }
@@ -772,6 +773,7 @@ void Estimator::MarginalizeOldest() {
     std::set<double*> drop = {f0.pose, f0.sb};
     auto no_delete = [](ceres::LossFunction*) {};
     std::shared_ptr<ceres::LossFunction> loss(loss_.get(), no_delete);
+    std::shared_ptr<ceres::LossFunction> depth_loss(depth_loss_.get(), no_delete);
     if (prior_)
       res.push_back({std::shared_ptr<ceres::CostFunction>(prior_->MakeFactor()), nullptr,
                      prior_->kept_blocks()});
@@ -798,7 +800,7 @@ void Estimator::MarginalizeOldest() {
         res.push_back({std::shared_ptr<ceres::CostFunction>(
                            new ceres::AutoDiffCostFunction<DepthResidual, 1, 1>(
                                new DepthResidual(t.obs[0].range, options_.depth_sigma_rel))),
-                       nullptr,
+                       depth_loss,
                        {&t.inv_depth}});
       }
       drop.insert(&t.inv_depth);

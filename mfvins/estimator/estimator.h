@@ -60,6 +60,7 @@ struct EstimatorOptions {
   bool use_depth = false;
   double depth_delta = 20.0;     // [m] a range is adopted when 0 < D < delta
   double depth_sigma_rel = 0.0;  // > 0: depth factor with sigma = rel * D (0: init only)
+  double depth_huber = 1.0;      // Huber scale of the depth factor, in sigmas (0: none)
   double depth_edge_rel = 0.05;  // reject a range whose 3x3 neighbourhood spreads more
   // Initialization.
   double init_min_accel_std = 0.1;  // [m/s^2] IMU excitation over the window
@@ -219,6 +220,7 @@ class Estimator {
   std::shared_ptr<MarginalizationPrior> prior_;
   std::unique_ptr<ceres::Manifold> pose_manifold_;
   std::unique_ptr<ceres::LossFunction> loss_;
+  std::unique_ptr<ceres::LossFunction> depth_loss_;  // null: plain least squares
   double* bias_prior_sb_ = nullptr;  // the speed-bias block the bias prior is on, if any
   Vec3 gyro_prior_mean_ = Vec3::Zero();
   bool initialized_ = false;

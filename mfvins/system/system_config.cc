@@ -62,7 +62,7 @@ SystemConfig LoadSystemConfig(const std::string& path) {
     throw ConfigError(path, "", std::string("not valid YAML: ") + e.what());
   }
   SystemConfig c;
-  const Section top(root, path, "", {"name", "cameras", "frontend", "estimator", "loop"});
+  const Section top(root, path, "", {"name", "cameras", "frontend", "estimator", "loop", "depth"});
   top.Get("name", &c.name);
   top.Get("cameras", &c.cameras);
   if (c.cameras.empty()) throw ConfigError(path, "cameras", "needs at least one camera");
@@ -118,6 +118,7 @@ SystemConfig LoadSystemConfig(const std::string& path) {
                     "use_depth",
                     "depth_delta",
                     "depth_sigma_rel",
+                    "depth_huber",
                     "init_min_accel_std",
                     "init_min_parallax_deg",
                     "init_min_shared",
@@ -157,6 +158,7 @@ SystemConfig LoadSystemConfig(const std::string& path) {
   es.Get("use_depth", &e.use_depth);
   es.Get("depth_delta", &e.depth_delta);
   es.Get("depth_sigma_rel", &e.depth_sigma_rel);
+  es.Get("depth_huber", &e.depth_huber);
   es.Get("init_min_accel_std", &e.init_min_accel_std);
   es.Get("init_min_parallax_deg", &e.init_min_parallax_deg);
   es.Get("init_min_shared", &e.init_min_shared);
@@ -248,6 +250,29 @@ SystemConfig LoadSystemConfig(const std::string& path) {
     throw ConfigError(path, "loop.camera",
                       "camera " + std::to_string(l.camera) + " is not in 'cameras'");
   if (l.min_inliers < 6) throw ConfigError(path, "loop.min_inliers", "must be at least 6");
+
+  DepthSourceOptions& d = c.depth;
+  const Section de(top.Child("depth"), path, "depth.",
+                   {"source", "model", "threads", "sensor_noise"});
+  std::string source = "sensor";
+  de.Get("source", &source);
+  if (source == "sensor") {
+    d.source = DepthSourceOptions::Source::kSensor;
+  } else if (source == "learned") {
+    d.source = DepthSourceOptions::Source::kLearned;
+  } else {
+    throw ConfigError(path, "depth.source", "'" + source + "' is not sensor or learned");
+  }
+  d.model = (dir / ".." / "models" / "fisheye_depth.pt").lexically_normal().string();
+  std::string m;
+  de.Get("model", &m);
+  if (!m.empty())
+    d.model = std::filesystem::path(m).is_absolute() ? m : (dir / m).lexically_normal().string();
+  de.Get("threads", &d.threads);
+  if (d.threads < 1) throw ConfigError(path, "depth.threads", "must be at least 1");
+  de.Get("sensor_noise", &d.sensor_noise);
+  if (d.sensor_noise != "none" && d.sensor_noise != "d455")
+    throw ConfigError(path, "depth.sensor_noise", "'" + d.sensor_noise + "' is not none or d455");
   return c;
 }
 

@@ -8,6 +8,11 @@
 //              outlier_filter: true, tau: 6.0, lens_fov_deg: 183}
 //   estimator: {window: 10, sfm_cameras: [0, 1], sigma_px: 1.0, use_depth: false, ...}
 //   loop: {enabled: true, camera: 0, vocabulary: vocab/garage_k10_l5.mfvoc, threaded: true, ...}
+//   depth: {source: learned, model: ../models/fisheye_depth.pt, threads: 1}
+//
+// `depth` says where the ranges of the depth hook (estimator.use_depth) come from: `sensor`,
+// the dataset's depth{i} images (an RGB-D camera, or the simulator's range images), or
+// `learned`, the fisheye depth network run on every image (MFVINS(D)).
 //
 // Every key is optional (the defaults are the paper's system); an unknown key is an error
 // that names the file and the key, with a hint when it is close to a known one.
@@ -21,12 +26,27 @@
 
 namespace mfvins {
 
+struct DepthSourceOptions {
+  enum class Source { kSensor, kLearned };
+  Source source = Source::kSensor;
+  std::string model;  // the network file (learned); relative paths from the config's folder
+  int threads = 1;    // Torch threads for inference (more only on an idle machine)
+  // The simulator harness only: the sensor model it passes the stream's exact range images
+  // through ("none" or "d455"); a real dataset's depth is used as it is.
+  std::string sensor_noise = "none";
+};
+
 struct SystemConfig {
   std::string name = "omni";
   std::vector<int> cameras = {0, 1, 2, 3};
   FrontendOptions frontend;
   EstimatorOptions estimator;  // sfm_cameras as rig indices (mapped by VioSystem)
   LoopOptions loop;            // camera as a rig index
+  DepthSourceOptions depth;
+  // True when the stream must carry depth images (depth hook on, source sensor).
+  bool NeedsSensorDepth() const {
+    return estimator.use_depth && depth.source == DepthSourceOptions::Source::kSensor;
+  }
 };
 
 SystemConfig LoadSystemConfig(const std::string& path);

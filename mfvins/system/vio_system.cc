@@ -6,6 +6,8 @@
 #include <cstdio>
 #include <stdexcept>
 
+#include "mfvins/depth/learned_depth.h"
+
 namespace mfvins {
 namespace {
 
@@ -40,6 +42,17 @@ VioSystem::VioSystem(const CameraRig& rig, const ImuCalibration& imu, const Syst
   }
   frontend_ = std::make_unique<Frontend>(rig_, config.frontend);
   estimator_ = std::make_unique<Estimator>(rig_, imu, eo);
+  if (config.estimator.use_depth && config.depth.source == DepthSourceOptions::Source::kLearned) {
+    std::vector<std::unique_ptr<CameraModel>> models;
+    std::vector<const CameraModel*> ptrs;
+    for (const CameraCalibration& c : rig_.cameras) {
+      models.push_back(MakeCameraModel(c));
+      ptrs.push_back(models.back().get());
+    }
+    depth::DepthNetwork::SetThreads(config.depth.threads);
+    learned_depth_ =
+        std::make_unique<depth::LearnedDepth>(depth::DepthNetwork::Load(config.depth.model), ptrs);
+  }
   if (config.loop.enabled) {
     for (size_t k = 0; k < config.cameras.size(); ++k)
       if (config.cameras[k] == config.loop.camera) loop_camera_ = static_cast<int>(k);
@@ -161,7 +174,16 @@ void VioSystem::Process(const FrameBundle& frame) {
   t0 = std::chrono::steady_clock::now();
   if (loop_ && static_cast<size_t>(loop_camera_) < frame.images.size())
     loop_images_[frame.t_ns] = frame.images[loop_camera_];
-  estimator_->AddFrame(ff, frame.depth);
+  if (learned_depth_) {
+    const auto td = std::chrono::steady_clock::now();
+    const std::vector<cv::Mat> ranges = learned_depth_->Infer(frame.images);
+    timings_.depth_ms += MsSince(td);
+    for (const cv::Mat& r : ranges) timings_.depth_images += r.empty() ? 0 : 1;
+    t0 = std::chrono::steady_clock::now();
+    estimator_->AddFrame(ff, ranges);
+  } else {
+    estimator_->AddFrame(ff, frame.depth);
+  }
   timings_.estimator_ms += MsSince(t0);
   ++timings_.frames;
   const EstimatorState s = estimator_->State();

@@ -19,10 +19,15 @@
 #include "mfvins/system/system_config.h"
 
 namespace mfvins {
+namespace depth {
+class LearnedDepth;
+}
 
 struct VioTimings {
   double frontend_ms = 0.0, estimator_ms = 0.0;
+  double depth_ms = 0.0;  // learned depth inference (all cameras), counted apart
   int frames = 0;
+  int depth_images = 0;  // camera images the depth network ran on
 };
 
 // Input faults the system saw and what it did with them (result.json "faults").
@@ -77,8 +82,9 @@ class VioSystem {
   int64_t last_frame_ns_ = INT64_MIN;
   std::vector<StampedPose> trajectory_;
   std::unique_ptr<LoopClosure> loop_;
-  int loop_camera_ = -1;                    // position among the configured cameras
-  std::map<int64_t, cv::Mat> loop_images_;  // the loop camera's images of window frames
+  std::unique_ptr<depth::LearnedDepth> learned_depth_;  // depth.source learned
+  int loop_camera_ = -1;                                // position among the configured cameras
+  std::map<int64_t, cv::Mat> loop_images_;              // the loop camera's images of window frames
   std::vector<StampedPose> relocalized_;
   VioTimings timings_;
   InputFaults faults_;
