@@ -276,7 +276,7 @@ void AddDepthCommand(CLI::App& app) {
   // ---- eval
   struct EvalOptions {
     std::string scenario, model = "models/fisheye_depth.pt", root = ".", json, images;
-    double every = 2.0, start = 0.0, max_range = 50.0;
+    double every = 2.0, start = 0.0, max_range = 50.0, accumulate = 0.4;
     int threads = 1;
   };
   auto e = std::make_shared<EvalOptions>();
@@ -291,6 +291,8 @@ void AddDepthCommand(CLI::App& app) {
   eval->add_option("--max-range", e->max_range, "Truth beyond this is left out [m]")
       ->capture_default_str();
   eval->add_option("--threads", e->threads, "Torch threads")->capture_default_str();
+  eval->add_option("--accumulate", e->accumulate, "LiDAR scans either side, for the target check")
+      ->capture_default_str();
   eval->add_option("--json", e->json, "Write the figures here");
   eval->add_option("--images", e->images,
                    "Write a mosaic per frame here: image, true and predicted inverse range");
@@ -304,10 +306,36 @@ void AddDepthCommand(CLI::App& app) {
     sim::DepthDataOptions d;
     d.every = e->every;
     d.start = e->start;
-    d.accumulate_s = 0.0;
     d.keep_truth = d.keep_images = true;
+    d.accumulate_s = e->accumulate;
     const std::vector<sim::DepthDataFrame> frames = sim::MakeDepthData(sim, opts, d);
     const auto models = Models(sim.rig());
+    // The training targets themselves against the truth at their cells' centres: what the
+    // LiDAR projection (and the pooling into cells) gets wrong before any network.
+    {
+      double abs_rel = 0, bias = 0;
+      size_t n = 0;
+      for (const auto& f : frames)
+        for (size_t i = 0; i < f.camera.size(); ++i) {
+          const cv::Mat& t = f.camera[i].target;
+          for (int v = 0; v < t.rows; ++v)
+            for (int u = 0; u < t.cols; ++u) {
+              const float r = t.at<float>(v, u);
+              if (r <= 0) continue;
+              const int x = static_cast<int>((u + 0.5) * f.truth[i].cols / t.cols);
+              const int y = static_cast<int>((v + 0.5) * f.truth[i].rows / t.rows);
+              const float g = f.truth[i].at<float>(y, x);
+              if (!(g > 0 && g <= e->max_range)) continue;
+              abs_rel += std::abs(r - g) / g;
+              bias += std::log(r / g);
+              ++n;
+            }
+        }
+      if (n)
+        std::printf("LiDAR targets vs the rendered range at cell centres: AbsRel %.3f, log bias "
+                    "%+.3f (%zu cells)\n",
+                    abs_rel / n, bias / n, n);
+    }
     depth::LearnedDepth ld(std::move(net), Pointers(models));
     const EvalResult r = Evaluate(ld, frames, e->max_range, e->images);
     std::printf("%s: %zu frames x %zu cameras: %s; within 20 m: %s; %.1f ms per camera\n",

@@ -14,6 +14,6 @@ estimator:
   sigma_px: 1.0
   use_depth: true
   depth_delta: 20.0
-  depth_sigma_rel: 0.15  # the network's relative error
+  depth_sigma_rel: 0.0    # as the paper: the network initializes a depth, the window refines it
 depth:
   source: learned        # the fisheye depth network, models/fisheye_depth.pt

@@ -1,6 +1,6 @@
 # Front and rear fisheye cameras only (the paper's front/rear row).
 name: front_rear
-cameras: [0, 2]
+cameras: [0, 1]      # front, rear (config/camchain-imucam.yaml: cam1 looks back, cam2 left)
 frontend:
   detector: grid_fast
   max_features: 100
@@ -10,6 +10,6 @@ frontend:
   tau: 6.0
 estimator:
   window: 10
-  sfm_cameras: [0, 2]
+  sfm_cameras: [0, 1]
   sigma_px: 1.0
   use_depth: false

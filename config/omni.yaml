@@ -1,6 +1,6 @@
 # MFVINS, omnidirectional: all four 183-degree fisheye cameras (the paper's main row).
 name: omni
-cameras: [0, 1, 2, 3]   # front, left, rear, right (config/camchain-imucam.yaml)
+cameras: [0, 1, 2, 3]   # front, rear, left, right (config/camchain-imucam.yaml)
 frontend:
   detector: grid_fast
   max_features: 60      # per camera (240 in all; the front-only rows keep 150)

@@ -1,6 +1,6 @@
 # MFVINS(D), omnidirectional: the four fisheye cameras, each with the learned depth network.
 name: omni_depth
-cameras: [0, 1, 2, 3]   # front, left, rear, right (config/camchain-imucam.yaml)
+cameras: [0, 1, 2, 3]   # front, rear, left, right (config/camchain-imucam.yaml)
 frontend:
   detector: grid_fast
   max_features: 60      # per camera (240 in all; the front-only rows keep 150)
@@ -15,6 +15,6 @@ estimator:
   max_iterations: 5
   use_depth: true
   depth_delta: 20.0      # a range is adopted when 0 < D < delta [m]
-  depth_sigma_rel: 0.15  # then kept near it with this relative sigma (the network's error)
+  depth_sigma_rel: 0.0    # as the paper: the network initializes a depth, the window refines it
 depth:
   source: learned        # the fisheye depth network, models/fisheye_depth.pt

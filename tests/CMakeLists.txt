@@ -56,7 +56,7 @@ add_test(NAME sim_smoke_dataset
                  --out ${MFVINS_SMOKE_DATASET} --no-lidar --quiet
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(sim_smoke_dataset PROPERTIES LABELS accuracy FIXTURES_SETUP smoke_dataset)
-mfvins_test(vio_smoke_test LABEL accuracy SOURCES vio_smoke_test.cc LIBS mfvins_system
+mfvins_test(vio_smoke_test LABEL accuracy SOURCES vio_smoke_test.cc LIBS mfvins_system mfvins_sim
             PROPS FIXTURES_REQUIRED smoke_dataset
                   ENVIRONMENT MFVINS_SMOKE_DATASET=${MFVINS_SMOKE_DATASET})
 

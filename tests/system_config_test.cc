@@ -8,6 +8,7 @@
 #include <fstream>
 
 #include "mfvins/io/config_error.h"
+#include "mfvins/io/kalibr_yaml.h"
 #include "support/test_paths.h"
 
 namespace mfvins {
@@ -31,6 +32,19 @@ TEST(SystemConfig, ShippedConfigurationsLoad) {
   EXPECT_EQ(omni.cameras.size(), 4u);
   EXPECT_TRUE(omni.frontend.normalized_plane_filter);
   EXPECT_EQ(omni.frontend.detector.type, DetectorType::kGridFast);
+}
+
+// The rows name their cameras by where they look: front_rear is the front and the rear lens
+// (a copy of the rig's order once put the left camera in its place).
+TEST(SystemConfig, FrontRearLooksForwardAndBack) {
+  const CameraRig rig = LoadCamchain(test::SourceDir() + "/config/camchain-imucam.yaml");
+  auto axis = [&](int c) -> Vec3 { return rig.cameras[c].T_b_c().R() * Vec3::UnitZ(); };
+  for (const char* name : {"front_rear", "front_rear_depth"}) {
+    const SystemConfig c = LoadSystemConfig(test::SourceDir() + "/config/" + name + ".yaml");
+    ASSERT_EQ(c.cameras.size(), 2u) << name;
+    EXPECT_GT(axis(c.cameras[0]).x(), 0.99) << name;
+    EXPECT_LT(axis(c.cameras[1]).x(), -0.99) << name;
+  }
 }
 
 TEST(SystemConfig, MistakesNameTheFileAndTheKey) {

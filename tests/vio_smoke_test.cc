@@ -8,6 +8,7 @@
 
 #include "mfvins/io/euroc_dataset.h"
 #include "mfvins/system/vio_system.h"
+#include "sim/depth_sensor.h"
 #include "support/test_paths.h"
 
 namespace mfvins {
@@ -28,9 +29,13 @@ SmokeRun RunSmoke(const std::string& config_name) {
   const EurocDataset ds = LoadEurocDataset(SmokeDir());
   std::vector<StampedPose> gt;
   for (const auto& s : ds.ground_truth) gt.push_back({s.t_ns * 1e-9, s.T_w_b});
-  EurocStream stream(ds);
   const SystemConfig config =
       LoadSystemConfig(test::SourceDir() + "/config/" + config_name + ".yaml");
+  EurocStream euroc(ds, config.NeedsSensorDepth());
+  // The RGB-D baseline sees the rendered range through the D455 model, as `mfvins run` does.
+  sim::DepthSensorStream d455(euroc, sim::DepthSensorModel{});
+  SensorStream& stream = config.depth.sensor_noise == "d455" ? static_cast<SensorStream&>(d455)
+                                                             : static_cast<SensorStream&>(euroc);
   VioSystem vio(stream.rig(), stream.imu_calibration(), config);
   SmokeRun r;
   vio.on_frame = [&](const FrameBundle&, const FeatureFrame&) {
@@ -88,6 +93,25 @@ TEST_F(VioSmoke, FrontInitializesAndTracksDrivingCase1) {
   // resulting ATE is held here; the estimator issue records it as open.
   EXPECT_EQ(r.resets, 0);
   EXPECT_LT(r.eval.ate_rmse_m, 2.5);  // measured 1.62 m (4.6 % of 35.5 m)
+}
+
+// MFVINS(D) on the front camera alone: the learned depth (models/fisheye_depth.pt, trained on
+// other garages) initializes feature depths, and the metric scale the monocular front camera
+// lacks follows. front measures 1.62 m here.
+TEST_F(VioSmoke, FrontWithLearnedDepthTracksDrivingCase1) {
+  const SmokeRun r = RunSmoke("front_depth");
+  ASSERT_GE(r.init_after_s, 0.0) << "never initialized";
+  EXPECT_EQ(r.resets, 0);
+  EXPECT_LT(r.eval.ate_rmse_m, 1.2);  // measured 0.774 m
+}
+
+// The RGB-D pinhole baseline: the front camera's central 90 degrees with D455-class depth.
+// front_pinhole measures 1.21 m here.
+TEST_F(VioSmoke, RgbdPinholeBaselineTracksDrivingCase1) {
+  const SmokeRun r = RunSmoke("front_pinhole_depth");
+  ASSERT_GE(r.init_after_s, 0.0) << "never initialized";
+  EXPECT_EQ(r.resets, 0);
+  EXPECT_LT(r.eval.ate_rmse_m, 0.4);  // measured 0.143 m
 }
 
 }  // namespace
