@@ -332,9 +332,10 @@ void AddDepthCommand(CLI::App& app) {
             }
         }
       if (n)
-        std::printf("LiDAR targets vs the rendered range at cell centres: AbsRel %.3f, log bias "
-                    "%+.3f (%zu cells)\n",
-                    abs_rel / n, bias / n, n);
+        std::printf(
+            "LiDAR targets vs the rendered range at cell centres: AbsRel %.3f, log bias "
+            "%+.3f (%zu cells)\n",
+            abs_rel / n, bias / n, n);
     }
     depth::LearnedDepth ld(std::move(net), Pointers(models));
     const EvalResult r = Evaluate(ld, frames, e->max_range, e->images);

@@ -111,6 +111,8 @@ TEST(KannalaBrandt4, ProjectionIsValidPast90DegAndRefusesWhatItCannotImage) {
   EXPECT_FALSE(narrow.Project(Vec3(0.0, 0.0, -1.0)).has_value());
   EXPECT_FALSE(narrow.Project(Vec3(std::sin(96 * kDeg), 0.0, std::cos(96 * kDeg))).has_value());
   EXPECT_FALSE(cam.Project(Vec3(0.0, 0.0, 0.0)).has_value());
+  // Exactly behind a lens valid to 180 deg: no image direction (not the image centre).
+  EXPECT_FALSE(cam.Project(Vec3(0.0, 0.0, -4.0)).has_value());
   EXPECT_FALSE(cam.Project(Vec3(NAN, 0.0, 1.0)).has_value());
   EXPECT_FALSE(cam.Unproject(Vec2(NAN, 3.0)).has_value());
   // A lens whose theta_d turns back (k1 < 0 large) is limited to its monotonic range.
