@@ -756,10 +756,27 @@ std::map<double*, const ceres::Manifold*> Estimator::PoseManifolds() {
   return m;
 }
 
+bool Estimator::RangeAgreesWithTrack(const Track& t, double D) const {
+  if (options_.depth_check_observations <= 0 || !initialized_) return true;
+  if (static_cast<int>(t.obs.size()) < options_.depth_check_observations) return false;
+  const Vec3 P_w = CameraPose(t.start, t.camera) * (t.obs[0].bearing * D);
+  const double max_angle = options_.depth_check_px / rig_.cameras[t.camera].intrinsics[0];
+  for (size_t j = 1; j < t.obs.size(); ++j) {
+    const Vec3 P_c = CameraPose(t.start + j, t.camera).Inverse() * P_w;
+    const double angle = std::atan2(P_c.cross(t.obs[j].bearing).norm(), P_c.dot(t.obs[j].bearing));
+    if (!(angle <= max_angle)) return false;
+  }
+  return true;
+}
+
 void Estimator::AdoptAnchorRange(Track& t) const {
   const double D = t.obs[0].range;
   t.from_depth = options_.use_depth && D > 0.0 && D < options_.depth_delta;
   if (t.from_depth && !t.solved) {
+    if (!RangeAgreesWithTrack(t, D)) {
+      t.from_depth = false;
+      return;
+    }
     t.inv_depth = 1.0 / D;
     t.solved = true;
   }

@@ -61,6 +61,12 @@ struct EstimatorOptions {
   double depth_delta = 20.0;     // [m] a range is adopted when 0 < D < delta
   double depth_sigma_rel = 0.0;  // > 0: depth factor with sigma = rel * D (0: init only)
   double depth_huber = 1.0;      // Huber scale of the depth factor, in sigmas (0: none)
+  // > 0: once the window is initialized, a range initializes a track only when the track has
+  // this many observations and the later ones reproject within depth_check_px of it. This
+  // keeps moving people and cars out, but needs a window whose scale is already right, so it
+  // suits several cameras and not one. 0: adopt at once, unchecked.
+  int depth_check_observations = 0;
+  double depth_check_px = 2.0;
   double depth_edge_rel = 0.05;  // reject a range whose 3x3 neighbourhood spreads more
   // Initialization.
   double init_min_accel_std = 0.1;  // [m/s^2] IMU excitation over the window
@@ -200,6 +206,9 @@ class Estimator {
   SE3 BodyPose(size_t k) const;
   SE3 CameraPose(size_t k, int camera) const;
   void AdoptAnchorRange(Track& t) const;
+  // Whether the track's later observations agree with range D at its anchor (once the window
+  // has poses): a feature on a moving person or car has a range but no fixed point.
+  bool RangeAgreesWithTrack(const Track& t, double D) const;
   // The anchor frame leaves: the track moves its anchor to its next observation (false: it
   // has none and must go).
   bool DropAnchor(Track& t);

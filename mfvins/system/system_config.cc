@@ -119,6 +119,8 @@ SystemConfig LoadSystemConfig(const std::string& path) {
                     "depth_delta",
                     "depth_sigma_rel",
                     "depth_huber",
+                    "depth_check_observations",
+                    "depth_check_px",
                     "init_min_accel_std",
                     "init_min_parallax_deg",
                     "init_min_shared",
@@ -159,6 +161,8 @@ SystemConfig LoadSystemConfig(const std::string& path) {
   es.Get("depth_delta", &e.depth_delta);
   es.Get("depth_sigma_rel", &e.depth_sigma_rel);
   es.Get("depth_huber", &e.depth_huber);
+  es.Get("depth_check_observations", &e.depth_check_observations);
+  es.Get("depth_check_px", &e.depth_check_px);
   es.Get("init_min_accel_std", &e.init_min_accel_std);
   es.Get("init_min_parallax_deg", &e.init_min_parallax_deg);
   es.Get("init_min_shared", &e.init_min_shared);
