@@ -404,7 +404,11 @@ void AddDepthCommand(CLI::App& app) {
       for (size_t c = 0; c < ds.cameras.size(); ++c) {
         for (size_t k = 0; k < ds.cameras[c].frames.size(); ++k) {
           std::vector<cv::Mat> images(c + 1);
-          images[c] = ds.LoadImage(c, k);
+          try {
+            images[c] = ds.LoadImage(c, k);
+          } catch (const std::exception& ex) {
+            std::fprintf(stderr, "warning: %s (skipped)\n", ex.what());
+          }
           if (images[c].empty()) continue;
           write(ld.Infer(images), ds.cameras[c].frames[k].first);
         }
