@@ -117,18 +117,6 @@ std::string ErrorsLine(const depth::DepthErrors& e) {
   return b;
 }
 
-std::vector<const CameraModel*> Pointers(const std::vector<std::unique_ptr<CameraModel>>& m) {
-  std::vector<const CameraModel*> p;
-  for (const auto& c : m) p.push_back(c.get());
-  return p;
-}
-
-std::vector<std::unique_ptr<CameraModel>> Models(const CameraRig& rig) {
-  std::vector<std::unique_ptr<CameraModel>> m;
-  for (const CameraCalibration& c : rig.cameras) m.push_back(MakeCameraModel(c));
-  return m;
-}
-
 // 16-bit PNG of inverse range in units of 1e-4 / m, and a colour preview.
 void WriteInverseDepth(const cv::Mat& range, const std::string& stem) {
   cv::Mat inv(range.size(), CV_16U, cv::Scalar(0));
@@ -264,8 +252,7 @@ void AddDepthCommand(CLI::App& app) {
     std::printf("training: %d steps of %d images in %.1f s -> %s (%.2f MB)\n", o->steps, o->batch,
                 train_s, o->out.c_str(), fs::file_size(o->out) / 1e6);
     if (!val.empty()) {
-      const auto models = Models(val_sim->rig());
-      depth::LearnedDepth ld(depth::DepthNetwork::Load(o->out), Pointers(models));
+      depth::LearnedDepth ld(depth::DepthNetwork::Load(o->out), val_sim->rig());
       const EvalResult r = Evaluate(ld, val, 50.0);
       std::printf("validation (%s, held out): %s; within 20 m: %s\n",
                   val_sim->scenario().name.c_str(), ErrorsLine(r.all).c_str(),
@@ -309,7 +296,6 @@ void AddDepthCommand(CLI::App& app) {
     d.keep_truth = d.keep_images = true;
     d.accumulate_s = e->accumulate;
     const std::vector<sim::DepthDataFrame> frames = sim::MakeDepthData(sim, opts, d);
-    const auto models = Models(sim.rig());
     // The training targets themselves against the truth at their cells' centres: what the
     // LiDAR projection (and the pooling into cells) gets wrong before any network.
     {
@@ -337,7 +323,7 @@ void AddDepthCommand(CLI::App& app) {
             "%+.3f (%zu cells)\n",
             abs_rel / n, bias / n, n);
     }
-    depth::LearnedDepth ld(std::move(net), Pointers(models));
+    depth::LearnedDepth ld(std::move(net), sim.rig());
     const EvalResult r = Evaluate(ld, frames, e->max_range, e->images);
     std::printf("%s: %zu frames x %zu cameras: %s; within 20 m: %s; %.1f ms per camera\n",
                 sim.scenario().name.c_str(), frames.size(), sim.rig().cameras.size(),
@@ -399,8 +385,7 @@ void AddDepthCommand(CLI::App& app) {
     double ms = 0.0;
     if (!in->dataset.empty()) {
       const EurocDataset ds = LoadEurocDataset(in->dataset);
-      const auto models = Models(ds.rig);
-      depth::LearnedDepth ld(std::move(net), Pointers(models));
+      depth::LearnedDepth ld(std::move(net), ds.rig);
       for (size_t c = 0; c < ds.cameras.size(); ++c) {
         for (size_t k = 0; k < ds.cameras[c].frames.size(); ++k) {
           std::vector<cv::Mat> images(c + 1);
@@ -418,8 +403,7 @@ void AddDepthCommand(CLI::App& app) {
       sim::SimulationOptions so;
       so.imu = false;
       sim::Simulation sim(sim::LoadScenario(in->scenario, in->root), so);
-      const auto models = Models(sim.rig());
-      depth::LearnedDepth ld(std::move(net), Pointers(models));
+      depth::LearnedDepth ld(std::move(net), sim.rig());
       for (double t = 0.0; t <= sim.duration(); t += in->every) {
         std::vector<cv::Mat> images;
         for (const render::CameraFrame& f : sim.RenderFrame(t)) images.push_back(f.gray);

@@ -43,8 +43,10 @@ VioRunOutput RunVioJob(const VioRunInput& in) {
   if (in.tweak) in.tweak(config);
   const bool with_depth = config.NeedsSensorDepth();
   std::unique_ptr<sim::Simulation> simulation;
-  std::unique_ptr<SensorStream> clean_stream, stream;  // clean_stream: under injected faults
-  std::array<int, 3> reader_drops = {0, 0, 0};         // IMU out of order, IMU non-finite, frames
+  // The stream the system reads, and the ones it wraps (destroyed after it): clean_stream
+  // under injected faults, exact_depth_stream under a depth sensor model.
+  std::unique_ptr<SensorStream> clean_stream, exact_depth_stream, stream;
+  std::array<int, 3> reader_drops = {0, 0, 0};  // IMU out of order, IMU non-finite, frames
   std::vector<StampedPose> gt;
   std::string input_name;
   if (!in.dataset.empty()) {
@@ -73,10 +75,9 @@ VioRunOutput RunVioJob(const VioRunInput& in) {
           std::make_unique<sim::FaultInjectingStream>(*clean_stream, simulation->scenario().faults);
     }
   }
-  std::unique_ptr<SensorStream> depth_sensor;  // exact range through a sensor model
   if (with_depth && config.depth.sensor_noise == "d455") {
-    depth_sensor = std::make_unique<sim::DepthSensorStream>(*stream, sim::DepthSensorModel{});
-    std::swap(depth_sensor, stream);  // `depth_sensor` now owns the inner stream
+    exact_depth_stream = std::move(stream);
+    stream = std::make_unique<sim::DepthSensorStream>(*exact_depth_stream, sim::DepthSensorModel{});
   }
   fs::create_directories(in.out);
   VioSystem vio(stream->rig(), stream->imu_calibration(), config);

@@ -28,13 +28,7 @@ TEST(LearnedDepthAccuracy, HeldOutGarageAgainstTheRenderedRange) {
   d.keep_truth = d.keep_images = true;
   const std::vector<sim::DepthDataFrame> frames = sim::MakeDepthData(sim, opts, d);
   ASSERT_GE(frames.size(), 3u);
-  std::vector<std::unique_ptr<CameraModel>> models;
-  std::vector<const CameraModel*> ptrs;
-  for (const auto& c : sim.rig().cameras) {
-    models.push_back(MakeCameraModel(c));
-    ptrs.push_back(models.back().get());
-  }
-  LearnedDepth ld(std::move(net), ptrs);
+  LearnedDepth ld(std::move(net), sim.rig());
   double abs_rel = 0, delta1 = 0, bias = 0;
   size_t n = 0;
   for (const auto& f : frames) {

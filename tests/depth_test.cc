@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "mfvins/camera/kannala_brandt.h"
 #include "mfvins/depth/depth_network.h"
 #include "mfvins/depth/learned_depth.h"
 #include "mfvins/io/config_error.h"
@@ -152,8 +153,14 @@ TEST(LearnedDepth, FullResolutionRangesZeroOutsideTheLens) {
   DepthNetwork::SetThreads(1);
   DepthNetworkOptions o;
   o.input_width = 64, o.input_height = 32, o.channels = 4;
-  const auto cam = FrontCamera();
-  LearnedDepth ld(DepthNetwork(o, 2), {cam.get(), cam.get()});
+  // The rig's lens limited to 80 deg, so the image corners have no ray.
+  const auto front = FrontCamera();
+  const KannalaBrandt4 lens(front->width(), front->height(),
+                            dynamic_cast<const KannalaBrandt4&>(*front).intrinsics(),
+                            80.0 * M_PI / 180.0);
+  const CameraModel* cam = &lens;
+  ASSERT_FALSE(cam->Unproject(Vec2(0, 0)).has_value());
+  LearnedDepth ld(DepthNetwork(o, 2), {cam, cam});
   const cv::Mat img(cam->height(), cam->width(), CV_8U, cv::Scalar(90));
   const std::vector<cv::Mat> r = ld.Infer({img, cv::Mat()});
   ASSERT_EQ(r.size(), 2u);
@@ -161,8 +168,7 @@ TEST(LearnedDepth, FullResolutionRangesZeroOutsideTheLens) {
   ASSERT_EQ(r[0].size(), img.size());
   ASSERT_EQ(r[0].type(), CV_32F);
   EXPECT_GT(r[0].at<float>(cam->height() / 2, cam->width() / 2), 0.0f);
-  // The image corners lie past the 183 deg lens's rim: no ray, no range.
-  if (!cam->Unproject(Vec2(0, 0))) EXPECT_EQ(r[0].at<float>(0, 0), 0.0f);
+  EXPECT_EQ(r[0].at<float>(0, 0), 0.0f);  // no ray, no range
   EXPECT_EQ(ld.images(), 1u);
 }
 

@@ -8,6 +8,10 @@ namespace mfvins::depth {
 
 LearnedDepth::LearnedDepth(DepthNetwork network, const std::vector<const CameraModel*>& cameras)
     : network_(std::move(network)) {
+  AddCameras(cameras);
+}
+
+void LearnedDepth::AddCameras(const std::vector<const CameraModel*>& cameras) {
   for (const CameraModel* c : cameras) {
     if (!c) throw std::invalid_argument("LearnedDepth: null camera model");
     cameras_.push_back(c->Clone());
@@ -18,6 +22,17 @@ LearnedDepth::LearnedDepth(DepthNetwork network, const std::vector<const CameraM
         if (c->Unproject(Vec2(u, v))) valid.at<uint8_t>(v, u) = 255;
     valid_.push_back(valid);
   }
+}
+
+LearnedDepth::LearnedDepth(DepthNetwork network, const CameraRig& rig)
+    : network_(std::move(network)) {
+  std::vector<std::unique_ptr<CameraModel>> models;
+  std::vector<const CameraModel*> ptrs;
+  for (const CameraCalibration& c : rig.cameras) {
+    models.push_back(MakeCameraModel(c, "camera " + c.label));
+    ptrs.push_back(models.back().get());
+  }
+  AddCameras(ptrs);
 }
 
 std::vector<cv::Mat> LearnedDepth::Infer(const std::vector<cv::Mat>& images) {

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "mfvins/depth/depth_network.h"
+#include "mfvins/io/kalibr_yaml.h"
 
 namespace mfvins::depth {
 
@@ -14,6 +15,8 @@ class LearnedDepth {
  public:
   // cameras: the lens model of every camera that will be asked for (copied).
   LearnedDepth(DepthNetwork network, const std::vector<const CameraModel*>& cameras);
+  // Every camera of a rig, in its order.
+  LearnedDepth(DepthNetwork network, const CameraRig& rig);
 
   // One range map per image (an empty Mat for an empty image), all cameras in one batch.
   std::vector<cv::Mat> Infer(const std::vector<cv::Mat>& images);
@@ -24,6 +27,8 @@ class LearnedDepth {
   size_t images() const { return images_; }
 
  private:
+  void AddCameras(const std::vector<const CameraModel*>& cameras);
+
   DepthNetwork network_;
   std::vector<std::unique_ptr<CameraModel>> cameras_;
   std::vector<DepthInputMaker> makers_;
