@@ -102,9 +102,9 @@ VioRunOutput RunVioJob(const VioRunInput& in) {
   const auto& traj = vio.trajectory();
   const VioTimings& vt = vio.timings();
   out.data_s = vio.frontend().Metrics().duration_s;  // first to last processed frame
-  // Real time is judged on the odometry's own work (frontend, learned depth and estimator),
-  // not on reading or rendering the input.
-  out.processing_s = (vt.frontend_ms + vt.depth_ms + vt.estimator_ms) * 1e-3;
+  // Real time is judged on the odometry's own wall time (frontend, learned depth and
+  // estimator, overlapped when pipelined), not on reading or rendering the input.
+  out.processing_s = vt.wall_ms * 1e-3;
   out.realtime_factor = out.processing_s > 0 ? out.data_s / out.processing_s : 0.0;
   out.initialized = !traj.empty();
   out.resets = vio.estimator().resets();
@@ -236,12 +236,14 @@ VioRunOutput RunVioJob(const VioRunInput& in) {
   j << "  \"cameras\": " << config.cameras.size() << ",\n  \"frames\": " << vt.frames
     << ",\n  \"data_duration_s\": " << out.data_s << ",\n  \"wall_time_s\": " << out.wall_s
     << ",\n  \"processing_time_s\": " << out.processing_s
+    << ",\n  \"pipelined\": " << (config.pipeline ? "true" : "false")
     << ",\n  \"realtime_factor\": " << out.realtime_factor << ",\n";
   j << "  \"initialized\": " << (out.initialized ? "true" : "false")
     << ",\n  \"initialized_after_s\": " << out.init_after_s << ",\n  \"resets\": " << out.resets
     << ",\n  \"poses\": " << traj.size() << ",\n";
-  j << "  \"timing_ms_per_frame\": {\"frontend\": " << vt.frontend_ms / nf
-    << ", \"estimator\": " << vt.estimator_ms / nf << ", \"learned_depth\": " << vt.depth_ms / nf
+  j << "  \"timing_ms_per_frame\": {\"wall\": " << vt.wall_ms / nf
+    << ", \"frontend\": " << vt.frontend_ms / nf << ", \"estimator\": " << vt.estimator_ms / nf
+    << ", \"learned_depth\": " << vt.depth_ms / nf
     << ", \"learned_depth_per_camera\": " << (vt.depth_images ? vt.depth_ms / vt.depth_images : 0.0)
     << ", \"preintegration\": " << et.preintegration_ms / nf
     << ", \"triangulation\": " << et.triangulation_ms / nf << ", \"solve\": " << et.solve_ms / nf

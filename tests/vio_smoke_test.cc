@@ -95,6 +95,52 @@ TEST_F(VioSmoke, FrontInitializesAndTracksDrivingCase1) {
   EXPECT_LT(r.eval.ate_rmse_m, 2.5);  // measured 1.62 m (4.6 % of 35.5 m)
 }
 
+// The pipeline (frontend of frame k + 1 beside the estimator of frame k) is deterministic,
+// whatever the threads' timing, and tracks as the sequential system does.
+TEST_F(VioSmoke, PipelineIsDeterministicAndTracksAsSequential) {
+  const EurocDataset ds = LoadEurocDataset(SmokeDir());
+  std::vector<StampedPose> gt;
+  for (const auto& s : ds.ground_truth) gt.push_back({s.t_ns * 1e-9, s.T_w_b});
+  SystemConfig config = LoadSystemConfig(test::SourceDir() + "/config/omni.yaml");
+  ASSERT_TRUE(config.pipeline);  // the default
+  auto run = [&](bool pipeline) {
+    config.pipeline = pipeline;
+    EurocStream stream(ds);
+    VioSystem vio(stream.rig(), stream.imu_calibration(), config);
+    int estimated = 0;
+    vio.on_frame = [&](const FrameBundle&, const FeatureFrame&) { ++estimated; };
+    const int64_t end_ns = ds.ground_truth.front().t_ns + 8'000'000'000;  // the first 8 s
+    while (auto e = stream.Next()) {
+      if (e->type == SensorEvent::Type::kImu) {
+        if (e->imu.t_ns > end_ns) break;
+        vio.AddImu(e->imu);
+      } else {
+        vio.AddFrame(e->frame);
+      }
+    }
+    vio.Finish();
+    EXPECT_EQ(estimated, vio.timings().frames);
+    EXPECT_GT(vio.timings().wall_ms, 0.0);
+    return vio.trajectory();
+  };
+  const auto a = run(true), b = run(true), seq = run(false);
+  ASSERT_GT(a.size(), 100u);
+  ASSERT_EQ(a.size(), b.size());
+  for (size_t i = 0; i < a.size(); ++i) {
+    ASSERT_EQ(a[i].t, b[i].t);
+    ASSERT_EQ(a[i].T_w_b.translation(), b[i].T_w_b.translation()) << "pose " << i;
+  }
+  // The pipelined frontend predicts with a gyro bias one frame older: tracking differs in
+  // detail, not in quality.
+  const EvalResult ea = EvaluateTrajectory(a, gt, AlignMode::kPosYaw);
+  const EvalResult es = EvaluateTrajectory(seq, gt, AlignMode::kPosYaw);
+  std::printf("first 8 s: pipelined %s\n           sequential %s\n", EvalSummaryLine(ea).c_str(),
+              EvalSummaryLine(es).c_str());
+  EXPECT_EQ(a.size(), seq.size());
+  EXPECT_LT(ea.ate_rmse_m, 0.3);
+  EXPECT_LT(es.ate_rmse_m, 0.3);
+}
+
 // MFVINS(D) on the front camera alone: the learned depth (models/fisheye_depth.pt, trained on
 // other garages) initializes feature depths, and the metric scale the monocular front camera
 // lacks follows. front measures 1.62 m here.

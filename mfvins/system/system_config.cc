@@ -62,8 +62,10 @@ SystemConfig LoadSystemConfig(const std::string& path) {
     throw ConfigError(path, "", std::string("not valid YAML: ") + e.what());
   }
   SystemConfig c;
-  const Section top(root, path, "", {"name", "cameras", "frontend", "estimator", "loop", "depth"});
+  const Section top(root, path, "",
+                    {"name", "cameras", "frontend", "estimator", "loop", "depth", "pipeline"});
   top.Get("name", &c.name);
+  top.Get("pipeline", &c.pipeline);
   top.Get("cameras", &c.cameras);
   if (c.cameras.empty()) throw ConfigError(path, "cameras", "needs at least one camera");
 

@@ -9,6 +9,7 @@
 //   estimator: {window: 10, sfm_cameras: [0, 1], sigma_px: 1.0, use_depth: false, ...}
 //   loop: {enabled: true, camera: 0, vocabulary: vocab/garage_k10_l5.mfvoc, threaded: true, ...}
 //   depth: {source: learned, model: ../models/fisheye_depth.pt, threads: 1}
+//   pipeline: true                 # frontend of frame k+1 beside the estimator of frame k
 //
 // `depth` says where the ranges of the depth hook (estimator.use_depth) come from: `sensor`,
 // the dataset's depth{i} images (an RGB-D camera, or the simulator's range images), or
@@ -43,6 +44,11 @@ struct SystemConfig {
   EstimatorOptions estimator;  // sfm_cameras as rig indices (mapped by VioSystem)
   LoopOptions loop;            // camera as a rig index
   DepthSourceOptions depth;
+  // The frontend (and learned depth) of each frame runs beside the estimator's step on the
+  // frame before, as VINS-Mono's tracker and estimator nodes do; the frontend then predicts
+  // with the gyro bias of two frames back. Results stay deterministic. false: one after the
+  // other.
+  bool pipeline = true;
   // True when the stream must carry depth images (depth hook on, source sensor).
   bool NeedsSensorDepth() const {
     return estimator.use_depth && depth.source == DepthSourceOptions::Source::kSensor;

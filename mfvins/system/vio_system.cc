@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <future>
 #include <stdexcept>
 
 #include "mfvins/depth/learned_depth.h"
@@ -151,6 +152,12 @@ void VioSystem::Finish() {
     pending_.pop_front();
     Process(f);
   }
+  if (tracked_) {  // the last tracked frame's estimator step
+    const auto t0 = std::chrono::steady_clock::now();
+    Estimate(*tracked_);
+    tracked_.reset();
+    timings_.wall_ms += MsSince(t0);
+  }
   if (loop_) {
     for (const WindowKeyframe& kf : estimator_->WindowKeyframes()) {
       const auto it = loop_images_.find(kf.t_ns);
@@ -166,24 +173,55 @@ std::vector<StampedPose> VioSystem::LoopTrajectory() const {
 }
 
 void VioSystem::Process(const FrameBundle& frame) {
+  const auto t0 = std::chrono::steady_clock::now();
   last_frame_ns_ = std::max(last_frame_ns_, frame.t_ns);
   if (first_frame_s_ < 0) first_frame_s_ = frame.t_ns * 1e-9;
+  if (!config_.pipeline) {
+    Estimate(Track(frame, estimator_->gyro_bias()));
+    timings_.wall_ms += MsSince(t0);
+    return;
+  }
+  // The bias is read before the estimator moves on: the frontend of frame k + 1 predicts
+  // with the estimate after frame k - 1, whatever the threads' timing.
+  const Vec3 gyro_bias = estimator_->gyro_bias();
+  std::future<void> estimating;
+  if (tracked_) {
+    estimating = std::async(std::launch::async, [this, t = std::move(*tracked_)] { Estimate(t); });
+    tracked_.reset();
+  }
+  std::optional<Tracked> next;
+  try {
+    next = Track(frame, gyro_bias);
+  } catch (...) {
+    if (estimating.valid()) estimating.wait();
+    throw;
+  }
+  if (estimating.valid()) estimating.get();  // rethrows what the estimator threw
+  tracked_ = std::move(next);
+  timings_.wall_ms += MsSince(t0);
+}
+
+VioSystem::Tracked VioSystem::Track(const FrameBundle& frame, const Vec3& gyro_bias) {
+  Tracked t;
+  t.frame = frame;
   auto t0 = std::chrono::steady_clock::now();
-  const FeatureFrame ff = frontend_->Process(frame, imu_, estimator_->gyro_bias());
+  t.features = frontend_->Process(frame, imu_, gyro_bias);
   timings_.frontend_ms += MsSince(t0);
-  t0 = std::chrono::steady_clock::now();
+  if (learned_depth_) {
+    t0 = std::chrono::steady_clock::now();
+    t.ranges = learned_depth_->Infer(frame.images);
+    timings_.depth_ms += MsSince(t0);
+    for (const cv::Mat& r : t.ranges) timings_.depth_images += r.empty() ? 0 : 1;
+  }
+  return t;
+}
+
+void VioSystem::Estimate(const Tracked& t) {
+  const FrameBundle& frame = t.frame;
+  const auto t0 = std::chrono::steady_clock::now();
   if (loop_ && static_cast<size_t>(loop_camera_) < frame.images.size())
     loop_images_[frame.t_ns] = frame.images[loop_camera_];
-  if (learned_depth_) {
-    const auto td = std::chrono::steady_clock::now();
-    const std::vector<cv::Mat> ranges = learned_depth_->Infer(frame.images);
-    timings_.depth_ms += MsSince(td);
-    for (const cv::Mat& r : ranges) timings_.depth_images += r.empty() ? 0 : 1;
-    t0 = std::chrono::steady_clock::now();
-    estimator_->AddFrame(ff, ranges);
-  } else {
-    estimator_->AddFrame(ff, frame.depth);
-  }
+  estimator_->AddFrame(t.features, learned_depth_ ? t.ranges : frame.depth);
   timings_.estimator_ms += MsSince(t0);
   ++timings_.frames;
   const EstimatorState s = estimator_->State();
@@ -204,7 +242,7 @@ void VioSystem::Process(const FrameBundle& frame) {
     const int64_t oldest = window.empty() ? frame.t_ns : window.front().t_ns;
     loop_images_.erase(loop_images_.begin(), loop_images_.lower_bound(oldest));
   }
-  if (on_frame) on_frame(frame, ff);
+  if (on_frame) on_frame(frame, t.features);
 }
 
 void RunVio(SensorStream& stream, VioSystem& system,

@@ -3,6 +3,11 @@
 // sliding-window estimator behind it. Frames wait in a short queue until the IMU has passed
 // their latest exposure (stamp + largest time shift), so both the IMU-aided tracker and the
 // preintegration see every sample of the interval; Finish() drains what is left.
+//
+// Pipelined (config `pipeline`, the default): while the estimator takes frame k in a worker
+// thread, the calling thread runs the frontend (and learned depth) on frame k + 1, so a
+// frame's pose is out once the next frame has arrived. Nothing else runs beside the stages:
+// every public call returns with both stages joined, so the object is used from one thread.
 
 #include <climits>
 #include <cstdint>
@@ -10,6 +15,7 @@
 #include <functional>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -26,6 +32,9 @@ class LearnedDepth;
 struct VioTimings {
   double frontend_ms = 0.0, estimator_ms = 0.0;
   double depth_ms = 0.0;  // learned depth inference (all cameras), counted apart
+  // Wall time of the odometry: the stages above, overlapped when pipelined (without the
+  // pipeline it is about their sum).
+  double wall_ms = 0.0;
   int frames = 0;
   int depth_images = 0;  // camera images the depth network ran on
 };
@@ -70,7 +79,16 @@ class VioSystem {
   std::function<void(const FrameBundle&, const FeatureFrame&)> on_frame;
 
  private:
+  // A frame through the frontend (and learned depth), waiting for the estimator.
+  struct Tracked {
+    FrameBundle frame;
+    FeatureFrame features;
+    std::vector<cv::Mat> ranges;  // learned depth, when it runs
+  };
   void Process(const FrameBundle& frame);
+  Tracked Track(const FrameBundle& frame, const Vec3& gyro_bias);  // frontend stage
+  void Estimate(const Tracked& t);                                 // estimator stage
+  std::optional<Tracked> tracked_;  // pipelined: tracked, not yet estimated
 
   SystemConfig config_;
   CameraRig rig_;
