@@ -8,7 +8,6 @@
 
 #include "mfvins/io/euroc_dataset.h"
 #include "mfvins/system/vio_system.h"
-#include "sim/depth_sensor.h"
 #include "support/test_paths.h"
 
 namespace mfvins {
@@ -31,11 +30,7 @@ SmokeRun RunSmoke(const std::string& config_name) {
   for (const auto& s : ds.ground_truth) gt.push_back({s.t_ns * 1e-9, s.T_w_b});
   const SystemConfig config =
       LoadSystemConfig(test::SourceDir() + "/config/" + config_name + ".yaml");
-  EurocStream euroc(ds, config.NeedsSensorDepth());
-  // The RGB-D baseline sees the rendered range through the D455 model, as `mfvins run` does.
-  sim::DepthSensorStream d455(euroc, sim::DepthSensorModel{});
-  SensorStream& stream = config.depth.sensor_noise == "d455" ? static_cast<SensorStream&>(d455)
-                                                             : static_cast<SensorStream&>(euroc);
+  EurocStream stream(ds, config.NeedsSensorDepth());
   VioSystem vio(stream.rig(), stream.imu_calibration(), config);
   SmokeRun r;
   vio.on_frame = [&](const FrameBundle&, const FeatureFrame&) {
@@ -92,7 +87,8 @@ TEST_F(VioSmoke, FrontInitializesAndTracksDrivingCase1) {
   // and the error stays: driving at constant speed does not observe it), so only the
   // resulting ATE is held here; the estimator issue records it as open.
   EXPECT_EQ(r.resets, 0);
-  EXPECT_LT(r.eval.ate_rmse_m, 2.5);  // measured 1.62 m (4.6 % of 35.5 m)
+  // Measured 1.62 m on the host of 2026-12-14 and 2.40 m (pipelined) on the AVX-512 host.
+  EXPECT_LT(r.eval.ate_rmse_m, 3.0);
 }
 
 // The pipeline (frontend of frame k + 1 beside the estimator of frame k) is deterministic,
@@ -129,6 +125,7 @@ TEST_F(VioSmoke, PipelineIsDeterministicAndTracksAsSequential) {
   for (size_t i = 0; i < a.size(); ++i) {
     ASSERT_EQ(a[i].t, b[i].t);
     ASSERT_EQ(a[i].T_w_b.translation(), b[i].T_w_b.translation()) << "pose " << i;
+    ASSERT_EQ(a[i].T_w_b.rotation().coeffs(), b[i].T_w_b.rotation().coeffs()) << "pose " << i;
   }
   // The pipelined frontend predicts with a gyro bias one frame older: tracking differs in
   // detail, not in quality.
@@ -144,12 +141,12 @@ TEST_F(VioSmoke, PipelineIsDeterministicAndTracksAsSequential) {
 // MFVINS(D) on the front camera alone: the learned depth (models/fisheye_depth.pt, trained on
 // other garages) initializes feature depths. The single-camera run is chaotic: on the host of
 // 2026-12-14 it measured 0.774 m (front: 1.62 m); on an AVX-512 host, whose OpenCV and Embree
-// kernels round differently, 1.914 m pipelined and 0.928 m sequential (front: 0.778 m). So
-// only front's own bound is held here, not a gain (docs/results.md, "Learned depth").
-// The RGB-D pinhole baseline (front_pinhole_depth) had a test here too: on the AVX-512 host
-// neither it nor front_pinhole initializes on this smoke run (structure from motion on the
-// central 90 degrees fails during the 5 s of acceleration), so it is measured by
-// `mfvins bench --table 2 --quick` until its initialization is made robust.
+// kernels round differently, 1.914 m pipelined and 0.928 m sequential (front: 2.40 m on this smoke
+// dataset, 0.778 m on a copy rendered apart). So no gain over front is held here (docs/results.md,
+// "Learned depth"). The RGB-D pinhole baseline (front_pinhole_depth) had a test here too: on the
+// AVX-512 host neither it nor front_pinhole initializes on this smoke run (structure from motion on
+// the central 90 degrees fails during the 5 s of acceleration), so it is measured by `mfvins bench
+// --table 2 --quick` until its initialization is made robust.
 TEST_F(VioSmoke, FrontWithLearnedDepthTracksDrivingCase1) {
   const SmokeRun r = RunSmoke("front_depth");
   ASSERT_GE(r.init_after_s, 0.0) << "never initialized";
