@@ -141,8 +141,8 @@ TEST_F(VioSmoke, PipelineIsDeterministicAndTracksAsSequential) {
 // MFVINS(D) on the front camera alone: the learned depth (models/fisheye_depth.pt, trained on
 // other garages) initializes feature depths. The single-camera run is chaotic: on the host of
 // 2026-12-14 it measured 0.774 m (front: 1.62 m); on an AVX-512 host, whose OpenCV and Embree
-// kernels round differently, 1.914 m pipelined and 0.928 m sequential (front: 2.40 m on this smoke
-// dataset, 0.778 m on a copy rendered apart). So no gain over front is held here (docs/results.md,
+// kernels round differently, 1.914 m pipelined and 0.928 m sequential (front: 2.40 m pipelined,
+// 0.778 m sequential). So no gain over front is held here (docs/results.md,
 // "Learned depth"). The RGB-D pinhole baseline (front_pinhole_depth) had a test here too: on the
 // AVX-512 host neither it nor front_pinhole initializes on this smoke run (structure from motion on
 // the central 90 degrees fails during the 5 s of acceleration), so it is measured by `mfvins bench
