@@ -2,12 +2,14 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <thread>
+#include <vector>
 
 #include "apps/frontend_run.h"
 #include "apps/vio_run.h"
@@ -21,8 +23,20 @@ namespace {
 struct BenchOptions {
   int table = 3;
   bool quick = false;
+  bool reuse = false;  // read a job's earlier result when the code it ran is the same
   std::string out = "results/bench", cache = "results/cache", root = ".";
+  std::vector<std::string> scenarios, configs;  // filters (empty: all of the table's)
 };
+
+bool Selected(const std::vector<std::string>& filter, const std::string& name) {
+  return filter.empty() || std::find(filter.begin(), filter.end(), name) != filter.end();
+}
+
+void Keep(const std::vector<std::string>& filter, std::vector<std::string>* names) {
+  names->erase(std::remove_if(names->begin(), names->end(),
+                              [&](const std::string& n) { return !Selected(filter, n); }),
+               names->end());
+}
 
 std::string Shell(const char* cmd) {
   std::string out;
@@ -50,6 +64,31 @@ std::string MachineLine() {
   std::strftime(date, sizeof(date), "%Y-%m-%d %H:%M UTC", std::gmtime(&now));
   return std::string(date) + ", " + std::to_string(std::thread::hardware_concurrency()) +
          " cores, " + model + ", commit " + (commit.empty() ? "unknown" : commit);
+}
+
+// What a run's result depends on: the git trees of the code (the simulator's too, which
+// rendered the cached dataset), the scenarios, the configurations and the trained models. Empty
+// when the working tree differs from HEAD there (then nothing is reused: the result could not be
+// traced to a commit).
+std::string CodeKey(const BenchOptions& o) {
+  static const std::string key = [&o] {
+    const std::string dirs = "mfvins apps sim renderer scenarios config models vocab";
+    const std::string git = "git -C '" + o.root + "' ";
+    if (!Shell((git + "status --porcelain -- " + dirs + " 2>/dev/null").c_str()).empty()) {
+      std::printf("[bench] the working tree differs from HEAD: runs are not kept for reuse\n");
+      return std::string();
+    }
+    std::string k;
+    for (const char* d :
+         {"mfvins", "apps", "sim", "renderer", "scenarios", "config", "models", "vocab"}) {
+      const std::string h =
+          Shell((git + "rev-parse --short=12 HEAD:" + d + " 2>/dev/null").c_str());
+      if (h.empty()) return std::string();
+      k += (k.empty() ? "" : "-") + h;
+    }
+    return k;
+  }();
+  return key;
 }
 
 // The scenario's dataset in the cache, rendered on first use (no LiDAR; range images only
@@ -134,6 +173,53 @@ struct JobResult {
   VioRunOutput run;
 };
 
+// The figures a table needs from a run, kept beside its result.json so that a later bench
+// with the same code can reuse them (`--reuse`).
+void SaveJob(const std::string& dir, const std::string& key, const VioRunOutput& r) {
+  YAML::Emitter e;
+  e << YAML::BeginMap << YAML::Key << "code" << YAML::Value << key << YAML::Key << "machine"
+    << YAML::Value << MachineLine() << YAML::Key << "summary" << YAML::Value << r.summary
+    << YAML::Key << "has_ground_truth" << YAML::Value << r.has_ground_truth << YAML::Key
+    << "initialized" << YAML::Value << r.initialized << YAML::Key << "ate_rmse_m" << YAML::Value
+    << r.eval.ate_rmse_m << YAML::Key << "path_length_m" << YAML::Value << r.eval.path_length_m
+    << YAML::Key << "poses" << YAML::Value << r.eval.poses << YAML::Key << "init_after_s"
+    << YAML::Value << r.init_after_s << YAML::Key << "resets" << YAML::Value << r.resets
+    << YAML::Key << "frontend_ms" << YAML::Value << r.frontend_ms << YAML::Key << "estimator_ms"
+    << YAML::Value << r.estimator_ms << YAML::Key << "solve_ms" << YAML::Value << r.solve_ms
+    << YAML::Key << "depth_ms" << YAML::Value << r.depth_ms << YAML::Key << "depth_ms_per_camera"
+    << YAML::Value << r.depth_ms_per_camera << YAML::Key << "realtime_factor" << YAML::Value
+    << r.realtime_factor << YAML::EndMap;
+  std::ofstream(fs::path(dir) / "bench_job.yaml") << e.c_str() << "\n";
+}
+
+bool LoadJob(const std::string& dir, const std::string& key, VioRunOutput* r) {
+  const fs::path p = fs::path(dir) / "bench_job.yaml";
+  if (key.empty() || !fs::exists(p)) return false;
+  try {
+    const YAML::Node n = YAML::LoadFile(p.string());
+    if (n["code"].as<std::string>() != key) return false;
+    r->summary =
+        n["summary"].as<std::string>() + " (reused: " + n["machine"].as<std::string>() + ")";
+    r->has_ground_truth = n["has_ground_truth"].as<bool>();
+    r->initialized = n["initialized"].as<bool>();
+    r->eval.ate_rmse_m = n["ate_rmse_m"].as<double>();
+    r->eval.path_length_m = n["path_length_m"].as<double>();
+    r->eval.poses = n["poses"].as<int>();
+    r->init_after_s = n["init_after_s"].as<double>();
+    r->resets = n["resets"].as<int>();
+    r->frontend_ms = n["frontend_ms"].as<double>();
+    r->estimator_ms = n["estimator_ms"].as<double>();
+    r->solve_ms = n["solve_ms"].as<double>();
+    r->depth_ms = n["depth_ms"].as<double>();
+    r->depth_ms_per_camera = n["depth_ms_per_camera"].as<double>();
+    r->realtime_factor = n["realtime_factor"].as<double>();
+    return true;
+  } catch (const YAML::Exception& e) {
+    std::printf("[bench] %s: unreadable (%s), running again\n", p.c_str(), e.what());
+    return false;
+  }
+}
+
 JobResult RunJob(const BenchOptions& o, const std::string& table, const std::string& scenario,
                  const std::string& config, const std::string& dataset,
                  const std::function<void(SystemConfig&)>& tweak = nullptr,
@@ -144,8 +230,14 @@ JobResult RunJob(const BenchOptions& o, const std::string& table, const std::str
   in.out = (fs::path(o.out) / table / scenario / (label.empty() ? config : label)).string();
   in.quiet = true;
   in.tweak = tweak;
-  JobResult r{scenario, label.empty() ? config : label, RunVioJob(in)};
+  JobResult r{scenario, label.empty() ? config : label, {}};
+  const std::string key = CodeKey(o);
+  if (!(o.reuse && LoadJob(in.out, key, &r.run))) {
+    r.run = RunVioJob(in);
+    if (!key.empty()) SaveJob(in.out, key, r.run);
+  }
   std::printf("[bench] %s %s: %s\n", scenario.c_str(), r.config.c_str(), r.run.summary.c_str());
+  std::fflush(stdout);
   return r;
 }
 
@@ -225,9 +317,11 @@ void Table2(const BenchOptions& o) {
                                         "occlusion_case2"};
   if (o.quick) scenarios = {"driving_case1", "occlusion_case1"};
   // The paper's six rows, then the RGB-D pinhole baseline (VINS-RGBD-like, not in the paper).
-  const std::vector<std::string> configs = {
+  std::vector<std::string> configs = {
       "front_pinhole",    "front",      "front_rear",         "omni",
       "front_rear_depth", "omni_depth", "front_pinhole_depth"};
+  Keep(o.scenarios, &scenarios);
+  Keep(o.configs, &configs);
   std::vector<JobResult> jobs;
   for (const std::string& base : scenarios) {
     const std::string scenario = o.quick ? base + "_smoke" : base;
@@ -290,6 +384,7 @@ void Table5(const BenchOptions& o) {
   const std::vector<std::string> cols = t5["columns"].as<std::vector<std::string>>();
   std::vector<std::string> scenarios = cols;
   if (o.quick) scenarios = {"driving_case1", "occlusion_case1"};
+  Keep(o.scenarios, &scenarios);
   std::vector<JobResult> jobs;
   for (const std::string& base : scenarios) {
     const std::string scenario = o.quick ? base + "_smoke" : base;
@@ -297,7 +392,9 @@ void Table5(const BenchOptions& o) {
     jobs.push_back(RunJob(
         o, "table5", scenario, "omni", dataset,
         [](SystemConfig& c) { c.frontend.normalized_plane_filter = false; }, "filter_off"));
-    jobs.push_back(RunJob(o, "table5", scenario, "omni", dataset, nullptr, "filter_on"));
+    // The filter on is the default omni: the same run as Table 2's (reused from it with --reuse).
+    jobs.push_back(RunJob(o, "table2", scenario, "omni", dataset));
+    jobs.back().config = "filter_on";
   }
   std::ostringstream md;
   md << "## Table 5: the normalized-plane outlier filter (omni), ATE RMSE [m]\n\n"
@@ -341,6 +438,7 @@ void Table4(const BenchOptions& o) {
   js << "{\n  \"table\": 4,\n  \"machine\": \"" << MachineLine() << "\",\n  \"rows\": [";
   for (size_t i = 0; i < t4["scenarios"].size(); ++i) {
     const std::string base = t4["scenarios"][i].as<std::string>();
+    if (!Selected(o.scenarios, base)) continue;
     const std::string scenario = o.quick ? base + "_smoke" : base;
     const std::string dataset = CachedDataset(o, scenario);
     const FrontendMetrics off = Track(dataset, DetectorType::kGridFast, false);
@@ -392,6 +490,14 @@ void AddBenchCommand(CLI::App& app) {
   cmd->add_option("--cache", o->cache, "Rendered datasets, reused across runs")
       ->capture_default_str();
   cmd->add_option("--root", o->root, "Repository root (scenarios/, bench/)")->capture_default_str();
+  cmd->add_option("--scenarios", o->scenarios,
+                  "Only these scenarios (base names, e.g. driving_case2,occlusion_case1)")
+      ->delimiter(',');
+  cmd->add_option("--configs", o->configs, "Table 2: only these configurations (e.g. front,omni)")
+      ->delimiter(',');
+  cmd->add_flag("--reuse", o->reuse,
+                "Reuse a run's figures from an earlier bench into the same --out when the code, "
+                "scenarios, configurations and models are unchanged (git trees, clean tree)");
   cmd->callback([o]() {
     if (o->table == 3) return Table3(*o);
     if (o->table == 4) return Table4(*o);
