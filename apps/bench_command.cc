@@ -66,27 +66,38 @@ std::string MachineLine() {
          " cores, " + model + ", commit " + (commit.empty() ? "unknown" : commit);
 }
 
-// What a run's result depends on: the git trees of the code (the simulator's too, which
-// rendered the cached dataset), the scenarios, the configurations and the trained models. Empty
-// when the working tree differs from HEAD there (then nothing is reused: the result could not be
+// The command line that reproduces a table, as the markdown names it.
+std::string Command(const BenchOptions& o) {
+  auto join = [](const std::vector<std::string>& v) {
+    std::string r;
+    for (const auto& x : v) r += (r.empty() ? "" : ",") + x;
+    return r;
+  };
+  std::string c = "mfvins bench --table " + std::to_string(o.table) + (o.quick ? " --quick" : "");
+  if (!o.scenarios.empty()) c += " --scenarios " + join(o.scenarios);
+  if (!o.configs.empty()) c += " --configs " + join(o.configs);
+  if (o.reuse) c += " --reuse";
+  return c;
+}
+
+// What a run's result depends on: the code (the simulator's too, which rendered the cached
+// dataset), the scenarios, the configurations and the trained models, as the hash of their
+// git listing at HEAD. This file is left out: it only assembles tables. Empty when the
+// working tree differs from HEAD there (then nothing is reused: the result could not be
 // traced to a commit).
 std::string CodeKey(const BenchOptions& o) {
   static const std::string key = [&o] {
-    const std::string dirs = "mfvins apps sim renderer scenarios config models vocab";
+    const std::string paths =
+        " -- mfvins apps sim renderer scenarios config models vocab "
+        "':(exclude)apps/bench_command.cc' 2>/dev/null";
     const std::string git = "git -C '" + o.root + "' ";
-    if (!Shell((git + "status --porcelain -- " + dirs + " 2>/dev/null").c_str()).empty()) {
+    if (!Shell((git + "status --porcelain" + paths).c_str()).empty()) {
       std::printf("[bench] the working tree differs from HEAD: runs are not kept for reuse\n");
       return std::string();
     }
-    std::string k;
-    for (const char* d :
-         {"mfvins", "apps", "sim", "renderer", "scenarios", "config", "models", "vocab"}) {
-      const std::string h =
-          Shell((git + "rev-parse --short=12 HEAD:" + d + " 2>/dev/null").c_str());
-      if (h.empty()) return std::string();
-      k += (k.empty() ? "" : "-") + h;
-    }
-    return k;
+    const std::string listing = Shell((git + "ls-tree -r HEAD" + paths).c_str());
+    if (listing.find("mfvins/") == std::string::npos) return std::string();  // not a checkout
+    return Shell((git + "ls-tree -r HEAD" + paths + " | git hash-object --stdin").c_str());
   }();
   return key;
 }
@@ -126,8 +137,7 @@ void Table3(const BenchOptions& o) {
       YAML::LoadFile((fs::path(o.root) / "bench" / "paper_figures.yaml").string());
   std::ostringstream md, js;
   md << "## Table 3: feature detection (" << scenario << ")\n\n"
-     << "Machine: " << MachineLine() << ". Command: `mfvins bench --table 3"
-     << (o.quick ? " --quick" : "") << "`.\n\n"
+     << "Machine: " << MachineLine() << ". Command: `" << Command(o) << "`.\n\n"
      << "| method (paper) | detector | ms/camera paper | ms/camera ours | untracked paper | "
         "untracked ours | "
         "untracked % paper | untracked % ours | frames per tracked feature ours |\n"
@@ -171,6 +181,7 @@ void Table3(const BenchOptions& o) {
 struct JobResult {
   std::string scenario, config;
   VioRunOutput run;
+  std::string reused_from;  // the machine line of the bench that ran it, when reused
 };
 
 // The figures a table needs from a run, kept beside its result.json so that a later bench
@@ -192,7 +203,8 @@ void SaveJob(const std::string& dir, const std::string& key, const VioRunOutput&
   std::ofstream(fs::path(dir) / "bench_job.yaml") << e.c_str() << "\n";
 }
 
-bool LoadJob(const std::string& dir, const std::string& key, VioRunOutput* r) {
+bool LoadJob(const std::string& dir, const std::string& key, VioRunOutput* r,
+             std::string* machine) {
   const fs::path p = fs::path(dir) / "bench_job.yaml";
   if (key.empty() || !fs::exists(p)) return false;
   try {
@@ -230,9 +242,9 @@ JobResult RunJob(const BenchOptions& o, const std::string& table, const std::str
   in.out = (fs::path(o.out) / table / scenario / (label.empty() ? config : label)).string();
   in.quiet = true;
   in.tweak = tweak;
-  JobResult r{scenario, label.empty() ? config : label, {}};
+  JobResult r{scenario, label.empty() ? config : label, {}, ""};
   const std::string key = CodeKey(o);
-  if (!(o.reuse && LoadJob(in.out, key, &r.run))) {
+  if (!(o.reuse && LoadJob(in.out, key, &r.run, &r.reused_from))) {
     r.run = RunVioJob(in);
     if (!key.empty()) SaveJob(in.out, key, r.run);
   }
@@ -268,23 +280,31 @@ std::string Ordering(const std::vector<JobResult>& jobs, const std::string& a,
       if (ja.run.eval.ate_rmse_m < jb.run.eval.ate_rmse_m) ++holds;
     }
   }
+  if (total == 0) return "- " + a + " < " + b + ": no scenario ran both\n";
   return "- " + a + " < " + b + ": holds on " + std::to_string(holds) + " of " +
          std::to_string(total) + " scenarios" +
-         (total && holds == total ? "" : " (does not hold everywhere)") + "\n";
+         (holds == total ? "" : " (does not hold everywhere)") + "\n";
 }
 
 std::string TimingTable(const std::vector<JobResult>& jobs) {
   std::ostringstream md;
-  md << "\n### Timing (per frame, this machine)\n\n| scenario | config | frontend ms | learned "
-        "depth ms (per camera) | estimator ms | of which solve ms | real-time factor |\n"
-        "|---|---|---|---|---|---|---|\n";
+  md << "\n### Timing (per frame, this machine)\n\n";
+  int reused = 0;
+  for (const auto& j : jobs) reused += !j.reused_from.empty();
+  if (reused)
+    md << reused << " of " << jobs.size()
+       << " runs were reused from earlier benches of the same code (rows marked *): their "
+          "figures were measured then, on the machine their `bench_job.yaml` names.\n\n";
+  md << "| scenario | config | frontend ms | learned depth ms (per camera) | estimator ms | of "
+        "which solve ms | real-time factor |\n|---|---|---|---|---|---|---|\n";
   for (const auto& j : jobs) {
     char line[256], depth[64] = "-";
     if (j.run.depth_ms > 0)
       std::snprintf(depth, sizeof(depth), "%.1f (%.1f)", j.run.depth_ms, j.run.depth_ms_per_camera);
-    std::snprintf(line, sizeof(line), "| %s | %s | %.1f | %s | %.1f | %.1f | %.2f |\n",
-                  j.scenario.c_str(), j.config.c_str(), j.run.frontend_ms, depth,
-                  j.run.estimator_ms, j.run.solve_ms, j.run.realtime_factor);
+    std::snprintf(line, sizeof(line), "| %s | %s%s | %.1f | %s | %.1f | %.1f | %.2f |\n",
+                  j.scenario.c_str(), j.config.c_str(), j.reused_from.empty() ? "" : " *",
+                  j.run.frontend_ms, depth, j.run.estimator_ms, j.run.solve_ms,
+                  j.run.realtime_factor);
     md << line;
   }
   return md.str();
@@ -335,8 +355,8 @@ void Table2(const BenchOptions& o) {
   }
   std::ostringstream md;
   md << "## Table 2: ATE RMSE [m] (posyaw alignment, before loop closure)\n\n"
-     << "Machine: " << MachineLine() << ". Command: `mfvins bench --table 2"
-     << (o.quick ? " --quick" : "") << "`. Paper: real garage, Jetson; ours: the simulated "
+     << "Machine: " << MachineLine() << ". Command: `" << Command(o)
+     << "`. Paper: real garage, Jetson; ours: the simulated "
      << "scenarios"
      << (o.quick ? " (30 s smoke variants, so the paper's column is not comparable in length)" : "")
      << ".\n\n| config | paper method |";
@@ -398,8 +418,7 @@ void Table5(const BenchOptions& o) {
   }
   std::ostringstream md;
   md << "## Table 5: the normalized-plane outlier filter (omni), ATE RMSE [m]\n\n"
-     << "Machine: " << MachineLine() << ". Command: `mfvins bench --table 5"
-     << (o.quick ? " --quick" : "")
+     << "Machine: " << MachineLine() << ". Command: `" << Command(o)
      << "`.\n\n| scenario | off paper | off ours | on paper | on ours |\n|---|---|---|---|---|\n";
   for (const std::string& base : scenarios) {
     const auto col = std::find(cols.begin(), cols.end(), base) - cols.begin();
@@ -427,8 +446,8 @@ void Table4(const BenchOptions& o) {
   const YAML::Node t4 = paper["table4_imu_aided_tracker"];
   std::ostringstream md, js;
   md << "## Table 4: IMU-aided tracker (omni, before loop closure)\n\n"
-     << "Machine: " << MachineLine() << ". Command: `mfvins bench --table 4"
-     << (o.quick ? " --quick" : "") << "`. Frames per tracked feature from the frontend alone "
+     << "Machine: " << MachineLine() << ". Command: `" << Command(o)
+     << "`. Frames per tracked feature from the frontend alone "
      << "(150 features per camera); ATE RMSE [m] (posyaw) from `config/omni.yaml` with the "
      << "IMU prediction off and on.\n\n"
      << "| scenario | frames off paper | off ours | frames on paper | on ours | ATE off paper | "

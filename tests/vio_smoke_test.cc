@@ -28,8 +28,9 @@ SmokeRun RunSmoke(const std::string& config_name) {
   const EurocDataset ds = LoadEurocDataset(SmokeDir());
   std::vector<StampedPose> gt;
   for (const auto& s : ds.ground_truth) gt.push_back({s.t_ns * 1e-9, s.T_w_b});
-  const SystemConfig config =
-      LoadSystemConfig(test::SourceDir() + "/config/" + config_name + ".yaml");
+  const char* dir = std::getenv("MFVINS_CONFIG_DIR");
+  const SystemConfig config = LoadSystemConfig(
+      (dir ? std::string(dir) : test::SourceDir() + "/config") + "/" + config_name + ".yaml");
   EurocStream stream(ds, config.NeedsSensorDepth());
   VioSystem vio(stream.rig(), stream.imu_calibration(), config);
   SmokeRun r;
