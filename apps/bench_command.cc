@@ -3,6 +3,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <cstdint>
 #include <cstdio>
 #include <ctime>
 #include <filesystem>
@@ -95,9 +96,20 @@ std::string CodeKey(const BenchOptions& o) {
       std::printf("[bench] the working tree differs from HEAD: runs are not kept for reuse\n");
       return std::string();
     }
-    const std::string listing = Shell((git + "ls-tree -r HEAD" + paths).c_str());
-    if (listing.find("mfvins/") == std::string::npos) return std::string();  // not a checkout
-    return Shell((git + "ls-tree -r HEAD" + paths + " | git hash-object --stdin").c_str());
+    // ls-tree takes no exclude pathspec: the listing is filtered here, then hashed (FNV-1a).
+    const std::string listing =
+        Shell((git + "ls-tree -r HEAD -- mfvins apps sim renderer scenarios config models vocab")
+                  .c_str());
+    if (listing.find("\tmfvins/") == std::string::npos) return std::string();  // not a checkout
+    std::istringstream lines(listing);
+    uint64_t h = 1469598103934665603ull;
+    for (std::string line; std::getline(lines, line);) {
+      if (line.find("\tapps/bench_command.cc") != std::string::npos) continue;
+      for (const unsigned char ch : line + "\n") h = (h ^ ch) * 1099511628211ull;
+    }
+    char hex[17];
+    std::snprintf(hex, sizeof(hex), "%016llx", static_cast<unsigned long long>(h));
+    return std::string(hex);
   }();
   return key;
 }
