@@ -222,8 +222,8 @@ bool LoadJob(const std::string& dir, const std::string& key, VioRunOutput* r,
   try {
     const YAML::Node n = YAML::LoadFile(p.string());
     if (n["code"].as<std::string>() != key) return false;
-    r->summary =
-        n["summary"].as<std::string>() + " (reused: " + n["machine"].as<std::string>() + ")";
+    *machine = n["machine"].as<std::string>();
+    r->summary = n["summary"].as<std::string>() + " (reused: " + *machine + ")";
     r->has_ground_truth = n["has_ground_truth"].as<bool>();
     r->initialized = n["initialized"].as<bool>();
     r->eval.ate_rmse_m = n["ate_rmse_m"].as<double>();
