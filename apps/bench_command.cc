@@ -8,6 +8,7 @@
 #include <ctime>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <sstream>
 #include <thread>
 #include <vector>
@@ -82,30 +83,41 @@ std::string Command(const BenchOptions& o) {
 }
 
 // What a run's result depends on: the code (the simulator's too, which rendered the cached
-// dataset), the scenarios, the configurations and the trained models, as the hash of their
-// git listing at HEAD. This file is left out: it only assembles tables. Empty when the
-// working tree differs from HEAD there (then nothing is reused: the result could not be
-// traced to a commit).
+// dataset), the scenarios, the configurations and the trained models. The key hashes (FNV-1a)
+// their git listing at HEAD, and, when the working tree differs there, the diff against HEAD
+// and the untracked files too, so that uncommitted code is never mistaken for a commit. This
+// file is left out: it only assembles tables. Empty outside a git checkout (nothing reused).
+constexpr const char* kKeyPaths = " -- mfvins apps sim renderer scenarios config models vocab";
+
+bool TreeDiffers(const BenchOptions& o) {
+  static const bool differs = !Shell(("git -C '" + o.root + "' status --porcelain" + kKeyPaths +
+                                      " ':(exclude)apps/bench_command.cc' 2>/dev/null")
+                                         .c_str())
+                                   .empty();
+  return differs;
+}
+
 std::string CodeKey(const BenchOptions& o) {
   static const std::string key = [&o] {
-    const std::string paths =
-        " -- mfvins apps sim renderer scenarios config models vocab "
-        "':(exclude)apps/bench_command.cc' 2>/dev/null";
     const std::string git = "git -C '" + o.root + "' ";
-    if (!Shell((git + "status --porcelain" + paths).c_str()).empty()) {
-      std::printf("[bench] the working tree differs from HEAD: runs are not kept for reuse\n");
-      return std::string();
-    }
-    // ls-tree takes no exclude pathspec: the listing is filtered here, then hashed (FNV-1a).
-    const std::string listing =
-        Shell((git + "ls-tree -r HEAD -- mfvins apps sim renderer scenarios config models vocab")
-                  .c_str());
+    uint64_t h = 1469598103934665603ull;
+    auto add = [&h](const std::string& text) {
+      for (const unsigned char ch : text) h = (h ^ ch) * 1099511628211ull;
+    };
+    // ls-tree takes no exclude pathspec: its listing is filtered here.
+    const std::string listing = Shell((git + "ls-tree -r HEAD" + kKeyPaths).c_str());
     if (listing.find("\tmfvins/") == std::string::npos) return std::string();  // not a checkout
     std::istringstream lines(listing);
-    uint64_t h = 1469598103934665603ull;
-    for (std::string line; std::getline(lines, line);) {
-      if (line.find("\tapps/bench_command.cc") != std::string::npos) continue;
-      for (const unsigned char ch : line + "\n") h = (h ^ ch) * 1099511628211ull;
+    for (std::string line; std::getline(lines, line);)
+      if (line.find("\tapps/bench_command.cc") == std::string::npos) add(line + "\n");
+    if (TreeDiffers(o)) {
+      add(Shell((git + "diff HEAD" + kKeyPaths + " ':(exclude)apps/bench_command.cc'").c_str()));
+      std::istringstream untracked(
+          Shell((git + "ls-files --others --exclude-standard" + kKeyPaths).c_str()));
+      for (std::string f; std::getline(untracked, f);) {
+        std::ifstream in(fs::path(o.root) / f, std::ios::binary);
+        add(f + "\n" + std::string(std::istreambuf_iterator<char>(in), {}));
+      }
     }
     char hex[17];
     std::snprintf(hex, sizeof(hex), "%016llx", static_cast<unsigned long long>(h));
@@ -198,20 +210,21 @@ struct JobResult {
 
 // The figures a table needs from a run, kept beside its result.json so that a later bench
 // with the same code can reuse them (`--reuse`).
-void SaveJob(const std::string& dir, const std::string& key, const VioRunOutput& r) {
+void SaveJob(const BenchOptions& o, const std::string& dir, const std::string& key,
+             const VioRunOutput& r) {
   YAML::Emitter e;
   e << YAML::BeginMap << YAML::Key << "code" << YAML::Value << key << YAML::Key << "machine"
-    << YAML::Value << MachineLine() << YAML::Key << "summary" << YAML::Value << r.summary
-    << YAML::Key << "has_ground_truth" << YAML::Value << r.has_ground_truth << YAML::Key
-    << "initialized" << YAML::Value << r.initialized << YAML::Key << "ate_rmse_m" << YAML::Value
-    << r.eval.ate_rmse_m << YAML::Key << "path_length_m" << YAML::Value << r.eval.path_length_m
-    << YAML::Key << "poses" << YAML::Value << r.eval.poses << YAML::Key << "init_after_s"
-    << YAML::Value << r.init_after_s << YAML::Key << "resets" << YAML::Value << r.resets
-    << YAML::Key << "frontend_ms" << YAML::Value << r.frontend_ms << YAML::Key << "estimator_ms"
-    << YAML::Value << r.estimator_ms << YAML::Key << "solve_ms" << YAML::Value << r.solve_ms
-    << YAML::Key << "depth_ms" << YAML::Value << r.depth_ms << YAML::Key << "depth_ms_per_camera"
-    << YAML::Value << r.depth_ms_per_camera << YAML::Key << "realtime_factor" << YAML::Value
-    << r.realtime_factor << YAML::EndMap;
+    << YAML::Value << MachineLine() + (TreeDiffers(o) ? " with uncommitted changes" : "")
+    << YAML::Key << "summary" << YAML::Value << r.summary << YAML::Key << "has_ground_truth"
+    << YAML::Value << r.has_ground_truth << YAML::Key << "initialized" << YAML::Value
+    << r.initialized << YAML::Key << "ate_rmse_m" << YAML::Value << r.eval.ate_rmse_m << YAML::Key
+    << "path_length_m" << YAML::Value << r.eval.path_length_m << YAML::Key << "poses" << YAML::Value
+    << r.eval.poses << YAML::Key << "init_after_s" << YAML::Value << r.init_after_s << YAML::Key
+    << "resets" << YAML::Value << r.resets << YAML::Key << "frontend_ms" << YAML::Value
+    << r.frontend_ms << YAML::Key << "estimator_ms" << YAML::Value << r.estimator_ms << YAML::Key
+    << "solve_ms" << YAML::Value << r.solve_ms << YAML::Key << "depth_ms" << YAML::Value
+    << r.depth_ms << YAML::Key << "depth_ms_per_camera" << YAML::Value << r.depth_ms_per_camera
+    << YAML::Key << "realtime_factor" << YAML::Value << r.realtime_factor << YAML::EndMap;
   std::ofstream(fs::path(dir) / "bench_job.yaml") << e.c_str() << "\n";
 }
 
@@ -258,7 +271,7 @@ JobResult RunJob(const BenchOptions& o, const std::string& table, const std::str
   const std::string key = CodeKey(o);
   if (!(o.reuse && LoadJob(in.out, key, &r.run, &r.reused_from))) {
     r.run = RunVioJob(in);
-    if (!key.empty()) SaveJob(in.out, key, r.run);
+    if (!key.empty()) SaveJob(o, in.out, key, r.run);
   }
   std::printf("[bench] %s %s: %s\n", scenario.c_str(), r.config.c_str(), r.run.summary.c_str());
   std::fflush(stdout);
@@ -528,7 +541,7 @@ void AddBenchCommand(CLI::App& app) {
       ->delimiter(',');
   cmd->add_flag("--reuse", o->reuse,
                 "Reuse a run's figures from an earlier bench into the same --out when the code, "
-                "scenarios, configurations and models are unchanged (git trees, clean tree)");
+                "scenarios, configurations and models are unchanged (git listing and diff)");
   cmd->callback([o]() {
     if (o->table == 3) return Table3(*o);
     if (o->table == 4) return Table4(*o);

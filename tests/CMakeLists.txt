@@ -68,15 +68,14 @@ add_test(NAME bench_table2_quick
 set_tests_properties(bench_table2_quick PROPERTIES LABELS integration
   FIXTURES_REQUIRED smoke_dataset
   PASS_REGULAR_EXPRESSION "\\| front_pinhole[^\n]*\n\\| front [^\n]*\n\\| front_rear [^\n]*\n\\| omni [^\n]*\n\\| front_rear_depth[^\n]*\n\\| omni_depth")
-# A second quick bench into the same folder reads the omni run back instead of running it
-# (in a working tree that differs from HEAD it runs it again and says why).
+# A second quick bench into the same folder reads the omni run back instead of running it.
 add_test(NAME bench_table2_reuse
          COMMAND mfvins bench --table 2 --quick --reuse --scenarios driving_case1 --configs omni
                  --out ${CMAKE_BINARY_DIR}/bench_quick --cache ${CMAKE_BINARY_DIR}/bench_cache
                  --root ${PROJECT_SOURCE_DIR})
 set_tests_properties(bench_table2_reuse PROPERTIES LABELS integration DEPENDS bench_table2_quick
   FIXTURES_REQUIRED smoke_dataset
-  PASS_REGULAR_EXPRESSION "driving_case1_smoke omni: omni: ATE [0-9.]+ m[^\n]*\\(reused: |differs from HEAD")
+  PASS_REGULAR_EXPRESSION "driving_case1_smoke omni: omni: ATE [0-9.]+ m[^\n]*\\(reused: ")
 mfvins_test(system_config_test LABEL unit SOURCES system_config_test.cc LIBS mfvins_system)
 mfvins_test(loop_test LABEL unit SOURCES loop_test.cc LIBS mfvins_loop)
 
