@@ -32,6 +32,8 @@ mfvins_test(sim_trajectory_test LABEL unit SOURCES sim_trajectory_test.cc LIBS m
 mfvins_test(sim_dataset_test LABEL integration SOURCES sim_dataset_test.cc LIBS mfvins_sim)
 mfvins_test(frontend_test LABEL integration SOURCES frontend_test.cc
             LIBS mfvins_frontend mfvins_sim opencv_imgcodecs opencv_features2d)
+mfvins_test(fast9_test LABEL unit SOURCES fast9_test.cc
+            LIBS mfvins_frontend opencv_features2d opencv_imgcodecs opencv_imgproc)
 mfvins_test(eval_test LABEL unit SOURCES eval_test.cc LIBS mfvins_eval)
 mfvins_test(imu_preintegration_test LABEL unit SOURCES imu_preintegration_test.cc LIBS mfvins_imu mfvins_sim)
 mfvins_test(reprojection_factor_test LABEL unit SOURCES reprojection_factor_test.cc LIBS mfvins_estimator)
@@ -39,12 +41,16 @@ mfvins_test(vi_alignment_test LABEL unit SOURCES vi_alignment_test.cc LIBS mfvin
 mfvins_test(marginalization_test LABEL unit SOURCES marginalization_test.cc LIBS mfvins_estimator mfvins_sim)
 mfvins_test(sfm_test LABEL unit SOURCES sfm_test.cc LIBS mfvins_estimator mfvins_sim)
 
+# COST (seconds measured on a 2-core CI host) makes ctest start the longest tests first, so
+# that they do not finish alone at the end of a parallel run.
+
 # The quick paper-table run: it must render its dataset, run the three detectors and write
 # the markdown table with a row per detector (speed is reported, never asserted).
 add_test(NAME bench_table3_quick
          COMMAND mfvins bench --table 3 --quick --out ${CMAKE_BINARY_DIR}/bench_quick
                  --cache ${CMAKE_BINARY_DIR}/bench_cache --root ${PROJECT_SOURCE_DIR})
-set_tests_properties(bench_table3_quick PROPERTIES LABELS integration FIXTURES_REQUIRED smoke_dataset
+set_tests_properties(bench_table3_quick PROPERTIES LABELS integration COST 350
+  FIXTURES_REQUIRED smoke_dataset
   PASS_REGULAR_EXPRESSION "\\| VINS-Mono[^\n]*shi_tomasi[^\n]*\n\\| MCVIO[^\n]*harris[^\n]*\n\\| MFVINS[^\n]*grid_fast")
 mfvins_test(estimator_test LABEL accuracy SOURCES estimator_test.cc LIBS mfvins_system mfvins_sim)
 
@@ -65,7 +71,7 @@ mfvins_test(vio_smoke_test LABEL accuracy SOURCES vio_smoke_test.cc LIBS mfvins_
 add_test(NAME bench_table2_quick
          COMMAND mfvins bench --table 2 --quick --out ${CMAKE_BINARY_DIR}/bench_quick
                  --cache ${CMAKE_BINARY_DIR}/bench_cache --root ${PROJECT_SOURCE_DIR})
-set_tests_properties(bench_table2_quick PROPERTIES LABELS integration
+set_tests_properties(bench_table2_quick PROPERTIES LABELS integration COST 1500
   FIXTURES_REQUIRED smoke_dataset
   PASS_REGULAR_EXPRESSION "\\| front_pinhole[^\n]*\n\\| front [^\n]*\n\\| front_rear [^\n]*\n\\| omni [^\n]*\n\\| front_rear_depth[^\n]*\n\\| omni_depth")
 # A second quick bench into the same folder reads the omni run back instead of running it.
@@ -86,7 +92,7 @@ add_test(NAME sim_loop_dataset
          COMMAND mfvins sim --scenario scenarios/loop_smoke.yaml --out ${MFVINS_LOOP_DATASET}
                  --no-depth --no-lidar --quiet
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-set_tests_properties(sim_loop_dataset PROPERTIES LABELS accuracy FIXTURES_SETUP loop_dataset
+set_tests_properties(sim_loop_dataset PROPERTIES LABELS accuracy COST 600 FIXTURES_SETUP loop_dataset
                      FIXTURES_REQUIRED smoke_dataset)
 # One fixture and one variable each (gtest_discover_tests flattens lists in PROPERTIES): the
 # loop fixture's setup requires the smoke fixture, and both datasets live in the bench cache.
@@ -97,7 +103,7 @@ mfvins_test(loop_smoke_test LABEL accuracy SOURCES loop_smoke_test.cc LIBS mfvin
 add_executable(fault_test fault_test.cc)
 target_link_libraries(fault_test PRIVATE mfvins_test_support mfvins_system mfvins_sim)
 add_test(NAME fault_test COMMAND fault_test WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-set_tests_properties(fault_test PROPERTIES LABELS accuracy FIXTURES_REQUIRED smoke_dataset
+set_tests_properties(fault_test PROPERTIES LABELS accuracy COST 700 FIXTURES_REQUIRED smoke_dataset
                      ENVIRONMENT MFVINS_SMOKE_DATASET=${MFVINS_SMOKE_DATASET})
 mfvins_test(depth_test LABEL unit SOURCES depth_test.cc LIBS mfvins_depth mfvins_system)
 mfvins_test(depth_accuracy_test LABEL accuracy SOURCES depth_accuracy_test.cc LIBS mfvins_depth mfvins_sim)

@@ -1,7 +1,9 @@
 // Faults on the rendered driving_case1_smoke dataset (the sim_smoke_dataset fixture),
 // injected on the way in by the plans of scenarios/faults/*.yaml: every run must finish
 // without a reset, report the fault and how it was handled, keep its trajectory free of
-// jumps, and keep its ATE near the fault-free run's (camera faults: within 1.5x).
+// jumps, and keep its ATE near the fault-free run's (camera faults: within 1.5x). Every run
+// covers the first kRunSeconds of the dataset: the plans' faults are over by 18.5 s, which
+// leaves each camera a few seconds to rejoin, and the rest of the 30 s would add only time.
 #include <gtest/gtest.h>
 
 #include <cstdlib>
@@ -19,6 +21,8 @@ std::string SmokeDir() {
   const char* d = std::getenv("MFVINS_SMOKE_DATASET");
   return d ? d : "";
 }
+
+constexpr double kRunSeconds = 22.0;
 
 struct FaultRun {
   double ate = -1;
@@ -43,7 +47,16 @@ FaultRun RunFault(const std::string& scenario) {
   sim::FaultInjectingStream stream(clean, plan);
   const SystemConfig config = LoadSystemConfig(test::SourceDir() + "/config/omni.yaml");
   VioSystem vio(stream.rig(), stream.imu_calibration(), config);
-  RunVio(stream, vio);
+  const int64_t end_ns = ds.ground_truth.front().t_ns + static_cast<int64_t>(kRunSeconds * 1e9);
+  while (auto e = stream.Next()) {
+    if (e->type == SensorEvent::Type::kImu) {
+      if (e->imu.t_ns > end_ns) break;
+      vio.AddImu(e->imu);
+    } else {
+      vio.AddFrame(e->frame);
+    }
+  }
+  vio.Finish();
   FaultRun r;
   r.resets = vio.estimator().resets();
   for (const EstimatorEvent& e : vio.estimator().events())  // say why, should a test fail
@@ -160,8 +173,9 @@ TEST_F(Faults, SaturatedAndNanImuSamplesNeverReachTheOptimizer) {
   EXPECT_EQ(r.faults.imu_saturated, r.injected.at("imu_saturation"));
   EXPECT_EQ(r.faults.imu_non_finite, r.injected.at("imu_nan"));
   EXPECT_EQ(r.faults.imu_gaps, 2);  // what dropping them leaves is bridged as gaps
-  // Measured 0.388 m (1.5x the fault-free run): 300 ms of samples are gone, which the
-  // vision has to bridge alone. The threshold leaves a margin over that.
+  // 300 ms of samples are gone, which the vision has to bridge alone: measured 0.388 m (1.5x
+  // the fault-free run) over 30 s, 0.276 m (1.07x) over the 22 s run now. The threshold leaves
+  // a margin over the 30 s figure.
   ExpectSurvived(r, 2.0);
 }
 

@@ -66,10 +66,12 @@ TEST(SystemConfig, MistakesNameTheFileAndTheKey) {
   const std::string sfm =
       Write("mfvins_sfm.yaml", "cameras: [0, 2]\nestimator: {sfm_cameras: [1]}\n");
   EXPECT_NE(message(sfm).find("not in 'cameras'"), std::string::npos) << message(sfm);
+  const std::string fast = Write("mfvins_fast.yaml", "frontend: {fast_threshold: 300}\n");
+  EXPECT_NE(message(fast).find("frontend.fast_threshold"), std::string::npos) << message(fast);
   EXPECT_NE(message("/nonexistent/omni.yaml").find("file not found"), std::string::npos);
   const std::string broken = Write("mfvins_broken.yaml", "name: [unclosed\n");
   EXPECT_NE(message(broken).find("not valid YAML"), std::string::npos) << message(broken);
-  for (const std::string& p : {typo, type, det, sfm, broken}) {
+  for (const std::string& p : {typo, type, det, sfm, fast, broken}) {
     EXPECT_EQ(message(p).find('\n'), std::string::npos) << "one line: " << message(p);
   }
 }

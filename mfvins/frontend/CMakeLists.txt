@@ -1,5 +1,5 @@
 find_package(TBB REQUIRED)
-add_library(mfvins_frontend feature_detector.cc outlier_filter.cc imu_rotation_predictor.cc
+add_library(mfvins_frontend fast9.cc feature_detector.cc outlier_filter.cc imu_rotation_predictor.cc
                             feature_tracker.cc frontend_debug.cc)
 target_link_libraries(mfvins_frontend
   PUBLIC mfvins_io opencv_core

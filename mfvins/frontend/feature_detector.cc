@@ -1,9 +1,10 @@
 #include "mfvins/frontend/feature_detector.h"
 
 #include <algorithm>
-#include <opencv2/features2d.hpp>
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
+
+#include "mfvins/frontend/fast9.h"
 
 namespace mfvins {
 
@@ -59,7 +60,7 @@ class GridFastDetector final : public FeatureDetector {
     };
     if (2 * needing >= cells) {
       std::vector<cv::KeyPoint> kps;
-      cv::FAST(gray, kps, o_.fast_threshold, true);
+      DetectFast9(gray, o_.fast_threshold, &kps);
       for (const auto& k : kps) keep(k);
     } else {
       for (int c = 0; c < cells; ++c) {
@@ -70,7 +71,7 @@ class GridFastDetector final : public FeatureDetector {
         const int gx0 = std::max(0, x0 - 3), gy0 = std::max(0, y0 - 3);
         const int gx1 = std::min(W, x1 + 3), gy1 = std::min(H, y1 + 3);
         std::vector<cv::KeyPoint> kps;
-        cv::FAST(gray(cv::Rect(gx0, gy0, gx1 - gx0, gy1 - gy0)), kps, o_.fast_threshold, true);
+        DetectFast9(gray(cv::Rect(gx0, gy0, gx1 - gx0, gy1 - gy0)), o_.fast_threshold, &kps);
         for (cv::KeyPoint k : kps) {
           k.pt.x += gx0;
           k.pt.y += gy0;

@@ -100,6 +100,8 @@ SystemConfig LoadSystemConfig(const std::string& path) {
   fe.Get("dark_mean", &f.dark_mean);
   fe.Get("covered_contrast", &f.covered_contrast);
   fe.Get("exposure_jump_ratio", &f.exposure_jump_ratio);
+  if (f.detector.fast_threshold < 0 || f.detector.fast_threshold > 255)
+    throw ConfigError(path, "frontend.fast_threshold", "must be within [0, 255]");
 
   EstimatorOptions& e = c.estimator;
   const Section es(top.Child("estimator"), path, "estimator.",
@@ -256,6 +258,8 @@ SystemConfig LoadSystemConfig(const std::string& path) {
     throw ConfigError(path, "loop.camera",
                       "camera " + std::to_string(l.camera) + " is not in 'cameras'");
   if (l.min_inliers < 6) throw ConfigError(path, "loop.min_inliers", "must be at least 6");
+  if (l.fast_threshold < 0 || l.fast_threshold > 255)
+    throw ConfigError(path, "loop.fast_threshold", "must be within [0, 255]");
 
   DepthSourceOptions& d = c.depth;
   const Section de(top.Child("depth"), path, "depth.",
