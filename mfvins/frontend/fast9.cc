@@ -100,42 +100,51 @@ __attribute__((target("avx2"))) void ScoreRow(const uint8_t* row, const std::arr
     const uint8_t* p = row + j;
     const __m256i c = Load(p);
     // Rejection on the compass pixels (0, 4, 8, 12): every 9-arc holds two neighbouring ones.
-    __m256i quick = zero;
+    // Each polarity is rejected on its own: one that no lane can pass adds nothing to the
+    // score of the corners of the other.
+    __m256i quick_b = zero, quick_d = zero;
     {
       __m256i cb[4], cd[4];
 #pragma GCC unroll 4
       for (int i = 0; i < 4; ++i) LoadRing(p, c, off[4 * i], &cb[i], &cd[i]);
 #pragma GCC unroll 4
       for (int i = 0; i < 4; ++i) {
-        quick = _mm256_max_epu8(quick, _mm256_min_epu8(cb[i], cb[(i + 1) & 3]));
-        quick = _mm256_max_epu8(quick, _mm256_min_epu8(cd[i], cd[(i + 1) & 3]));
+        quick_b = _mm256_max_epu8(quick_b, _mm256_min_epu8(cb[i], cb[(i + 1) & 3]));
+        quick_d = _mm256_max_epu8(quick_d, _mm256_min_epu8(cd[i], cd[(i + 1) & 3]));
       }
     }
-    if (!Above(quick, tv)) continue;
+    bool bright = Above(quick_b, tv), dark = Above(quick_d, tv);
+    if (!bright && !dark) continue;
     // Then on the even pixels: every 9-arc holds four consecutive ones.
     {
       __m256i eb[8], ed[8];
 #pragma GCC unroll 8
       for (int i = 0; i < 8; ++i) LoadRing(p, c, off[2 * i], &eb[i], &ed[i]);
-      __m256i even = zero;
+      __m256i even_b = zero, even_d = zero;
 #pragma GCC unroll 8
       for (int i = 0; i < 8; ++i) {
         const int i1 = (i + 1) & 7, i2 = (i + 2) & 7, i3 = (i + 3) & 7;
-        even = _mm256_max_epu8(
-            even, _mm256_min_epu8(_mm256_min_epu8(eb[i], eb[i1]), _mm256_min_epu8(eb[i2], eb[i3])));
-        even = _mm256_max_epu8(
-            even, _mm256_min_epu8(_mm256_min_epu8(ed[i], ed[i1]), _mm256_min_epu8(ed[i2], ed[i3])));
+        even_b = _mm256_max_epu8(even_b, _mm256_min_epu8(_mm256_min_epu8(eb[i], eb[i1]),
+                                                         _mm256_min_epu8(eb[i2], eb[i3])));
+        even_d = _mm256_max_epu8(even_d, _mm256_min_epu8(_mm256_min_epu8(ed[i], ed[i1]),
+                                                         _mm256_min_epu8(ed[i2], ed[i3])));
       }
-      if (!Above(even, tv)) continue;
+      bright = bright && Above(even_b, tv);
+      dark = dark && Above(even_d, tv);
+      if (!bright && !dark) continue;
     }
     // One polarity at a time (the ring is loaded twice, from L1) keeps the vectors in registers.
-    __m256i diff[16];
+    __m256i best = zero, diff[16];
+    if (bright) {
 #pragma GCC unroll 16
-    for (int k = 0; k < 16; ++k) diff[k] = _mm256_subs_epu8(Load(p + off[k]), c);
-    const __m256i best_bright = BestArc(diff);
+      for (int k = 0; k < 16; ++k) diff[k] = _mm256_subs_epu8(Load(p + off[k]), c);
+      best = BestArc(diff);
+    }
+    if (dark) {
 #pragma GCC unroll 16
-    for (int k = 0; k < 16; ++k) diff[k] = _mm256_subs_epu8(c, Load(p + off[k]));
-    const __m256i best = _mm256_max_epu8(best_bright, BestArc(diff));
+      for (int k = 0; k < 16; ++k) diff[k] = _mm256_subs_epu8(c, Load(p + off[k]));
+      best = _mm256_max_epu8(best, BestArc(diff));
+    }
     // Corner where best > t; its score is best - 1 (best >= t + 1 >= 1, no wrap).
     const __m256i not_corner = _mm256_cmpeq_epi8(_mm256_subs_epu8(best, tv), zero);
     const __m256i s = _mm256_andnot_si256(not_corner, _mm256_sub_epi8(best, one));
