@@ -12,6 +12,7 @@
 #include "mfvins/system/vio_system.h"
 #include "sim/faults.h"
 #include "sim/scenario.h"
+#include "support/run_until.h"
 #include "support/test_paths.h"
 
 namespace mfvins {
@@ -48,15 +49,7 @@ FaultRun RunFault(const std::string& scenario) {
   const SystemConfig config = LoadSystemConfig(test::SourceDir() + "/config/omni.yaml");
   VioSystem vio(stream.rig(), stream.imu_calibration(), config);
   const int64_t end_ns = ds.ground_truth.front().t_ns + static_cast<int64_t>(kRunSeconds * 1e9);
-  while (auto e = stream.Next()) {
-    if (e->type == SensorEvent::Type::kImu) {
-      if (e->imu.t_ns > end_ns) break;
-      vio.AddImu(e->imu);
-    } else {
-      vio.AddFrame(e->frame);
-    }
-  }
-  vio.Finish();
+  test::RunVioUntil(stream, vio, end_ns);
   FaultRun r;
   r.resets = vio.estimator().resets();
   for (const EstimatorEvent& e : vio.estimator().events())  // say why, should a test fail

@@ -8,6 +8,7 @@
 
 #include "mfvins/io/euroc_dataset.h"
 #include "mfvins/system/vio_system.h"
+#include "support/run_until.h"
 #include "support/test_paths.h"
 
 namespace mfvins {
@@ -107,15 +108,7 @@ TEST_F(VioSmoke, PipelineIsDeterministicAndTracksAsSequential) {
     int estimated = 0;
     vio.on_frame = [&](const FrameBundle&, const FeatureFrame&) { ++estimated; };
     const int64_t end_ns = ds.ground_truth.front().t_ns + 8'000'000'000;  // the first 8 s
-    while (auto e = stream.Next()) {
-      if (e->type == SensorEvent::Type::kImu) {
-        if (e->imu.t_ns > end_ns) break;
-        vio.AddImu(e->imu);
-      } else {
-        vio.AddFrame(e->frame);
-      }
-    }
-    vio.Finish();
+    test::RunVioUntil(stream, vio, end_ns);
     EXPECT_EQ(estimated, vio.timings().frames);
     EXPECT_GT(vio.timings().wall_ms, 0.0);
     return vio.trajectory();
