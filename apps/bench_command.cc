@@ -126,23 +126,36 @@ std::string CodeKey(const BenchOptions& o) {
   return key;
 }
 
+// Whether a csv has a row under its header line.
+bool HasRows(const fs::path& csv) {
+  std::ifstream in(csv);
+  std::string line;
+  return std::getline(in, line) && std::getline(in, line) && !line.empty();
+}
+
 // The scenario's dataset in the cache, rendered on first use (no LiDAR; range images only
-// when asked for, and a cached copy without them is rendered again when they are).
+// when asked for, and a cached copy without them is rendered again when they are). A render
+// goes to <name>.partial and takes its name only when complete, so an interrupted one is
+// never taken for a dataset.
 std::string CachedDataset(const BenchOptions& o, const std::string& scenario, bool depth = false) {
   const fs::path dir = fs::path(o.cache) / scenario;
-  if (fs::exists(dir / "sim_info.yaml") && fs::exists(dir / "mav0" / "cam0" / "data.csv") &&
-      (!depth || fs::exists(dir / "mav0" / "depth0" / "data.csv"))) {
+  if (fs::exists(dir / "sim_info.yaml") && HasRows(dir / "mav0" / "cam0" / "data.csv") &&
+      (!depth || HasRows(dir / "mav0" / "depth0" / "data.csv"))) {
     std::printf("[bench] using cached %s\n", dir.c_str());
     return dir.string();
   }
   std::printf("[bench] rendering %s into %s\n", scenario.c_str(), dir.c_str());
+  const fs::path partial = fs::path(o.cache) / (scenario + ".partial");
+  fs::remove_all(partial);
   sim::Simulation sim(
       sim::LoadScenario((fs::path(o.root) / "scenarios" / (scenario + ".yaml")).string(), o.root));
   sim::ExportOptions eo;
-  eo.out = dir.string();
+  eo.out = partial.string();
   eo.depth = depth;
   eo.lidar = false;
   sim::ExportEuroc(sim, eo);
+  fs::remove_all(dir);
+  fs::rename(partial, dir);
   return dir.string();
 }
 

@@ -325,6 +325,24 @@ TEST(EurocReader, BrokenFilesAreNamedWithTheirLine) {
   fs::remove_all(dir);
 }
 
+// An export cut off before its first frame leaves a header-only image list: an error that
+// names the file, not a run over no images.
+TEST(EurocReader, AnImageListWithoutImagesIsAnError) {
+  const fs::path dir = MinimalEurocFolder("mfvins_empty_euroc_");
+  std::ofstream(dir / "mav0" / "cam0" / "data.csv") << "#timestamp [ns],filename\n";
+  std::ofstream(dir / "mav0" / "imu0" / "data.csv") << "#t\n100,0,0,0,0,0,9.8\n";
+  try {
+    LoadEurocDataset(dir.string());
+    ADD_FAILURE() << "no error";
+  } catch (const ConfigError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("cam0/data.csv"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("lists no images"), std::string::npos) << msg;
+    EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
+  }
+  fs::remove_all(dir);
+}
+
 TEST(EurocReader, CorruptAndMissingImagesAreSkippedWithOneLineEach) {
   const fs::path dir = MinimalEurocFolder("mfvins_corrupt_png_");
   const fs::path data = dir / "mav0" / "cam0" / "data";

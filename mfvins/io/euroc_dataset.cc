@@ -178,6 +178,10 @@ EurocDataset LoadEurocDataset(const std::string& dir_in) {
     ds.cameras.push_back(ReadImageList(mav0 / ("cam" + std::to_string(i)), &ds));
   }
   if (ds.cameras.empty()) throw ConfigError(mav0.string(), "", "no cam0/ folder");
+  for (const ImageList& cam : ds.cameras)
+    if (cam.frames.empty())
+      throw ConfigError((fs::path(cam.folder) / "data.csv").string(), "",
+                        "lists no images (an interrupted export?)");
   for (size_t i = 0; i < ds.cameras.size(); ++i) {
     const fs::path d = mav0 / ("depth" + std::to_string(i));
     if (!fs::exists(d)) break;
