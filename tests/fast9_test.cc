@@ -39,10 +39,15 @@ cv::Mat To8Bit(const cv::Mat& img) {
   return out;
 }
 
-TEST(Fast9, ReportsWhetherItUsesItsOwnVectorCode) {
-  // Either way the results below must equal OpenCV's; this says which path they measured.
+// The comparisons below hold on either path; this holds the dispatch: the vector code runs
+// wherever the CPU has AVX2 (a broken check would silently fall back to cv::FAST).
+TEST(Fast9, UsesItsVectorCodeWhereTheCpuHasAvx2) {
+#if defined(__x86_64__) || defined(__i386__)
+  EXPECT_EQ(Fast9IsVectorized(), __builtin_cpu_supports("avx2") != 0);
+#else
+  EXPECT_FALSE(Fast9IsVectorized());
+#endif
   std::printf("vectorized: %s\n", Fast9IsVectorized() ? "yes (AVX2)" : "no (cv::FAST)");
-  SUCCEED();
 }
 
 TEST(Fast9, MatchesOpenCvOnRealImages) {
