@@ -4,6 +4,7 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "mfvins/frontend/fast9.h"
 #include "mfvins/frontend/feature_detector.h"
 #include "mfvins/frontend/feature_tracker.h"
 #include "sim/simulation.h"
@@ -88,6 +89,28 @@ void BM_DetectHarris(benchmark::State& s) { Detect(s, DetectorType::kHarris); }
 BENCHMARK(BM_DetectGridFast)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_DetectShiTomasi)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_DetectHarris)->Unit(benchmark::kMillisecond);
+
+// FAST-9 alone on the whole frames: the frontend's vector kernel and cv::FAST (the same corners).
+void BM_Fast9Kernel(benchmark::State& state) {
+  const auto kernel = static_cast<Fast9Kernel>(state.range(0));
+  state.SetLabel(Fast9KernelName(kernel));
+  if (!Fast9KernelAvailable(kernel)) {
+    state.SkipWithError("not available on this CPU");
+    return;
+  }
+  const Frames& f = TheFrames();
+  size_t i = 0;
+  std::vector<cv::KeyPoint> kps;
+  for (auto _ : state) {
+    DetectFast9(f.images[i], 20, &kps, kernel);
+    benchmark::DoNotOptimize(kps.data());
+    i = (i + 1) % f.images.size();
+  }
+}
+BENCHMARK(BM_Fast9Kernel)
+    ->Arg(static_cast<int>(Fast9Kernel::kAvx2))
+    ->Arg(static_cast<int>(Fast9Kernel::kOpenCv))
+    ->Unit(benchmark::kMillisecond);
 
 // Detection as the frontend does it every frame: topping up around live tracks.
 void DetectWhileTracking(benchmark::State& state, DetectorType type) {

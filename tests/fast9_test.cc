@@ -15,19 +15,31 @@
 namespace mfvins {
 namespace {
 
-// Number of corners compared; fails with the first difference.
+// The kernels this CPU runs (the automatic choice and each vector kernel it has).
+std::vector<Fast9Kernel> Kernels() {
+  std::vector<Fast9Kernel> k;
+  for (Fast9Kernel c : {Fast9Kernel::kAuto, Fast9Kernel::kAvx2})
+    if (Fast9KernelAvailable(c)) k.push_back(c);
+  return k;
+}
+
+// Number of corners compared, for every kernel this CPU runs; fails with the first difference.
 size_t ExpectSameAsOpenCv(const cv::Mat& img, int threshold) {
-  std::vector<cv::KeyPoint> ours, theirs;
-  DetectFast9(img, threshold, &ours);
+  std::vector<cv::KeyPoint> theirs;
   cv::FAST(img, theirs, threshold, true);
-  EXPECT_EQ(ours.size(), theirs.size()) << img.cols << "x" << img.rows << " t=" << threshold;
-  for (size_t i = 0; i < std::min(ours.size(), theirs.size()); ++i) {
-    const bool same = ours[i].pt == theirs[i].pt && ours[i].response == theirs[i].response &&
-                      ours[i].size == theirs[i].size;
-    EXPECT_TRUE(same) << "corner " << i << ": ours (" << ours[i].pt.x << ", " << ours[i].pt.y
-                      << ") " << ours[i].response << ", OpenCV (" << theirs[i].pt.x << ", "
-                      << theirs[i].pt.y << ") " << theirs[i].response;
-    if (!same) break;
+  for (Fast9Kernel k : Kernels()) {
+    std::vector<cv::KeyPoint> ours;
+    DetectFast9(img, threshold, &ours, k);
+    EXPECT_EQ(ours.size(), theirs.size())
+        << Fast9KernelName(k) << " " << img.cols << "x" << img.rows << " t=" << threshold;
+    for (size_t i = 0; i < std::min(ours.size(), theirs.size()); ++i) {
+      const bool same = ours[i].pt == theirs[i].pt && ours[i].response == theirs[i].response &&
+                        ours[i].size == theirs[i].size;
+      EXPECT_TRUE(same) << Fast9KernelName(k) << " corner " << i << ": ours (" << ours[i].pt.x
+                        << ", " << ours[i].pt.y << ") " << ours[i].response << ", OpenCV ("
+                        << theirs[i].pt.x << ", " << theirs[i].pt.y << ") " << theirs[i].response;
+      if (!same) break;
+    }
   }
   return theirs.size();
 }
@@ -43,11 +55,19 @@ cv::Mat To8Bit(const cv::Mat& img) {
 // wherever the CPU has AVX2 (a broken check would silently fall back to cv::FAST).
 TEST(Fast9, UsesItsVectorCodeWhereTheCpuHasAvx2) {
 #if defined(__x86_64__) || defined(__i386__)
-  EXPECT_EQ(Fast9IsVectorized(), __builtin_cpu_supports("avx2") != 0);
+  const bool avx2 = __builtin_cpu_supports("avx2") != 0;
 #else
-  EXPECT_FALSE(Fast9IsVectorized());
+  const bool avx2 = false;
 #endif
+  EXPECT_EQ(Fast9IsVectorized(), avx2);
+  EXPECT_EQ(Fast9KernelAvailable(Fast9Kernel::kAvx2), avx2);
   std::printf("vectorized: %s\n", Fast9IsVectorized() ? "yes (AVX2)" : "no (cv::FAST)");
+  // Asking for a kernel the CPU lacks is refused in one line, not run.
+  std::vector<cv::KeyPoint> kps;
+  if (!avx2) {
+    EXPECT_THROW(DetectFast9(cv::Mat(100, 100, CV_8U, cv::Scalar(0)), 20, &kps, Fast9Kernel::kAvx2),
+                 std::invalid_argument);
+  }
 }
 
 TEST(Fast9, MatchesOpenCvOnRealImages) {

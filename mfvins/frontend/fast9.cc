@@ -176,24 +176,47 @@ bool HaveAvx2() {
 
 }  // namespace
 
-bool Fast9IsVectorized() {
+bool Fast9KernelAvailable(Fast9Kernel k) {
+  switch (k) {
+    case Fast9Kernel::kAuto:
+    case Fast9Kernel::kOpenCv:
+      return true;
+    case Fast9Kernel::kAvx2:
 #ifdef MFVINS_FAST9_X86
-  return HaveAvx2();
-#else
-  return false;
+      return HaveAvx2();
 #endif
+    default:
+      return false;
+  }
 }
 
-void DetectFast9(const cv::Mat& gray, int threshold, std::vector<cv::KeyPoint>* keypoints) {
+const char* Fast9KernelName(Fast9Kernel k) {
+  switch (k) {
+    case Fast9Kernel::kAvx2:
+      return "AVX2";
+    case Fast9Kernel::kOpenCv:
+      return "cv::FAST";
+    default:
+      return "auto";
+  }
+}
+
+bool Fast9IsVectorized() { return Fast9KernelAvailable(Fast9Kernel::kAvx2); }
+
+void DetectFast9(const cv::Mat& gray, int threshold, std::vector<cv::KeyPoint>* keypoints,
+                 Fast9Kernel kernel) {
   if (gray.type() != CV_8UC1) throw std::invalid_argument("DetectFast9: needs an 8-bit gray image");
   // OpenCV wraps thresholds outside the intensity range to 8 bits; neither is meaningful.
   if (threshold < 0 || threshold > 255)
     throw std::invalid_argument("DetectFast9: threshold " + std::to_string(threshold) +
                                 " is outside [0, 255]");
+  if (!Fast9KernelAvailable(kernel))
+    throw std::invalid_argument(std::string("DetectFast9: the ") + Fast9KernelName(kernel) +
+                                " kernel is not available on this CPU");
   keypoints->clear();
 #ifdef MFVINS_FAST9_X86
   // One block of lanes plus the ring on both sides; smaller images are not worth the vectors.
-  if (HaveAvx2() && gray.cols >= kLanes + 6 && gray.rows >= 7) {
+  if (kernel != Fast9Kernel::kOpenCv && HaveAvx2() && gray.cols >= kLanes + 6 && gray.rows >= 7) {
     DetectAvx2(gray, threshold, keypoints);
     return;
   }
