@@ -10,7 +10,8 @@
 namespace mfvins::app {
 
 FrontendRun RunFrontend(SensorStream& stream, const FrontendOptions& options,
-                        const std::string& debug_frames, const char* progress_tag) {
+                        const std::string& debug_frames, const char* progress_tag,
+                        const FrontendFrameCallback& on_frame) {
   namespace fs = std::filesystem;
   if (!debug_frames.empty()) fs::create_directories(debug_frames);
   Frontend frontend(stream.rig(), options);
@@ -24,6 +25,7 @@ FrontendRun RunFrontend(SensorStream& stream, const FrontendOptions& options,
     }
     const FeatureFrame ff = frontend.Process(e->frame, imu);
     ++frames;
+    if (on_frame) on_frame(e->frame, ff);
     if (!debug_frames.empty()) {
       char name[64];
       std::snprintf(name, sizeof(name), "%06d.png", frames);

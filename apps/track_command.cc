@@ -7,6 +7,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "apps/frontend_run.h"
+#include "mfvins/eval/track_accuracy.h"
 #include "mfvins/io/euroc_dataset.h"
 #include "sim/simulation.h"
 
@@ -18,12 +19,13 @@ struct TrackOptions {
   std::string dataset, scenario, out = "results/track", debug_frames, detector = "grid_fast",
                                  root = ".";
   double duration = 0.0, tau = 6.0, lens_fov_deg = 183.0;
-  bool no_prediction = false, no_ransac = false, no_tau = false, sequential = false, video = false;
+  bool no_prediction = false, no_ransac = false, no_tau = false, sequential = false, video = false,
+       against_truth = false;
   int max_features = 150;
 };
 
 void WriteJson(const std::string& path, const TrackOptions& o, const FrontendMetrics& m,
-               double seconds) {
+               double seconds, const TrackAccuracy* accuracy) {
   FILE* f = std::fopen(path.c_str(), "w");
   if (!f) throw std::runtime_error(path + ": cannot write");
   std::fprintf(f, "{\n  \"input\": \"%s\",\n  \"detector\": \"%s\",\n  \"imu_prediction\": %s,\n",
@@ -44,8 +46,28 @@ void WriteJson(const std::string& path, const TrackOptions& o, const FrontendMet
                m.UntrackedPercent());
   std::fprintf(f, "  \"untracked_per_100s\": %.2f,\n  \"tracked_features\": %lld,\n",
                m.UntrackedPer100s(), static_cast<long long>(m.tracked_features));
-  std::fprintf(f, "  \"average_tracked_frames\": %.4f,\n  \"wall_time_s\": %.3f\n}\n",
+  std::fprintf(f, "  \"average_tracked_frames\": %.4f,\n  \"wall_time_s\": %.3f",
                m.AverageTrackedFrames(), seconds);
+  if (accuracy) {
+    std::fprintf(f, ",\n  \"track_error\": {\"lifted\": %lld, \"skipped\": %lld, \"cameras\": [",
+                 static_cast<long long>(accuracy->lifted()),
+                 static_cast<long long>(accuracy->skipped()));
+    for (int c = -1; c < static_cast<int>(m.detection_calls.size()); ++c) {
+      std::fprintf(f, "%s\n    {\"camera\": %d, \"bins\": [", c < 0 ? "" : ",", c);
+      const auto bins = accuracy->Bins(c);
+      for (size_t b = 0; b < bins.size(); ++b) {
+        std::fprintf(f,
+                     "%s{\"min_age\": %d, \"max_age\": %d, \"observations\": %lld, "
+                     "\"median_px\": %.4f, \"p90_px\": %.4f, \"rms_px\": %.4f}",
+                     b ? ", " : "", bins[b].min_age, bins[b].max_age,
+                     static_cast<long long>(bins[b].observations), bins[b].median_px,
+                     bins[b].p90_px, bins[b].rms_px);
+      }
+      std::fprintf(f, "]}");
+    }
+    std::fprintf(f, "\n  ]}");
+  }
+  std::fprintf(f, "\n}\n");
   std::fclose(f);
 }
 
@@ -75,11 +97,17 @@ void AddTrackCommand(CLI::App& app) {
   cmd->add_flag("--no-ransac", o->no_ransac, "Skip RANSAC on bearings");
   cmd->add_flag("--no-tau", o->no_tau, "Skip the normalized-plane filter");
   cmd->add_flag("--sequential", o->sequential, "One camera after another (deterministic timing)");
+  cmd->add_flag("--against-truth", o->against_truth,
+                "Dataset input: pixel error of the tracks against the truth, by track age (needs "
+                "the dataset's ground truth and range images, as the simulator writes them)");
   cmd->add_option("--root", o->root, "Folder the scenario's rig paths are relative to")
       ->capture_default_str();
   cmd->callback([o]() {
     std::unique_ptr<sim::Simulation> simulation;
     std::unique_ptr<SensorStream> stream;
+    std::unique_ptr<TrackAccuracy> accuracy;
+    if (o->against_truth && o->dataset.empty())
+      throw std::runtime_error("--against-truth needs --dataset (a rendered or real dataset)");
     if (!o->dataset.empty()) {
       EurocDataset ds = LoadEurocDataset(o->dataset);
       for (const std::string& w : ds.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
@@ -91,7 +119,16 @@ void AddTrackCommand(CLI::App& app) {
                      ds.dropped_imu_out_of_order, ds.dropped_imu_non_finite,
                      ds.dropped_frames_out_of_order);
       }
-      stream = std::make_unique<EurocStream>(std::move(ds));
+      if (o->against_truth) {
+        if (ds.ground_truth.empty() || ds.depth.empty())
+          throw std::runtime_error(o->dataset +
+                                   ": --against-truth needs ground truth and range images "
+                                   "(mav0/state_groundtruth_estimate0, mav0/depth*)");
+        std::vector<StampedPose> gt;
+        for (const auto& g : ds.ground_truth) gt.push_back({g.t_ns * 1e-9, g.T_w_b});
+        accuracy = std::make_unique<TrackAccuracy>(ds.rig, std::move(gt));
+      }
+      stream = std::make_unique<EurocStream>(std::move(ds), o->against_truth);
     } else {
       sim::SimulationOptions so;
       so.duration = o->duration;
@@ -108,11 +145,14 @@ void AddTrackCommand(CLI::App& app) {
     fo.lens_fov_deg = o->lens_fov_deg;
     fo.parallel = !o->sequential;
     fs::create_directories(o->out);
-    const FrontendRun run = RunFrontend(*stream, fo, o->debug_frames);
+    FrontendFrameCallback on_frame;
+    if (accuracy)
+      on_frame = [&](const FrameBundle& b, const FeatureFrame& ff) { accuracy->Add(ff, b.depth); };
+    const FrontendRun run = RunFrontend(*stream, fo, o->debug_frames, "track", on_frame);
     const FrontendMetrics& m = run.metrics;
     const double seconds = run.wall_seconds;
     const std::string json = (fs::path(o->out) / "frontend.json").string();
-    WriteJson(json, *o, m, seconds);
+    WriteJson(json, *o, m, seconds, accuracy.get());
     std::printf(
         "%d frames: detection %.3f ms/camera, %lld detected, %lld untracked (%.2f %%, %.1f per 100 "
         "s), "
@@ -120,6 +160,21 @@ void AddTrackCommand(CLI::App& app) {
         m.frames, m.MeanDetectionMs(), static_cast<long long>(m.detected),
         static_cast<long long>(m.untracked), m.UntrackedPercent(), m.UntrackedPer100s(),
         m.AverageTrackedFrames(), json.c_str());
+    if (accuracy) {
+      std::printf("pixel error against the truth (%lld features lifted, %lld on depth edges):\n",
+                  static_cast<long long>(accuracy->lifted()),
+                  static_cast<long long>(accuracy->skipped()));
+      for (const TrackErrorBin& b : accuracy->Bins()) {
+        char ages[32];
+        if (b.max_age < 0)
+          std::snprintf(ages, sizeof(ages), "%d+", b.min_age);
+        else
+          std::snprintf(ages, sizeof(ages), "%d-%d", b.min_age, b.max_age);
+        std::printf(
+            "  age %-6s frames: %8lld observations, median %.3f px, 90 %% %.3f px, RMS %.3f px\n",
+            ages, static_cast<long long>(b.observations), b.median_px, b.p90_px, b.rms_px);
+      }
+    }
     if (o->video && !o->debug_frames.empty()) {
       if (std::system("command -v ffmpeg >/dev/null 2>&1") != 0) {
         std::printf("ffmpeg not found: mosaics left as PNGs in %s\n", o->debug_frames.c_str());

@@ -35,6 +35,7 @@ mfvins_test(frontend_test LABEL integration SOURCES frontend_test.cc
 mfvins_test(fast9_test LABEL unit SOURCES fast9_test.cc
             LIBS mfvins_frontend opencv_features2d opencv_imgcodecs opencv_imgproc)
 mfvins_test(eval_test LABEL unit SOURCES eval_test.cc LIBS mfvins_eval)
+mfvins_test(track_accuracy_test LABEL unit SOURCES track_accuracy_test.cc LIBS mfvins_eval)
 mfvins_test(imu_preintegration_test LABEL unit SOURCES imu_preintegration_test.cc LIBS mfvins_imu mfvins_sim)
 mfvins_test(reprojection_factor_test LABEL unit SOURCES reprojection_factor_test.cc LIBS mfvins_estimator)
 mfvins_test(vi_alignment_test LABEL unit SOURCES vi_alignment_test.cc LIBS mfvins_estimator mfvins_sim)

@@ -6,6 +6,7 @@
 
 #include <cstdlib>
 
+#include "mfvins/eval/track_accuracy.h"
 #include "mfvins/io/euroc_dataset.h"
 #include "mfvins/system/vio_system.h"
 #include "support/run_until.h"
@@ -69,6 +70,45 @@ class VioSmoke : public ::testing::Test {
     if (SmokeDir().empty()) GTEST_SKIP() << "MFVINS_SMOKE_DATASET not set (run through ctest)";
   }
 };
+
+// The frontend's pixels against the truth (TrackAccuracy: each feature lifted with the rendered
+// range at its first pixel and carried through the true poses), over the first 12 s, with
+// omni's frontend settings. The error grows with a track's age: KLT drifts, and the calibrated
+// lens differs from the rendered one by up to 2 px at 90 deg. Moving people and the car are
+// in these figures too (their features are lifted as if static).
+TEST_F(VioSmoke, FrontendTracksStayNearTheTruth) {
+  const EurocDataset ds = LoadEurocDataset(SmokeDir());
+  std::vector<StampedPose> gt;
+  for (const auto& s : ds.ground_truth) gt.push_back({s.t_ns * 1e-9, s.T_w_b});
+  const SystemConfig config = LoadSystemConfig(test::SourceDir() + "/config/omni.yaml");
+  FrontendOptions fo = config.frontend;
+  fo.parallel = false;
+  TrackAccuracy accuracy(ds.rig, gt);
+  Frontend frontend(ds.rig, fo);
+  EurocStream stream(ds, /*with_depth=*/true);
+  std::vector<ImuSample> imu;
+  const int64_t end_ns = ds.ground_truth.front().t_ns + 12'000'000'000;
+  while (auto e = stream.Next()) {
+    if (e->type == SensorEvent::Type::kImu) {
+      imu.push_back(e->imu);
+      continue;
+    }
+    if (e->frame.t_ns > end_ns) break;
+    accuracy.Add(frontend.Process(e->frame, imu), e->frame.depth);
+  }
+  const auto bins = accuracy.Bins();
+  for (const auto& b : bins)
+    std::printf("ages %d-%s: %lld observations, median %.3f px, 90 %% %.3f px\n", b.min_age,
+                b.max_age < 0 ? "" : std::to_string(b.max_age).c_str(),
+                static_cast<long long>(b.observations), b.median_px, b.p90_px);
+  ASSERT_GT(accuracy.lifted(), 1000);
+  ASSERT_GT(bins[0].observations, 2000);
+  // Measured 0.224, 0.305 and 0.401 px (2026-12-16, Intel host); 20-39 frames 0.81 px, 40 or
+  // more 3.5 px, not held.
+  EXPECT_LT(bins[0].median_px, 0.5);  // ages 1-4
+  EXPECT_LT(bins[1].median_px, 0.8);  // ages 5-9
+  EXPECT_LT(bins[2].median_px, 1.2);  // ages 10-19
+}
 
 TEST_F(VioSmoke, OmniInitializesAndTracksDrivingCase1) {
   const SmokeRun r = RunSmoke("omni");

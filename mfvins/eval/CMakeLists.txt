@@ -1,2 +1,2 @@
-add_library(mfvins_eval trajectory_eval.cc trajectory_plot.cc)
-target_link_libraries(mfvins_eval PUBLIC mfvins_io opencv_core PRIVATE opencv_imgproc)
+add_library(mfvins_eval trajectory_eval.cc trajectory_plot.cc track_accuracy.cc)
+target_link_libraries(mfvins_eval PUBLIC mfvins_io mfvins_frontend opencv_core PRIVATE opencv_imgproc)

@@ -1,0 +1,111 @@
+#include "mfvins/eval/track_accuracy.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace mfvins {
+namespace {
+
+constexpr int kBinStart[] = {1, 5, 10, 20, 40};
+constexpr int kBins = 5;
+
+int BinOf(int age) {
+  int b = 0;
+  while (b + 1 < kBins && age >= kBinStart[b + 1]) ++b;
+  return b;
+}
+
+}  // namespace
+
+TrackAccuracy::TrackAccuracy(const CameraRig& rig, std::vector<StampedPose> truth)
+    : rig_(rig), truth_(std::move(truth)) {
+  if (truth_.empty()) throw std::invalid_argument("track accuracy: no ground truth");
+  for (const auto& c : rig_.cameras) models_.push_back(MakeCameraModel(c, "track accuracy"));
+  errors_.assign(models_.size(), std::vector<std::vector<double>>(kBins));
+}
+
+TrackAccuracy::~TrackAccuracy() = default;
+
+std::optional<SE3> TrackAccuracy::CameraPose(int camera, int64_t t_ns) const {
+  const CameraCalibration& c = rig_.cameras[camera];
+  const auto T_w_b = InterpolatePose(truth_, t_ns * 1e-9 + c.timeshift_cam_imu);
+  if (!T_w_b) return std::nullopt;
+  return *T_w_b * c.T_c_b.Inverse();
+}
+
+void TrackAccuracy::Add(const FeatureFrame& frame, const std::vector<cv::Mat>& range) {
+  for (const FeatureObservation& o : frame.features) {
+    if (o.camera < 0 || o.camera >= static_cast<int>(models_.size())) continue;
+    auto it = features_.find(o.id);
+    if (it == features_.end() || o.track_length <= 1) {
+      // A first observation: lift it where the range is smooth around the pixel.
+      Feature f;
+      f.camera = o.camera;
+      const cv::Mat* r = static_cast<size_t>(o.camera) < range.size() ? &range[o.camera] : nullptr;
+      const int u = static_cast<int>(std::lround(o.px.x()));
+      const int v = static_cast<int>(std::lround(o.px.y()));
+      const auto T_w_c = CameraPose(o.camera, frame.t_ns);
+      if (r && !r->empty() && r->type() == CV_32F && u >= 1 && v >= 1 && u + 1 < r->cols &&
+          v + 1 < r->rows && T_w_c) {
+        float lo = r->at<float>(v, u), hi = lo;
+        for (int dv = -1; dv <= 1; ++dv)
+          for (int du = -1; du <= 1; ++du) {
+            lo = std::min(lo, r->at<float>(v + dv, u + du));
+            hi = std::max(hi, r->at<float>(v + dv, u + du));
+          }
+        const auto ray = models_[o.camera]->Unproject(o.px);
+        if (ray && lo > 0 && std::isfinite(hi) && hi <= 1.02f * lo) {
+          f.P_w = *T_w_c * (*ray * static_cast<double>(r->at<float>(v, u)));
+          f.ok = true;
+        }
+      }
+      f.ok ? ++lifted_ : ++skipped_;
+      features_[o.id] = f;
+      continue;
+    }
+    const Feature& f = it->second;
+    if (!f.ok || f.camera != o.camera) continue;
+    const auto T_w_c = CameraPose(o.camera, frame.t_ns);
+    if (!T_w_c) continue;
+    const auto px = models_[o.camera]->Project(T_w_c->Inverse() * f.P_w);
+    if (!px) continue;
+    errors_[o.camera][BinOf(o.track_length - 1)].push_back((o.px - *px).norm());
+  }
+  // Features gone from the frontend are never seen again under their id: drop them.
+  if (features_.size() > 20000) {
+    std::map<uint64_t, Feature> live;
+    for (const FeatureObservation& o : frame.features) {
+      const auto it = features_.find(o.id);
+      if (it != features_.end()) live.insert(*it);
+    }
+    features_.swap(live);
+  }
+}
+
+std::vector<TrackErrorBin> TrackAccuracy::Bins(int camera) const {
+  std::vector<TrackErrorBin> out;
+  for (int b = 0; b < kBins; ++b) {
+    std::vector<double> e;
+    for (size_t c = 0; c < errors_.size(); ++c)
+      if (camera < 0 || static_cast<int>(c) == camera)
+        e.insert(e.end(), errors_[c][b].begin(), errors_[c][b].end());
+    TrackErrorBin bin;
+    bin.min_age = kBinStart[b];
+    bin.max_age = b + 1 < kBins ? kBinStart[b + 1] - 1 : -1;
+    bin.observations = static_cast<int64_t>(e.size());
+    if (!e.empty()) {
+      double ss = 0;
+      for (double x : e) ss += x * x;
+      bin.rms_px = std::sqrt(ss / e.size());
+      std::nth_element(e.begin(), e.begin() + e.size() / 2, e.end());
+      bin.median_px = e[e.size() / 2];
+      std::nth_element(e.begin(), e.begin() + (e.size() * 9) / 10, e.end());
+      bin.p90_px = e[(e.size() * 9) / 10];
+    }
+    out.push_back(bin);
+  }
+  return out;
+}
+
+}  // namespace mfvins

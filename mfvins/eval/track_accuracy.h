@@ -1,0 +1,65 @@
+#pragma once
+// The frontend's pixels against the truth, on a dataset that carries it (the simulator's:
+// exact body poses and a range image per camera and frame). Each feature is lifted to a world
+// point at its first observation, with the range rendered at its pixel, and every later
+// observation is compared with that point projected through the true pose:
+//   P_w    = T_w_b(t_0 + d) T_b_c (f(u_0) r(u_0))
+//   e_k    = | u_k - pi(T_c_b T_w_b(t_k + d)^-1 P_w) |          [px]
+// with f and pi the rig's calibrated camera model, d the camera's time shift
+// (t_imu = t_cam + d) and r the range along the ray. A first pixel whose 3x3 neighbourhood
+// spans more than 2 % in range (a depth edge: the corner there is where two surfaces meet,
+// not a point) is not lifted and its feature is skipped. The calibrated model is the one
+// the frontend uses; where it differs from the lens that rendered the images (the
+// simulator's differs by up to 2 px at 90 deg), that difference shows in e_k.
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <vector>
+
+#include "mfvins/camera/camera_model.h"
+#include "mfvins/eval/trajectory_eval.h"
+#include "mfvins/frontend/feature_tracker.h"
+#include "mfvins/io/kalibr_yaml.h"
+
+namespace mfvins {
+
+struct TrackErrorBin {
+  int min_age = 0, max_age = 0;  // frames since the feature's first observation
+  int64_t observations = 0;
+  double median_px = 0.0, p90_px = 0.0, rms_px = 0.0;
+};
+
+class TrackAccuracy {
+ public:
+  // `truth`: body poses (seconds, the IMU's clock). Throws std::invalid_argument when it is
+  // empty.
+  TrackAccuracy(const CameraRig& rig, std::vector<StampedPose> truth);
+  ~TrackAccuracy();
+
+  // One frame: the frontend's features and the frame's range images (one per camera, CV_32F
+  // metres, 0 = none; a missing or empty one leaves that camera's new features unlifted).
+  void Add(const FeatureFrame& frame, const std::vector<cv::Mat>& range);
+
+  // Errors by age: 1-4, 5-9, 10-19, 20-39 and 40 or more frames; camera -1 pools all.
+  std::vector<TrackErrorBin> Bins(int camera = -1) const;
+  int64_t lifted() const { return lifted_; }
+  int64_t skipped() const { return skipped_; }  // first pixels on a depth edge or without range
+
+ private:
+  struct Feature {
+    int camera = 0;
+    Vec3 P_w = Vec3::Zero();
+    bool ok = false;
+  };
+  std::optional<SE3> CameraPose(int camera, int64_t t_ns) const;
+
+  CameraRig rig_;
+  std::vector<std::unique_ptr<CameraModel>> models_;
+  std::vector<StampedPose> truth_;
+  std::map<uint64_t, Feature> features_;
+  // errors_[camera][bin]
+  std::vector<std::vector<std::vector<double>>> errors_;
+  int64_t lifted_ = 0, skipped_ = 0;
+};
+
+}  // namespace mfvins

@@ -1,0 +1,123 @@
+// TrackAccuracy on cases whose answer is known (a synthetic camera moving past a wall at a
+// known range: exact pixels give zero, pixels shifted by a known amount give that amount,
+// a first pixel on a depth edge is not lifted), then the frontend's own tracks on the rendered
+// smoke dataset against its truth.
+#include "mfvins/eval/track_accuracy.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+
+#include "mfvins/io/euroc_dataset.h"
+
+namespace mfvins {
+namespace {
+
+// One pinhole camera looking along the body's x axis (camera x = body -y, y = body -z).
+CameraRig OneCamera() {
+  CameraCalibration c;
+  c.label = "cam0";
+  c.camera_model = "pinhole";
+  c.distortion_model = "radtan";
+  c.intrinsics = {200, 200, 160, 120};
+  c.distortion_coeffs = {0, 0, 0, 0};
+  c.width = 320;
+  c.height = 240;
+  c.timeshift_cam_imu = 0.004;
+  Mat3 R_b_c;
+  R_b_c << 0, 0, 1, -1, 0, 0, 0, -1, 0;
+  c.T_c_b = SE3(Quat(R_b_c), Vec3::Zero()).Inverse();
+  CameraRig rig;
+  rig.cameras.push_back(c);
+  return rig;
+}
+
+// The body drives along y at 1 m/s past a wall at x = 5, which the camera looks at.
+SE3 BodyAt(double t) { return SE3(Quat::Identity(), Vec3(0, t, 0)); }
+
+// Range along each pixel's ray to the wall, seen from T_w_b; right of `edge_column` a surface
+// at half that range.
+cv::Mat WallRange(const CameraRig& rig, const SE3& T_w_b, int edge_column) {
+  const auto model = MakeCameraModel(rig.cameras[0], "test");
+  const SE3 T_w_c = T_w_b * rig.cameras[0].T_c_b.Inverse();
+  cv::Mat r(240, 320, CV_32F, cv::Scalar(0));
+  for (int v = 0; v < r.rows; ++v)
+    for (int u = 0; u < r.cols; ++u) {
+      const Vec3 d = T_w_c.rotation() * *model->Unproject(Vec2(u, v));
+      r.at<float>(v, u) = static_cast<float>((5.0 - T_w_c.translation().x()) / d.x());
+      if (u > edge_column) r.at<float>(v, u) *= 0.5f;
+    }
+  return r;
+}
+
+struct Outcome {
+  std::vector<TrackErrorBin> bins;
+  int64_t lifted = 0, skipped = 0;
+};
+
+// Three features first seen on whole pixels (as FAST gives them) at wall points, then
+// observed every 50 ms for 19 more frames with `shift` added to their true pixels.
+Outcome Track(const Vec2& shift, int edge_column = 1000) {
+  const CameraRig rig = OneCamera();
+  const CameraCalibration& cal = rig.cameras[0];
+  std::vector<StampedPose> gt;
+  for (int i = 0; i <= 400; ++i) gt.push_back({0.005 * i, BodyAt(0.005 * i)});
+  TrackAccuracy acc(rig, gt);
+  const auto model = MakeCameraModel(cal, "test");
+  const std::vector<Vec2> first = {{144, 108}, {128, 128}, {120, 116}};
+  std::vector<Vec3> points;
+  {
+    const SE3 T_w_c = BodyAt(cal.timeshift_cam_imu) * cal.T_c_b.Inverse();
+    const cv::Mat range = WallRange(rig, BodyAt(cal.timeshift_cam_imu), 1000);
+    for (const Vec2& px : first)
+      points.push_back(T_w_c * (*model->Unproject(px) * range.at<float>(static_cast<int>(px.y()),
+                                                                        static_cast<int>(px.x()))));
+  }
+  for (int k = 0; k < 20; ++k) {
+    const double t_cam = 0.05 * k;
+    const SE3 T_w_b = BodyAt(t_cam + cal.timeshift_cam_imu);
+    FeatureFrame ff;
+    ff.t_ns = static_cast<int64_t>(std::llround(t_cam * 1e9));
+    for (size_t i = 0; i < points.size(); ++i) {
+      FeatureObservation o;
+      o.id = i + 1;
+      o.camera = 0;
+      o.track_length = k + 1;
+      const auto px = model->Project(cal.T_c_b * T_w_b.Inverse() * points[i]);
+      EXPECT_TRUE(px);
+      o.px = k == 0 ? first[i] : Vec2(*px + shift);
+      ff.features.push_back(o);
+    }
+    acc.Add(ff, {WallRange(rig, T_w_b, edge_column)});
+  }
+  return {acc.Bins(0), acc.lifted(), acc.skipped()};
+}
+
+TEST(TrackAccuracy, ExactPixelsHaveNoErrorAndShiftedOnesTheirShift) {
+  const Outcome exact = Track(Vec2::Zero());
+  EXPECT_EQ(exact.lifted, 3);
+  EXPECT_EQ(exact.skipped, 0);
+  ASSERT_EQ(exact.bins.size(), 5u);
+  EXPECT_EQ(exact.bins[0].observations, 12);  // ages 1-4, three features
+  EXPECT_EQ(exact.bins[2].observations, 30);  // ages 10-19
+  EXPECT_EQ(exact.bins[3].observations, 0);   // ages 20-39: the run ends at 19
+  for (const auto& b : exact.bins) EXPECT_LT(b.p90_px, 1e-3) << "ages from " << b.min_age;
+  const Outcome shifted = Track(Vec2(0.6, -0.8));
+  for (int b = 0; b < 3; ++b) {
+    EXPECT_NEAR(shifted.bins[b].median_px, 1.0, 1e-3);
+    EXPECT_NEAR(shifted.bins[b].rms_px, 1.0, 1e-3);
+  }
+}
+
+TEST(TrackAccuracy, AFirstPixelOnADepthEdgeIsNotLifted) {
+  // A nearer surface right of column 143: the first feature's 3x3 neighbourhood (143-145)
+  // straddles it; the other two lie left of it.
+  const Outcome o = Track(Vec2::Zero(), 143);
+  EXPECT_EQ(o.lifted, 2);
+  EXPECT_EQ(o.skipped, 1);
+  EXPECT_EQ(o.bins[0].observations, 8);
+  EXPECT_THROW(TrackAccuracy(OneCamera(), {}), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace mfvins
