@@ -79,7 +79,9 @@ TEST(TrueLens, CalibrationIsAccurateNearTheCentreAndOffTowardTheRim) {
   for (double u = 0; u < 640; u += 37)
     for (double v = 0; v < 360; v += 23) {
       const auto b = lens.Unproject(Vec2(u, v));
-      if (b) EXPECT_LT((*lens.Project(*b) - Vec2(u, v)).norm(), 1e-6);
+      if (b) {
+        EXPECT_LT((*lens.Project(*b) - Vec2(u, v)).norm(), 1e-6);
+      }
     }
 }
 
