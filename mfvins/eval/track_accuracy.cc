@@ -38,6 +38,9 @@ void TrackAccuracy::Add(const FeatureFrame& frame, const std::vector<cv::Mat>& r
   for (const FeatureObservation& o : frame.features) {
     if (o.camera < 0 || o.camera >= static_cast<int>(models_.size())) continue;
     auto it = features_.find(o.id);
+    // A feature met only after its first frame (gone from the map) is not lifted late: its
+    // age would no longer count from the lift.
+    if (it == features_.end() && o.track_length > 1) continue;
     if (it == features_.end() || o.track_length <= 1) {
       // A first observation: lift it where the range is smooth around the pixel.
       Feature f;
