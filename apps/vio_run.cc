@@ -263,6 +263,10 @@ VioRunOutput RunVioJob(const VioRunInput& in) {
       std::snprintf(b, sizeof(b), "[%.6f, %.6f, %.6f]", v.x(), v.y(), v.z());
       return std::string(b);
     };
+    const ImuConsistency& ic = vio.estimator().imu_consistency();
+    j << "  \"imu_consistency\": {\"solves\": " << ic.solves << ", \"mean\": " << ic.Mean()
+      << ", \"max\": " << ic.max << ", \"solves_above_10\": " << ic.above_10
+      << ", \"solves_above_100\": " << ic.above_100 << "},\n";
     j << "  \"final_state\": {\"velocity\": " << v3(st.v_w)
       << ", \"accel_bias\": " << v3(st.accel_bias) << ", \"gyro_bias\": " << v3(st.gyro_bias)
       << "},\n";

@@ -19,6 +19,7 @@ struct BackendRun {
   double init_after_s = -1.0;
   int resets = 0;
   std::vector<EstimatorEvent> events;
+  ImuConsistency imu;
 };
 
 BackendRun RunBackend(const std::string& scenario, double duration,
@@ -52,6 +53,7 @@ BackendRun RunBackend(const std::string& scenario, double duration,
   for (double t = 0; t <= sim.duration(); t += 0.01) gt.push_back({t, sim.trajectory().Pose(t)});
   run.resets = est.resets();
   run.events = est.events();
+  run.imu = est.imu_consistency();
   if (traj.size() > 10) run.eval = EvaluateTrajectory(traj, gt, AlignMode::kPosYaw);
   return run;
 }
@@ -70,6 +72,12 @@ TEST(EstimatorBackend, FollowsASmokeDriveFromSyntheticTracks) {
   EXPECT_LT(r.eval.ate_rmse_m, 0.6);
   ASSERT_FALSE(r.eval.rpe.empty());
   EXPECT_LT(r.eval.rpe[0].trans_mean_pct, 0.8);
+  // The solved windows fit the IMU at least as well as its noise predicts (about 1 at the
+  // truth); measured 0.072 on average, 0.146 at most: against 1 px of pixel sigma the IMU is
+  // the stiffer constraint over a window, and the states bend to it.
+  EXPECT_GT(r.imu.solves, 400);
+  EXPECT_LT(r.imu.Mean(), 1.0);
+  EXPECT_LT(r.imu.max, 3.0);
 }
 
 // Without pixel noise the window follows the truth to what the IMU noise and the

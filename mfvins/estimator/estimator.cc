@@ -659,6 +659,29 @@ void Estimator::Optimize(int iterations) {
   ++timings_.solves;
   timings_.iterations += static_cast<int>(summary.iterations.size());
   timings_.solve_ms += MsSince(t0);
+  if (initialized_) UpdateImuConsistency();
+}
+
+void Estimator::UpdateImuConsistency() {
+  double sum = 0;
+  int n = 0;
+  for (size_t k = 1; k < frames_.size(); ++k) {
+    const ImuPreintegration* pre = frames_[k]->pre.get();
+    if (!pre || pre->dt() <= 0.0 || pre->dt() > 10.0) continue;
+    sum += ImuResidualAt(*pre, frames_[k - 1]->pose, frames_[k - 1]->sb, frames_[k]->pose,
+                         frames_[k]->sb, options_.gravity)
+               .squaredNorm() /
+           15.0;
+    ++n;
+  }
+  if (!n) return;
+  ImuConsistency& c = imu_consistency_;
+  c.last = sum / n;
+  ++c.solves;
+  c.sum += c.last;
+  c.max = std::max(c.max, c.last);
+  c.above_10 += c.last > 10;
+  c.above_100 += c.last > 100;
 }
 
 void Estimator::RejectOutliers() {

@@ -121,6 +121,16 @@ struct EstimatorTimings {
   int frames = 0, solves = 0, iterations = 0;
 };
 
+// How well the window's IMU factors agree with the solved states: after each solve, the mean
+// over the window of r^T r / 15 (r the whitened 15-dimensional residual), which is about 1
+// when the states fit the IMU as its noise predicts.
+struct ImuConsistency {
+  int solves = 0;
+  double last = 0, sum = 0, max = 0;
+  int above_10 = 0, above_100 = 0;  // solves with the mean above 10 and above 100
+  double Mean() const { return solves ? sum / solves : 0.0; }
+};
+
 struct EstimatorState {
   bool initialized = false;
   int64_t t_ns = 0;
@@ -166,6 +176,7 @@ class Estimator {
   bool initialized() const { return initialized_; }
   Vec3 gyro_bias() const;
   const EstimatorTimings& timings() const { return timings_; }
+  const ImuConsistency& imu_consistency() const { return imu_consistency_; }
   // Initialization attempts, resets and other notable moments, in order.
   const std::vector<EstimatorEvent>& events() const { return events_; }
   int resets() const { return resets_; }
@@ -193,6 +204,7 @@ class Estimator {
   int MeanImu(int64_t t0_ns, int64_t t1_ns, Vec3* accel, Vec3* gyro) const;
   void TriangulateTracks();
   void Optimize(int iterations = 0);
+  void UpdateImuConsistency();  // after a solve of an initialized window
   void RejectOutliers();
   bool FailureDetected(const SE3& predicted, std::string* why) const;
   void SlideWindow(bool keyframe);
@@ -235,6 +247,7 @@ class Estimator {
   bool initialized_ = false;
   int resets_ = 0;
   EstimatorTimings timings_;
+  ImuConsistency imu_consistency_;
   std::vector<EstimatorEvent> events_;
   int64_t last_init_event_ns_ = 0;
 };
