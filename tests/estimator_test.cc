@@ -20,6 +20,7 @@ struct BackendRun {
   int resets = 0;
   std::vector<EstimatorEvent> events;
   ImuConsistency imu;
+  double max_climb_m = 0;  // largest |z - z_0| of the estimate
 };
 
 BackendRun RunBackend(const std::string& scenario, double duration,
@@ -48,6 +49,8 @@ BackendRun RunBackend(const std::string& scenario, double duration,
         run.init_after_s = t_cam - sim.FrameTimes().front();
       }
       traj.push_back({t_cam, s.T_w_b});
+      run.max_climb_m = std::max(run.max_climb_m, std::abs(s.T_w_b.translation().z() -
+                                                           traj.front().T_w_b.translation().z()));
     }
   }
   for (double t = 0; t <= sim.duration(); t += 0.01) gt.push_back({t, sim.trajectory().Pose(t)});
@@ -78,6 +81,22 @@ TEST(EstimatorBackend, FollowsASmokeDriveFromSyntheticTracks) {
   EXPECT_GT(r.imu.solves, 400);
   EXPECT_LT(r.imu.Mean(), 1.0);
   EXPECT_LT(r.imu.max, 3.0);
+}
+
+// The level-ground option holds a ground vehicle's estimate to the floor: on the same drive
+// with 0.5 px of noise the estimate climbs or sinks less, and tracks as well.
+TEST(EstimatorBackend, LevelGroundOptionHoldsTheDriveToTheFloor) {
+  test::SyntheticTrackOptions to;
+  to.per_camera = 60;
+  EstimatorOptions eo;
+  const BackendRun free = RunBackend("driving_case1_smoke.yaml", 30.0, to, eo);
+  eo.level_ground_sigma_vz = 0.005;
+  const BackendRun level = RunBackend("driving_case1_smoke.yaml", 30.0, to, eo);
+  std::printf("climb %.3f m free, %.3f m level; ATE %.3f / %.3f m\n", free.max_climb_m,
+              level.max_climb_m, free.eval.ate_rmse_m, level.eval.ate_rmse_m);
+  ASSERT_GE(level.init_after_s, 0.0);
+  EXPECT_LT(level.max_climb_m, 0.5 * free.max_climb_m);
+  EXPECT_LT(level.eval.ate_rmse_m, 0.6);
 }
 
 // Without pixel noise the window follows the truth to what the IMU noise and the

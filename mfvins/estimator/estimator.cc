@@ -97,6 +97,18 @@ struct ZeroVelocityResidual {
   double w_;
 };
 
+// A ground vehicle on a level floor: the world-frame vertical velocity is about zero. A tilt
+// of the estimate would make the drive climb or sink in its own world frame; this holds it.
+struct VerticalVelocityResidual {
+  explicit VerticalVelocityResidual(double sigma) : w_(1.0 / sigma) {}
+  template <typename T>
+  bool operator()(const T* sb, T* r) const {
+    r[0] = sb[2] * T(w_);
+    return true;
+  }
+  double w_;
+};
+
 // Standing still: two frames share one pose.
 struct NoMotionResidual {
   NoMotionResidual(double sigma_p, double sigma_rad) : wp_(1.0 / sigma_p), wq_(1.0 / sigma_rad) {}
@@ -619,6 +631,12 @@ void Estimator::Optimize(int iterations) {
           nullptr, frames_[k - 1]->pose, frames_[k]->pose);
     }
   }
+  if (options_.level_ground_sigma_vz > 0) {
+    for (auto& f : frames_)
+      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<VerticalVelocityResidual, 1, 9>(
+                                   new VerticalVelocityResidual(options_.level_ground_sigma_vz)),
+                               nullptr, f->sb);
+  }
   for (size_t k = 1; k < frames_.size(); ++k) {
     const ImuPreintegration* pre = frames_[k]->pre.get();
     if (!pre || pre->dt() <= 0.0 || pre->dt() > 10.0) continue;
@@ -820,6 +838,12 @@ void Estimator::MarginalizeOldest() {
     if (bias_prior_sb_ == f0.sb) {
       res.push_back({std::shared_ptr<ceres::CostFunction>(MakeBiasPrior()), nullptr, {f0.sb}});
       bias_prior_sb_ = nullptr;  // from now on it lives in the marginalization prior
+    }
+    if (options_.level_ground_sigma_vz > 0) {
+      res.push_back({std::make_shared<ceres::AutoDiffCostFunction<VerticalVelocityResidual, 1, 9>>(
+                         new VerticalVelocityResidual(options_.level_ground_sigma_vz)),
+                     nullptr,
+                     {f0.sb}});
     }
     const ImuPreintegration* pre = frames_[1]->pre.get();
     if (pre && pre->dt() > 0 && pre->dt() <= 10.0) {

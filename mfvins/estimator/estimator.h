@@ -80,6 +80,10 @@ struct EstimatorOptions {
   // Failure detection: any of these resets the estimator.
   double max_accel_bias = 2.5, max_gyro_bias = 1.0;  // [m/s^2], [rad/s]
   double max_step_m = 5.0, max_step_deg = 50.0;      // newest frame against its prediction
+  // A ground vehicle on a level floor (off by default): > 0 holds every window frame's
+  // world-frame vertical velocity to zero with this sigma [m/s]. Off for anything that climbs
+  // (a MAV, a ramp), where it would pull the estimate down.
+  double level_ground_sigma_vz = 0.0;
   // Prior on the biases when the estimator starts (per axis, absorbed into the
   // marginalization prior once the first frame leaves the window).
   double accel_bias_prior_sigma = 0.05;  // [m/s^2]

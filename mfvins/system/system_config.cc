@@ -145,6 +145,7 @@ SystemConfig LoadSystemConfig(const std::string& path) {
                     "zupt_max_gyro",
                     "static_init_min_s",
                     "zupt_sigma_v",
+                    "level_ground_sigma_vz",
                     "zupt_sigma_p",
                     "zupt_sigma_deg"});
   es.Get("window", &e.window);
@@ -185,6 +186,7 @@ SystemConfig LoadSystemConfig(const std::string& path) {
   es.Get("zupt_max_gyro", &e.zupt_max_gyro);
   es.Get("static_init_min_s", &e.static_init_min_s);
   es.Get("zupt_sigma_v", &e.zupt_sigma_v);
+  es.Get("level_ground_sigma_vz", &e.level_ground_sigma_vz);
   es.Get("zupt_sigma_p", &e.zupt_sigma_p);
   es.Get("zupt_sigma_deg", &e.zupt_sigma_deg);
   es.Get("init_max_gyro_bias", &e.init_max_gyro_bias);
