@@ -41,7 +41,7 @@ void TrackAccuracy::Add(const FeatureFrame& frame, const std::vector<cv::Mat>& r
     // A feature met only after its first frame (gone from the map) is not lifted late: its
     // age would no longer count from the lift.
     if (it == features_.end() && o.track_length > 1) continue;
-    if (it == features_.end() || o.track_length <= 1) {
+    if (o.track_length <= 1) {
       // A first observation: lift it where the range is smooth around the pixel.
       Feature f;
       f.camera = o.camera;
