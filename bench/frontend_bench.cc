@@ -101,11 +101,14 @@ void BM_Fast9Kernel(benchmark::State& state) {
   const Frames& f = TheFrames();
   size_t i = 0;
   std::vector<cv::KeyPoint> kps;
+  size_t corners = 0;
   for (auto _ : state) {
     DetectFast9(f.images[i], 20, &kps, kernel);
+    corners += kps.size();
     benchmark::DoNotOptimize(kps.data());
     i = (i + 1) % f.images.size();
   }
+  state.counters["corners"] = static_cast<double>(corners) / state.iterations();
 }
 BENCHMARK(BM_Fast9Kernel)
     ->Arg(static_cast<int>(Fast9Kernel::kAvx2))

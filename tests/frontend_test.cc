@@ -1,9 +1,11 @@
-// The frontend: the tau filter, RANSAC on bearings past 90 deg, IMU-aided prediction on a
-// rotational scenario against the rendered truth, and KLT on real 16-bit TUM VI frames.
+// The frontend: grid FAST's quota, the tau filter, RANSAC on bearings past 90 deg, IMU-aided
+// prediction on a rotational scenario against the rendered truth, and KLT on real 16-bit
+// TUM VI frames.
 #include <gtest/gtest.h>
 
 #include <opencv2/features2d.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <random>
 
 #include "mfvins/frontend/feature_tracker.h"
@@ -19,6 +21,81 @@ namespace {
 Vec3 RandomUnit(std::mt19937& rng) {
   std::normal_distribution<double> n;
   return Vec3(n(rng), n(rng), n(rng)).normalized();
+}
+
+// Grid FAST against cv::FAST on a textured image, with a budget of one quota per cell: every
+// cell short of its quota gets its strongest corners inside the mask up to what it lacks;
+// cells already full of tracks get none; the budget of a cell the mask empties goes to the
+// strongest corners left in the cells that were short. With every cell empty and with a
+// quarter full (one whole-image pass), and with most full (FAST on the others only).
+TEST(GridFast, FillsEachCellWithItsStrongestCornersUpToItsQuota) {
+  cv::Mat img(360, 640, CV_8U);
+  cv::randu(img, 0, 256);
+  cv::GaussianBlur(img, img, cv::Size(5, 5), 1.2);
+  DetectorOptions o;  // 4 x 8 cells of 80 x 90 pixels
+  o.fast_threshold = 10;
+  cv::Mat mask(img.size(), CV_8U, cv::Scalar(255));
+  cv::circle(mask, cv::Point(300, 170), 60, cv::Scalar(0), -1);
+  const int masked_cell = 2;  // columns 160-239, rows 0-89: no corners at all
+  mask(cv::Rect(160, 0, 80, 90)).setTo(0);
+  const auto detector = MakeFeatureDetector(o);
+  const int cells = o.grid_rows * o.grid_cols, quota = 5, max_total = quota * cells;
+  const auto cell_of = [&](cv::Point2f p) {
+    return static_cast<int>(p.y * o.grid_rows / img.rows) * o.grid_cols +
+           static_cast<int>(p.x * o.grid_cols / img.cols);
+  };
+  std::vector<cv::KeyPoint> all;
+  cv::FAST(img, all, o.fast_threshold, true);
+  std::vector<std::vector<float>> responses(
+      cells);  // of the corners inside the mask, strongest first
+  for (const auto& k : all)
+    if (mask.at<uchar>(static_cast<int>(k.pt.y), static_cast<int>(k.pt.x)))
+      responses[cell_of(k.pt)].push_back(k.response);
+  for (auto& r : responses) std::sort(r.rbegin(), r.rend());
+  ASSERT_TRUE(responses[masked_cell].empty());
+  for (const int full_cells : {0, 8, 24}) {
+    SCOPED_TRACE(std::to_string(full_cells) + " cells full");
+    std::vector<cv::Point2f> existing;
+    std::vector<int> have(cells, 0);
+    for (int i = 0; i < full_cells; ++i) {
+      const int c = (i * 5) % cells;  // spread over the grid, never the masked cell
+      ASSERT_NE(c, masked_cell);
+      have[c] = quota;
+      for (int k = 0; k < quota; ++k)
+        existing.emplace_back((c % o.grid_cols + 0.5f) * img.cols / o.grid_cols,
+                              (c / o.grid_cols + 0.5f) * img.rows / o.grid_rows);
+    }
+    std::vector<cv::Point2f> out;
+    detector->Detect(img, mask, existing, max_total, &out);
+    ASSERT_EQ(static_cast<int>(out.size()), max_total - static_cast<int>(existing.size()));
+    std::vector<std::vector<float>> picked(cells);
+    for (const auto& p : out) {
+      ASSERT_NE(mask.at<uchar>(static_cast<int>(p.y), static_cast<int>(p.x)), 0) << p;
+      const auto it =
+          std::find_if(all.begin(), all.end(), [&](const auto& k) { return k.pt == p; });
+      ASSERT_NE(it, all.end()) << "not a FAST corner: " << p;
+      picked[cell_of(p)].push_back(it->response);
+    }
+    float weakest_extra = 1e9f, strongest_left = -1.f;
+    int extra = 0;
+    for (int c = 0; c < cells; ++c) {
+      const int need = quota - have[c], n = static_cast<int>(picked[c].size());
+      if (have[c] >= quota || c == masked_cell) {
+        EXPECT_EQ(n, 0) << "cell " << c;
+        continue;
+      }
+      ASSERT_GE(static_cast<int>(responses[c].size()), need + 5) << "cell " << c;
+      ASSERT_GE(n, need) << "cell " << c;
+      // The picks are the cell's strongest: the weakest ties the n-th strongest.
+      std::sort(picked[c].rbegin(), picked[c].rend());
+      EXPECT_EQ(picked[c].back(), responses[c][n - 1]) << "cell " << c;
+      if (n > need) weakest_extra = std::min(weakest_extra, picked[c].back());
+      strongest_left = std::max(strongest_left, responses[c][n]);
+      extra += n - need;
+    }
+    EXPECT_EQ(extra, quota);  // the masked cell's share
+    EXPECT_GE(weakest_extra, strongest_left);
+  }
 }
 
 TEST(NormalizedPlaneFilter, RemovesExactlyTheFeaturesBeyondTau) {

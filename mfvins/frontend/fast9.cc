@@ -27,47 +27,55 @@ __attribute__((target("avx2"))) inline __m256i Load(const uint8_t* p) {
   return _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p));
 }
 
-// One ring pixel's saturated differences to the centres c: brighter and darker.
-__attribute__((target("avx2"))) inline void LoadRing(const uint8_t* p, __m256i c, long off,
-                                                     __m256i* brighter, __m256i* darker) {
-  const __m256i r = Load(p + off);
-  *brighter = _mm256_subs_epu8(r, c);
-  *darker = _mm256_subs_epu8(c, r);
-}
-
-// Whether any lane of m is above t.
-__attribute__((target("avx2"))) inline bool Above(__m256i m, __m256i t) {
-  const __m256i excess = _mm256_subs_epu8(m, t);
+// Whether any lane of a is above the same lane of b.
+__attribute__((target("avx2"))) inline bool AnyAbove(__m256i a, __m256i b) {
+  const __m256i excess = _mm256_subs_epu8(a, b);
   return !_mm256_testz_si256(excess, excess);
 }
 
-// Per lane: the best arc minimum of one polarity's saturated differences a[0..15].
-__attribute__((target("avx2"))) inline __m256i BestArc(const __m256i (&a)[16]) {
+// Per lane, over the 16 arcs of 9 ring pixels r[0..15]: with kBright the largest arc
+// minimum, else the smallest arc maximum. The brighter (darker) difference of a 9-arc to the
+// centre is its minimum (maximum) less the centre (the centre less it), saturated at 0: the
+// score of either polarity is one saturated subtraction from these.
+// Within an arc the polarity's weakest pixel (min for bright), across arcs the best.
+template <bool kBright>
+__attribute__((target("avx2"))) inline __m256i In(__m256i a, __m256i b) {
+  if constexpr (kBright) return _mm256_min_epu8(a, b);
+  return _mm256_max_epu8(a, b);
+}
+template <bool kBright>
+__attribute__((target("avx2"))) inline __m256i Across(__m256i a, __m256i b) {
+  if constexpr (kBright) return _mm256_max_epu8(a, b);
+  return _mm256_min_epu8(a, b);
+}
+
+template <bool kBright>
+__attribute__((target("avx2"))) inline __m256i ArcExtreme(const __m256i (&r)[16]) {
   __m256i pair[16], quad[16];
 #pragma GCC unroll 16
-  for (int k = 0; k < 16; ++k) pair[k] = _mm256_min_epu8(a[k], a[(k + 1) & 15]);
+  for (int k = 0; k < 16; ++k) pair[k] = In<kBright>(r[k], r[(k + 1) & 15]);
 #pragma GCC unroll 16
-  for (int k = 0; k < 16; ++k) quad[k] = _mm256_min_epu8(pair[k], pair[(k + 2) & 15]);
-  __m256i best = _mm256_setzero_si256();
-#pragma GCC unroll 16
-  for (int k = 0; k < 16; ++k) {
-    const __m256i eight = _mm256_min_epu8(quad[k], quad[(k + 4) & 15]);
-    best = _mm256_max_epu8(best, _mm256_min_epu8(eight, a[(k + 8) & 15]));
-  }
+  for (int k = 0; k < 16; ++k) quad[k] = In<kBright>(pair[k], pair[(k + 2) & 15]);
+  __m256i best = In<kBright>(In<kBright>(quad[0], quad[4]), r[8]);
+#pragma GCC unroll 15
+  for (int k = 1; k < 16; ++k)
+    best = Across<kBright>(best,
+                           In<kBright>(In<kBright>(quad[k], quad[(k + 4) & 15]), r[(k + 8) & 15]));
   return best;
 }
 
 // Emits the corners of score row `mid` (scores of the rows above and below beside it) that
-// beat all eight neighbours, in column order, 32 columns at a time.
+// beat all eight neighbours, in column order. Only the blocks of 32 columns listed in
+// `blocks` (their first columns, rising) hold scores.
 __attribute__((target("avx2"))) void SuppressRow(const uint8_t* above, const uint8_t* mid,
-                                                 const uint8_t* below, int y, int W,
+                                                 const uint8_t* below,
+                                                 const std::vector<int>& blocks, int y, int W,
                                                  std::vector<cv::KeyPoint>* out) {
   const __m256i zero = _mm256_setzero_si256();
-  for (int x = 3; x < W - 3; x += kLanes) {
+  for (const int x : blocks) {
     const int j = std::min(x, W - 3 - kLanes);
     const __m256i s = Load(mid + j);
     const __m256i none = _mm256_cmpeq_epi8(s, zero);
-    if (_mm256_movemask_epi8(none) == -1) continue;
     // Lanes where some neighbour n has s - n = 0 (saturated), i.e. s <= n, lose.
     __m256i beaten = none;
     for (const uint8_t* r : {above, mid, below}) {
@@ -89,66 +97,58 @@ __attribute__((target("avx2"))) void SuppressRow(const uint8_t* above, const uin
   }
 }
 
-// Scores of one image row, columns [3, W - 3): 0 where the pixel is no corner.
+// A block of one row that may hold a corner: its first column and which polarities passed
+// the compass rejection.
+struct Candidate {
+  int x;
+  bool bright, dark;
+};
+
+// Scores of one image row, columns [3, W - 3): 0 where the pixel is no corner. `scored` gets
+// the blocks that hold a nonzero score; blocks not listed are left as they were (zero).
 __attribute__((target("avx2"))) void ScoreRow(const uint8_t* row, const std::array<long, 16>& off,
-                                              int W, uint8_t t, uint8_t* score) {
+                                              int W, uint8_t t, std::vector<Candidate>* cand,
+                                              uint8_t* score, std::vector<int>* scored) {
   const __m256i tv = _mm256_set1_epi8(static_cast<char>(t));
   const __m256i one = _mm256_set1_epi8(1);
   const __m256i zero = _mm256_setzero_si256();
+  // First the rejection on the compass pixels (0, 4, 8, 12) for every block, without a
+  // branch on its outcome: every 9-arc holds two neighbouring ones. Each polarity is
+  // rejected on its own: one that no lane can pass adds nothing to the score of the other.
+  const size_t blocks = static_cast<size_t>((W - 6 + kLanes - 1) / kLanes);
+  if (cand->size() < blocks) cand->resize(blocks);
+  Candidate* list = cand->data();
+  int n = 0;
   for (int x = 3; x < W - 3; x += kLanes) {
     const int j = std::min(x, W - 3 - kLanes);  // the last block overlaps the one before
     const uint8_t* p = row + j;
     const __m256i c = Load(p);
-    // Rejection on the compass pixels (0, 4, 8, 12): every 9-arc holds two neighbouring ones.
-    // Each polarity is rejected on its own: one that no lane can pass adds nothing to the
-    // score of the corners of the other.
-    __m256i quick_b = zero, quick_d = zero;
-    {
-      __m256i cb[4], cd[4];
-#pragma GCC unroll 4
-      for (int i = 0; i < 4; ++i) LoadRing(p, c, off[4 * i], &cb[i], &cd[i]);
-#pragma GCC unroll 4
-      for (int i = 0; i < 4; ++i) {
-        quick_b = _mm256_max_epu8(quick_b, _mm256_min_epu8(cb[i], cb[(i + 1) & 3]));
-        quick_d = _mm256_max_epu8(quick_d, _mm256_min_epu8(cd[i], cd[(i + 1) & 3]));
-      }
-    }
-    bool bright = Above(quick_b, tv), dark = Above(quick_d, tv);
-    if (!bright && !dark) continue;
-    // Then on the even pixels: every 9-arc holds four consecutive ones.
-    {
-      __m256i eb[8], ed[8];
-#pragma GCC unroll 8
-      for (int i = 0; i < 8; ++i) LoadRing(p, c, off[2 * i], &eb[i], &ed[i]);
-      __m256i even_b = zero, even_d = zero;
-#pragma GCC unroll 8
-      for (int i = 0; i < 8; ++i) {
-        const int i1 = (i + 1) & 7, i2 = (i + 2) & 7, i3 = (i + 3) & 7;
-        even_b = _mm256_max_epu8(even_b, _mm256_min_epu8(_mm256_min_epu8(eb[i], eb[i1]),
-                                                         _mm256_min_epu8(eb[i2], eb[i3])));
-        even_d = _mm256_max_epu8(even_d, _mm256_min_epu8(_mm256_min_epu8(ed[i], ed[i1]),
-                                                         _mm256_min_epu8(ed[i2], ed[i3])));
-      }
-      bright = bright && Above(even_b, tv);
-      dark = dark && Above(even_d, tv);
-      if (!bright && !dark) continue;
-    }
-    // One polarity at a time (the ring is loaded twice, from L1) keeps the vectors in registers.
-    __m256i best = zero, diff[16];
-    if (bright) {
+    const __m256i r0 = Load(p + off[0]), r4 = Load(p + off[4]), r8 = Load(p + off[8]),
+                  r12 = Load(p + off[12]);
+    // Two neighbouring compass pixels out of four, (0 or 8) and (4 or 12), above c + t
+    // (saturated: nothing is above 255) or below c - t.
+    const __m256i bright_in = _mm256_min_epu8(_mm256_max_epu8(r0, r8), _mm256_max_epu8(r4, r12));
+    const __m256i dark_in = _mm256_max_epu8(_mm256_min_epu8(r0, r8), _mm256_min_epu8(r4, r12));
+    list[n] = {x, AnyAbove(bright_in, _mm256_adds_epu8(c, tv)),
+               AnyAbove(_mm256_subs_epu8(c, tv), dark_in)};
+    n += list[n].bright | list[n].dark;
+  }
+  for (int k = 0; k < n; ++k) {
+    const Candidate& b = list[k];
+    const int j = std::min(b.x, W - 3 - kLanes);
+    const uint8_t* p = row + j;
+    const __m256i c = Load(p);
+    __m256i ring[16];
 #pragma GCC unroll 16
-      for (int k = 0; k < 16; ++k) diff[k] = _mm256_subs_epu8(Load(p + off[k]), c);
-      best = BestArc(diff);
-    }
-    if (dark) {
-#pragma GCC unroll 16
-      for (int k = 0; k < 16; ++k) diff[k] = _mm256_subs_epu8(c, Load(p + off[k]));
-      best = _mm256_max_epu8(best, BestArc(diff));
-    }
+    for (int q = 0; q < 16; ++q) ring[q] = Load(p + off[q]);
+    __m256i best = zero;
+    if (b.bright) best = _mm256_subs_epu8(ArcExtreme<true>(ring), c);
+    if (b.dark) best = _mm256_max_epu8(best, _mm256_subs_epu8(c, ArcExtreme<false>(ring)));
     // Corner where best > t; its score is best - 1 (best >= t + 1 >= 1, no wrap).
     const __m256i not_corner = _mm256_cmpeq_epi8(_mm256_subs_epu8(best, tv), zero);
     const __m256i s = _mm256_andnot_si256(not_corner, _mm256_sub_epi8(best, one));
     _mm256_storeu_si256(reinterpret_cast<__m256i*>(score + j), s);
+    if (!_mm256_testz_si256(s, s)) scored->push_back(b.x);
   }
 }
 
@@ -157,14 +157,21 @@ void DetectAvx2(const cv::Mat& gray, int threshold, std::vector<cv::KeyPoint>* o
   const uint8_t t = static_cast<uint8_t>(threshold);
   std::array<long, 16> off;
   for (int k = 0; k < 16; ++k) off[k] = kRing[k][1] * static_cast<long>(gray.step) + kRing[k][0];
-  // Three score rows (y - 2, y - 1, y), zero outside [3, H - 3) x [3, W - 3).
+  // Three score rows (y - 2, y - 1, y), zero outside [3, H - 3) x [3, W - 3), and the blocks
+  // of each that hold a score.
   std::vector<uint8_t> buf(3 * static_cast<size_t>(W), 0);
+  std::array<std::vector<int>, 3> scored;
+  std::vector<Candidate> cand;
   auto row_of = [&](int y) { return buf.data() + static_cast<size_t>(y % 3) * W; };
   for (int y = 3; y <= H - 3; ++y) {
     uint8_t* cur = row_of(y);
-    std::memset(cur, 0, W);
-    if (y < H - 3) ScoreRow(gray.ptr<uint8_t>(y), off, W, t, cur);
-    if (y - 1 >= 3) SuppressRow(row_of(y - 2), row_of(y - 1), cur, y - 1, W, out);
+    std::vector<int>& cur_scored = scored[y % 3];
+    // Only the blocks scored last time can hold a nonzero score.
+    for (const int x : cur_scored) std::memset(cur + std::min(x, W - 3 - kLanes), 0, kLanes);
+    cur_scored.clear();
+    if (y < H - 3) ScoreRow(gray.ptr<uint8_t>(y), off, W, t, &cand, cur, &cur_scored);
+    if (y - 1 >= 3)
+      SuppressRow(row_of(y - 2), row_of(y - 1), cur, scored[(y - 1) % 3], y - 1, W, out);
   }
 }
 

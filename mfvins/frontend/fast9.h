@@ -12,14 +12,18 @@
 // test holds them to that on rendered, real and random images.
 //
 // The segment test and the score come out of one computation, done for 32 pixels at once
-// with AVX2 (saturating differences, arc minima by doubling: pairs, quads, eights, nine),
-// after two cheap rejections: every 9-arc holds two neighbouring compass pixels (ring 0, 4,
-// 8, 12) and four consecutive even ones. The suppression compares 32 scores with their
-// neighbours at once. Without AVX2 at run time it calls cv::FAST. Tried on 2026-12-16 and not kept,
-// as neither was faster on the project's Intel Xeon host (interleaved in `frontend_bench`):
-// a 64-lane AVX-512BW copy of the kernel (the same corners, 13 % slower), and one arc pass
-// per lane instead of two (no pixel has both a bright and a dark 9-arc; 1 % faster, within
-// the noise). Profiling puts half the kernel's time in the compass rejection.
+// with AVX2 (saturating differences, arc minima by doubling: pairs, quads, eights, nine).
+// Each row runs in two passes. The first tests every block of 32 pixels on the compass
+// pixels (ring 0, 4, 8, 12; every 9-arc holds two neighbouring ones), per polarity, and
+// lists the blocks where some pixel passes, without branching on the outcome (on rendered
+// garage frames about a quarter of the blocks pass). The second scores the listed blocks,
+// one polarity at a time. The suppression visits only the blocks holding a score. Without
+// AVX2 at run time it calls cv::FAST.
+// Measured and not kept (interleaved): a second rejection on the even ring pixels (four in a
+// row), which passes nearly every block the compass test passes (26 % of 27 %) and cost more
+// than it saved; scoring both polarities without a branch; a mask to skip blocks (the lens
+// and track masks leave few blocks of 32 entirely masked: slower); on the Intel Xeon host, a
+// 64-lane AVX-512BW copy (13 % slower) and one arc pass per lane (1 %, within the noise).
 #include <opencv2/core.hpp>
 #include <opencv2/core/types.hpp>
 #include <vector>

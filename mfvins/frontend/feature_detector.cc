@@ -1,6 +1,7 @@
 #include "mfvins/frontend/feature_detector.h"
 
 #include <algorithm>
+#include <cstdint>
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
 
@@ -49,18 +50,24 @@ class GridFastDetector final : public FeatureDetector {
     for (int c = 0; c < cells; ++c) needing += have[c] < quota;
     // Candidates per cell. When most cells need corners one whole-image pass is cheaper;
     // when few do (steady tracking), FAST runs on those cells only, grown by the 3-pixel
-    // ring the segment test needs.
-    std::vector<std::vector<cv::KeyPoint>> bucket(cells);
+    // ring the segment test needs. Candidates are kept compact, in raster order.
+    struct Corner {
+      cv::Point2f pt;
+      int cell;
+      int response;  // the FAST score, 0..255
+    };
+    std::vector<Corner> found;
     auto keep = [&](const cv::KeyPoint& k) {
       const int c = cell_of(k.pt.x, k.pt.y);
       if (have[c] >= quota) return;
       if (!mask.empty() && !mask.at<uchar>(static_cast<int>(k.pt.y), static_cast<int>(k.pt.x)))
         return;
-      bucket[c].push_back(k);
+      found.push_back({k.pt, c, std::clamp(static_cast<int>(k.response), 0, 255)});
     };
+    std::vector<cv::KeyPoint> kps;
     if (2 * needing >= cells) {
-      std::vector<cv::KeyPoint> kps;
       DetectFast9(gray, o_.fast_threshold, &kps);
+      found.reserve(kps.size());
       for (const auto& k : kps) keep(k);
     } else {
       for (int c = 0; c < cells; ++c) {
@@ -70,7 +77,6 @@ class GridFastDetector final : public FeatureDetector {
                   y1 = (cy + 1) * H / rows;
         const int gx0 = std::max(0, x0 - 3), gy0 = std::max(0, y0 - 3);
         const int gx1 = std::min(W, x1 + 3), gy1 = std::min(H, y1 + 3);
-        std::vector<cv::KeyPoint> kps;
         DetectFast9(gray(cv::Rect(gx0, gy0, gx1 - gx0, gy1 - gy0)), o_.fast_threshold, &kps);
         for (cv::KeyPoint k : kps) {
           k.pt.x += gx0;
@@ -79,27 +85,44 @@ class GridFastDetector final : public FeatureDetector {
         }
       }
     }
-    std::vector<cv::KeyPoint> spare;
+    // Grouped by cell, each cell's candidates in the order found (a stable counting sort),
+    // as keys: the response above, the candidate's index below.
+    std::vector<int> start(cells + 1, 0);
+    for (const Corner& k : found) ++start[k.cell + 1];
+    for (int c = 0; c < cells; ++c) start[c + 1] += start[c];
+    std::vector<uint64_t> by_cell(found.size());
+    {
+      std::vector<int> next(start.begin(), start.end() - 1);
+      for (size_t i = 0; i < found.size(); ++i)
+        by_cell[next[found[i].cell]++] = static_cast<uint64_t>(found[i].response) << 32 | i;
+    }
+    // Cell by cell, each takes its strongest corners up to its quota while the budget lasts.
+    // The order among equal responses is std::sort's: the comparison sees the response only.
+    // (A selection that breaks ties another way changes which corners are kept, and on
+    // 2026-12-17 that alone moved the first window's scale on driving_case1_smoke from 0.5 %
+    // to 10 %: see docs/results.md.)
+    const auto stronger = [](uint64_t a, uint64_t b) { return (a >> 32) > (b >> 32); };
+    const auto point = [&](uint64_t key) { return found[key & 0xFFFFFFFFu].pt; };
+    std::vector<uint64_t> spare;
     int taken = 0;
     for (int c = 0; c < cells; ++c) {
-      auto& b = bucket[c];
+      const auto first = by_cell.begin() + start[c], last = by_cell.begin() + start[c + 1];
+      std::sort(first, last, stronger);
       const int need = quota - have[c];
-      std::sort(b.begin(), b.end(),
-                [](const auto& a, const auto& d) { return a.response > d.response; });
-      for (size_t i = 0; i < b.size(); ++i) {
-        if (static_cast<int>(i) < need && taken < max_new) {
-          corners->push_back(b[i].pt);
+      int i = 0;
+      for (auto it = first; it != last; ++it, ++i) {
+        if (i < need && taken < max_new) {
+          corners->push_back(point(*it));
           ++taken;
         } else {
-          spare.push_back(b[i]);
+          spare.push_back(*it);
         }
       }
     }
     // Budget a cell could not use goes to the strongest spare corners elsewhere.
-    std::sort(spare.begin(), spare.end(),
-              [](const auto& a, const auto& b) { return a.response > b.response; });
+    std::sort(spare.begin(), spare.end(), stronger);
     for (size_t i = 0; i < spare.size() && taken < max_new; ++i, ++taken)
-      corners->push_back(spare[i].pt);
+      corners->push_back(point(spare[i]));
   }
 
  private:
