@@ -12,7 +12,8 @@
 // test holds them to that on rendered, real and random images.
 //
 // The segment test and the score come out of one computation, done for 32 pixels at once
-// with AVX2 (saturating differences, arc minima by doubling: pairs, quads, eights, nine).
+// with AVX2: per polarity the best arc extreme of the ring values (arc minima, or maxima, by
+// doubling: pairs, quads, then nine), less the centre or from it, saturated.
 // Each row runs in two passes. The first tests every block of 32 pixels on the compass
 // pixels (ring 0, 4, 8, 12; every 9-arc holds two neighbouring ones), per polarity, and
 // lists the blocks where some pixel passes, without branching on the outcome (on rendered
