@@ -2,6 +2,7 @@
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <exception>
+#include <opencv2/core/utility.hpp>
 
 #include "apps/bench_command.h"
 #include "apps/calib_command.h"
@@ -14,6 +15,11 @@
 #include "apps/vocab_command.h"
 
 int main(int argc, char** argv) {
+  // The pipeline runs its stages and cameras in parallel itself (TBB). OpenCV's own threads
+  // inside a camera's detection or KLT then only compete with them: on the 2-core host,
+  // Shi-Tomasi in the running frontend took 14.6 ms per camera with them and 6.1 ms without
+  // (`mfvins bench --table 3 --quick`, 2026-12-17).
+  cv::setNumThreads(1);
   CLI::App app{"MFVINS: multiple-fisheye visual-inertial SLAM and its simulation harness"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "mfvins 0.1.0");
