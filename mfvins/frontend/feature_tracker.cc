@@ -18,7 +18,8 @@ struct Frontend::CameraState {
   cv::Mat lens_mask;    // 255 where the lens sees and LK has room: where tracks may go
   cv::Mat detect_mask;  // where new corners may start (inside tau when the filter is on)
   cv::Mat prev_image;
-  cv::Mat prev_raw;  // the last image as received (frozen-frame check)
+  std::vector<cv::Mat> prev_pyramid;  // prev_image's LK pyramid, with its derivatives
+  cv::Mat prev_raw;                   // the last image as received (frozen-frame check)
   double prev_mean = -1.0;
   int64_t prev_t_ns = -1;
   CameraHealth health = CameraHealth::kOk;
@@ -158,22 +159,34 @@ FeatureFrame Frontend::Process(const FrameBundle& frame, const std::vector<ImuSa
         st.length.clear();
         st.velocity.clear();
         st.prev_image.release();
+        st.prev_pyramid.clear();
         st.prev_mean = -1.0;
         return;
       }
     }
+    // The image's LK pyramid with its derivatives, built once: forward LK reads it as the
+    // target, the backward check as the source, and the next frame as its previous one.
+    const cv::Size win(options_.lk_window, options_.lk_window);
+    std::vector<cv::Mat> pyramid;
+    cv::buildOpticalFlowPyramid(image, pyramid, win, options_.lk_levels, true,
+                                cv::BORDER_REFLECT_101, cv::BORDER_CONSTANT, false);
     // A sudden exposure change: bring the previous image to this one's brightness for LK.
-    cv::Mat prev_for_lk = st.prev_image;
+    std::vector<cv::Mat> compensated;
+    const std::vector<cv::Mat>* prev_for_lk = &st.prev_pyramid;
     if (!st.prev_image.empty() && st.prev_mean > 0 && mean > 0) {
       const double r = mean / st.prev_mean;
       if (r > options_.exposure_jump_ratio || r < 1.0 / options_.exposure_jump_ratio) {
-        st.prev_image.convertTo(prev_for_lk, CV_8U, r);
+        cv::Mat scaled;
+        st.prev_image.convertTo(scaled, CV_8U, r);
+        cv::buildOpticalFlowPyramid(scaled, compensated, win, options_.lk_levels, true,
+                                    cv::BORDER_REFLECT_101, cv::BORDER_CONSTANT, false);
+        prev_for_lk = &compensated;
         st.debug.exposure_compensated = true;
       }
     }
     st.prev_mean = mean;
 
-    if (!st.prev_image.empty() && !st.px.empty()) {
+    if (!st.prev_image.empty() && !st.prev_pyramid.empty() && !st.px.empty()) {
       const int64_t shift = static_cast<int64_t>(std::llround(st.timeshift_s * 1e9));
       const Mat3 R_bk_bk1 = IntegrateGyro(imu, st.prev_t_ns + shift, frame.t_ns + shift, bg);
       const Mat3 R_ck_ck1 = CameraRotation(R_bk_bk1, st.T_b_c);
@@ -186,13 +199,12 @@ FeatureFrame Frontend::Process(const FrameBundle& frame, const std::vector<ImuSa
       }
       std::vector<uchar> status, status_back;
       std::vector<float> err;
-      const cv::Size win(options_.lk_window, options_.lk_window);
       const cv::TermCriteria crit(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 30, 0.01);
-      cv::calcOpticalFlowPyrLK(prev_for_lk, image, p0, p1, status, err, win, options_.lk_levels,
+      cv::calcOpticalFlowPyrLK(*prev_for_lk, pyramid, p0, p1, status, err, win, options_.lk_levels,
                                crit, cv::OPTFLOW_USE_INITIAL_FLOW);
       if (options_.forward_backward) {
         back = p0;
-        cv::calcOpticalFlowPyrLK(image, prev_for_lk, p1, back, status_back, err, win,
+        cv::calcOpticalFlowPyrLK(pyramid, *prev_for_lk, p1, back, status_back, err, win,
                                  options_.lk_levels, crit, cv::OPTFLOW_USE_INITIAL_FLOW);
       }
       std::vector<size_t> alive;
@@ -280,6 +292,7 @@ FeatureFrame Frontend::Process(const FrameBundle& frame, const std::vector<ImuSa
       st.debug.detected = st.new_corners;
     }
     st.prev_image = image;
+    st.prev_pyramid = std::move(pyramid);
     st.prev_t_ns = frame.t_ns;
   };
 
