@@ -33,11 +33,13 @@ struct Frames {
     // Ten consecutive frames through the frontend; after each, what the detector gets.
     FrontendOptions fo;
     Frontend frontend(sim.rig(), fo);
+    rig = sim.rig();
     for (int k = 0; k < 10; ++k) {
       const double t = 20.0 + 0.05 * k;
       FrameBundle b;
       b.t_ns = sim.ToNs(t);
       for (auto& f : sim.RenderFrame(t)) b.images.push_back(f.gray);
+      bundles.push_back(b);
       const FeatureFrame out = frontend.Process(b, {});
       if (k == 0) continue;
       for (size_t c = 0; c < b.images.size(); ++c) {
@@ -57,6 +59,8 @@ struct Frames {
   }
   std::vector<cv::Mat> images;
   cv::Mat mask;
+  CameraRig rig;
+  std::vector<FrameBundle> bundles;  // ten consecutive frames of the four cameras
   // Steady tracking: images with the frontend's live tracks and its mask around them.
   std::vector<cv::Mat> tracking_images, tracking_masks;
   std::vector<std::vector<cv::Point2f>> tracking_existing;
@@ -139,6 +143,25 @@ void BM_TrackingHarris(benchmark::State& s) { DetectWhileTracking(s, DetectorTyp
 BENCHMARK(BM_TrackingGridFast)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_TrackingShiTomasi)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_TrackingHarris)->Unit(benchmark::kMillisecond);
+
+// The whole frontend, cameras one after another: a fresh start (detection on every camera),
+// then nine frames of tracking (IMU-free prediction, LK forward and backward, RANSAC on
+// bearings, topping up). Time per iteration is ten frames of four cameras.
+void BM_FrontendTenFrames(benchmark::State& state) {
+  const Frames& f = TheFrames();
+  FrontendOptions fo;
+  fo.parallel = false;
+  size_t features = 0;
+  for (auto _ : state) {
+    state.PauseTiming();  // the constructor's lens masks are a one-time cost
+    Frontend frontend(f.rig, fo);
+    state.ResumeTiming();
+    for (const FrameBundle& b : f.bundles) features += frontend.Process(b, {}).features.size();
+  }
+  state.counters["features_per_frame"] =
+      static_cast<double>(features) / (state.iterations() * f.bundles.size());
+}
+BENCHMARK(BM_FrontendTenFrames)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace mfvins
