@@ -560,13 +560,14 @@ bool Estimator::TryInitialize() {
   for (auto& [id, t] : tracks_) t.solved = false;
   TriangulateTracks();
   bias_prior_sb_ = frames_[0]->sb;
-  char msg[200];
+  char msg[256];
   std::snprintf(msg, sizeof(msg),
                 "initialized on camera %d: scale %.4f, gyro bias [%.4f %.4f %.4f], rotations "
-                "within %.2f deg of the gyroscope, accel spread %.3f m/s^2, travel %.2f m, %d "
-                "tracks",
+                "within %.2f deg of the gyroscope, accel spread %.3f m/s^2, travel %.2f m over "
+                "the window's %.2f s, %d tracks",
                 sfm_cam, al.scale, al.gyro_bias.x(), al.gyro_bias.y(), al.gyro_bias.z(), worst_deg,
-                accel_std, travel, SolvedTracks());
+                accel_std, travel, (frames_.back()->t_ns - frames_.front()->t_ns) * 1e-9,
+                SolvedTracks());
   Event(msg);
   return true;
 }
