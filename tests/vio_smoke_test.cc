@@ -117,7 +117,7 @@ TEST_F(VioSmoke, OmniInitializesAndTracksDrivingCase1) {
   EXPECT_LT(r.gravity_err_deg, 1.0);
   EXPECT_LT(r.scale_err, 0.05);
   EXPECT_EQ(r.resets, 0);
-  EXPECT_LT(r.eval.ate_rmse_m, 0.6);  // measured 0.26 m (0.7 % of 36.7 m)
+  EXPECT_LT(r.eval.ate_rmse_m, 0.6);  // measured 0.340 m (0.9 % of 37 m); 0.265 m before
 }
 
 TEST_F(VioSmoke, FrontInitializesAndTracksDrivingCase1) {
@@ -125,11 +125,13 @@ TEST_F(VioSmoke, FrontInitializesAndTracksDrivingCase1) {
   ASSERT_GE(r.init_after_s, 0.0) << "never initialized";
   EXPECT_LT(r.init_after_s, 3.0);
   EXPECT_LT(r.gravity_err_deg, 1.0);
-  // The scale of the front camera's first window is not yet within 5 % (measured 12.5 %,
-  // and the error stays: driving at constant speed does not observe it), so only the
-  // resulting ATE is held here; the estimator issue records it as open.
+  // Measured 0.4 % (2.25 s, gravity 0.45 deg) since the first window holds a keyframe every
+  // 0.25 s; 12.4 % when it filled with the first frames (docs/results.md). Driving on at
+  // constant speed does not observe the scale again, so this figure carries the run's ATE.
+  EXPECT_LT(r.scale_err, 0.05);
   EXPECT_EQ(r.resets, 0);
-  // Measured 1.62 m on the host of 2026-12-14 and 2.40 m (pipelined) on the AVX-512 host.
+  // Measured 0.374 m (AMD host, 2026-12-17); 1.62 and 2.40 m on earlier hosts and builds,
+  // before the first window's keyframes were spaced.
   EXPECT_LT(r.eval.ate_rmse_m, 3.0);
 }
 

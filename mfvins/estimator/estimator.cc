@@ -353,6 +353,8 @@ void Estimator::AddFrame(const FeatureFrame& ff, const std::vector<cv::Mat>& dep
         RejectOutliers();
       }
       SlideWindow(keyframe);
+    } else if (!keyframe && frames_.size() >= 3 && options_.init_min_keyframe_gap_s > 0) {
+      DropSecondNewest();  // the gap holds while the window fills, too
     }
     return;
   }
@@ -376,6 +378,8 @@ bool Estimator::IsKeyframe() const {
   if (n < 2) return true;
   // Before initialization a standing start must not fill the window with frames of one
   // instant: a frame also counts as a keyframe once it is far enough in time from the last.
+  if (!initialized_ && frames_[n - 1]->t - frames_[n - 2]->t < options_.init_min_keyframe_gap_s)
+    return false;
   if (!initialized_ && frames_[n - 1]->t - frames_[n - 2]->t >= options_.init_keyframe_interval_s)
     return true;
   int tracked = 0, common = 0;

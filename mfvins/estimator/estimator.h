@@ -77,6 +77,12 @@ struct EstimatorOptions {
   double init_max_gyro_bias = 0.1;           // [rad/s]
   double init_max_rotation_error_deg = 1.0;  // SfM rotations against the gyroscope
   double init_min_travel_m = 0.5;            // window's first to last frame, metric
+  // Before initialization, no two keyframes closer than this [s], also while the window fills
+  // (0: parallax alone decides, and the window fills with the first frames). Equal to
+  // init_keyframe_interval_s it takes a keyframe every 0.25 s: the first window then spans
+  // 2.25 s, long enough for the accelerations to tell scale from accelerometer bias (see
+  // docs/results.md, "The first window's keyframes").
+  double init_min_keyframe_gap_s = 0.25;
   // Failure detection: any of these resets the estimator.
   double max_accel_bias = 2.5, max_gyro_bias = 1.0;  // [m/s^2], [rad/s]
   double max_step_m = 5.0, max_step_deg = 50.0;      // newest frame against its prediction

@@ -129,6 +129,7 @@ SystemConfig LoadSystemConfig(const std::string& path) {
                     "init_min_parallax_deg",
                     "init_min_shared",
                     "init_min_travel_m",
+                    "init_min_keyframe_gap_s",
                     "init_max_gyro_bias",
                     "init_max_rotation_error_deg",
                     "accel_bias_prior_sigma",
@@ -172,6 +173,7 @@ SystemConfig LoadSystemConfig(const std::string& path) {
   es.Get("init_min_parallax_deg", &e.init_min_parallax_deg);
   es.Get("init_min_shared", &e.init_min_shared);
   es.Get("init_min_travel_m", &e.init_min_travel_m);
+  es.Get("init_min_keyframe_gap_s", &e.init_min_keyframe_gap_s);
   es.Get("accel_bias_prior_sigma", &e.accel_bias_prior_sigma);
   es.Get("gyro_bias_prior_sigma", &e.gyro_bias_prior_sigma);
   es.Get("accel_range", &e.accel_range);
