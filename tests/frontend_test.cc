@@ -84,7 +84,8 @@ TEST(GridFast, FillsEachCellWithItsStrongestCornersUpToItsQuota) {
         EXPECT_EQ(n, 0) << "cell " << c;
         continue;
       }
-      ASSERT_GE(static_cast<int>(responses[c].size()), need + 5) << "cell " << c;
+      // Room for the need, the whole spill and one corner left out.
+      ASSERT_GT(static_cast<int>(responses[c].size()), need + quota) << "cell " << c;
       ASSERT_GE(n, need) << "cell " << c;
       // The picks are the cell's strongest: the weakest ties the n-th strongest.
       std::sort(picked[c].rbegin(), picked[c].rend());

@@ -50,7 +50,7 @@ class GridFastDetector final : public FeatureDetector {
     for (int c = 0; c < cells; ++c) needing += have[c] < quota;
     // Candidates per cell. When most cells need corners one whole-image pass is cheaper;
     // when few do (steady tracking), FAST runs on those cells only, grown by the 3-pixel
-    // ring the segment test needs. Candidates are kept compact, in raster order.
+    // ring the segment test needs. Candidates are kept compact, in the order found.
     struct Corner {
       cv::Point2f pt;
       int cell;

@@ -167,9 +167,12 @@ FeatureFrame Frontend::Process(const FrameBundle& frame, const std::vector<ImuSa
     // The image's LK pyramid with its derivatives, built once: forward LK reads it as the
     // target, the backward check as the source, and the next frame as its previous one.
     const cv::Size win(options_.lk_window, options_.lk_window);
+    const auto build_pyramid = [&](const cv::Mat& img, std::vector<cv::Mat>* pyr) {
+      cv::buildOpticalFlowPyramid(img, *pyr, win, options_.lk_levels, true, cv::BORDER_REFLECT_101,
+                                  cv::BORDER_CONSTANT, false);
+    };
     std::vector<cv::Mat> pyramid;
-    cv::buildOpticalFlowPyramid(image, pyramid, win, options_.lk_levels, true,
-                                cv::BORDER_REFLECT_101, cv::BORDER_CONSTANT, false);
+    build_pyramid(image, &pyramid);
     // A sudden exposure change: bring the previous image to this one's brightness for LK.
     std::vector<cv::Mat> compensated;
     const std::vector<cv::Mat>* prev_for_lk = &st.prev_pyramid;
@@ -178,8 +181,7 @@ FeatureFrame Frontend::Process(const FrameBundle& frame, const std::vector<ImuSa
       if (r > options_.exposure_jump_ratio || r < 1.0 / options_.exposure_jump_ratio) {
         cv::Mat scaled;
         st.prev_image.convertTo(scaled, CV_8U, r);
-        cv::buildOpticalFlowPyramid(scaled, compensated, win, options_.lk_levels, true,
-                                    cv::BORDER_REFLECT_101, cv::BORDER_CONSTANT, false);
+        build_pyramid(scaled, &compensated);
         prev_for_lk = &compensated;
         st.debug.exposure_compensated = true;
       }
