@@ -2,6 +2,7 @@
 // against Shi-Tomasi (VINS-Mono) and Harris, same frames, same lens mask, same budget.
 #include <benchmark/benchmark.h>
 
+#include <opencv2/core/utility.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "mfvins/frontend/fast9.h"
@@ -166,4 +167,14 @@ BENCHMARK(BM_FrontendTenFrames)->Unit(benchmark::kMillisecond);
 }  // namespace
 }  // namespace mfvins
 
-BENCHMARK_MAIN();
+// One thread per camera, as in `mfvins` (which sets OpenCV to one thread and runs the cameras in
+// parallel). Left to its default, OpenCV would spread Shi-Tomasi and Harris over every core
+// while grid FAST runs on one, and the ratio would compare a core against the machine.
+int main(int argc, char** argv) {
+  cv::setNumThreads(1);
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

@@ -52,8 +52,13 @@ struct ImuResidual {
     r.template segment<3>(6) = q_i_inv * (v_j - v_i - g * T(dt)) - beta;
     r.template segment<3>(9) = ba_j - ba_i;
     r.template segment<3>(12) = bg_j - bg_i;
-    Eigen::Map<Eigen::Matrix<T, 15, 1>> out(residual);
-    out = sqrt_info_.cast<T>() * r;
+    // sqrt_info_ is upper triangular; multiplying by its double entries directly spares the
+    // 15 x 15 matrix of Jets that a cast would build on every evaluation.
+    for (int i = 0; i < 15; ++i) {
+      T sum = sqrt_info_(i, i) * r[i];
+      for (int k = i + 1; k < 15; ++k) sum += sqrt_info_(i, k) * r[k];
+      residual[i] = sum;
+    }
     return true;
   }
 
