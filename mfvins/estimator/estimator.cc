@@ -662,25 +662,18 @@ void Estimator::Optimize(int iterations) {
                                    new DepthResidual(t.obs[0].range, options_.depth_sigma_rel)),
                                depth_loss_.get(), &t.inv_depth);
     }
-    // No bound on the inverse depth: with one, Ceres projects every step onto the bounds and
-    // searches along it, which costs extra evaluations each iteration. RejectOutliers drops the
-    // tracks that leave [min_depth, max_depth] after the solve.
+    problem.SetParameterLowerBound(&t.inv_depth, 0, 1.0 / options_.max_depth);
   }
   ceres::Solver::Options so;
   so.linear_solver_type = ceres::DENSE_SCHUR;
-  // Eliminate exactly the inverse depths. Left to itself, Ceres picks an independent set that
-  // also takes some speed-bias blocks; the rows it eliminates then mix 2-row reprojection and
-  // 15-row IMU factors and the Schur complement falls back to its fully dynamic kernel.
-  auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
-  for (auto& [id, t] : tracks_)
-    if (problem.HasParameterBlock(&t.inv_depth)) ordering->AddElementToGroup(&t.inv_depth, 0);
-  std::vector<double*> blocks;
-  problem.GetParameterBlocks(&blocks);
-  for (double* b : blocks)
-    if (!ordering->IsMember(b)) ordering->AddElementToGroup(b, 1);
-  if (ordering->NumElements() > 0 && ordering->GroupSize(0) > 0)
-    so.linear_solver_ordering = ordering;
+  // Ceres picks the blocks to eliminate itself: the inverse depths and some speed-bias blocks.
+  // Giving it the inverse depths alone runs a faster Schur kernel but within the noise here, and
+  // makes the result depend on memory addresses (a ParameterBlockOrdering is a set of pointers).
   so.trust_region_strategy_type = ceres::DOGLEG;
+  // The inverse depths' lower bound is kept by projecting each step onto it. Ceres would also
+  // run an Armijo line search along every projected step, a third of the solve's residual
+  // evaluations, which its source calls "not terribly effective": it is off.
+  so.max_num_line_search_step_size_iterations = 0;
   so.max_num_iterations = iterations > 0 ? iterations : options_.max_iterations;
   if (options_.max_solver_time_s > 0) so.max_solver_time_in_seconds = options_.max_solver_time_s;
   so.num_threads = options_.threads;
