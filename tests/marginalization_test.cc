@@ -4,6 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Dense>
+#include <cstdlib>
+
 #include "mfvins/imu/imu_factor.h"
 #include "sim/imu_simulator.h"
 #include "sim/scenario.h"
@@ -102,6 +105,96 @@ TEST(Marginalization, PriorReproducesTheFullSolution) {
   }
   // And the solution moved the perturbed state back near the truth.
   EXPECT_LT(std::abs(full[2][0] - truth[2][0]), 0.01);
+}
+
+// r = sum_b A_b x_b - c over Euclidean blocks: a linear residual, whose H and g are known.
+class LinearResidual final : public ceres::CostFunction {
+ public:
+  LinearResidual(std::vector<Eigen::MatrixXd> A, Eigen::VectorXd c) : A_(std::move(A)), c_(c) {
+    set_num_residuals(static_cast<int>(c_.size()));
+    for (const auto& a : A_) mutable_parameter_block_sizes()->push_back(static_cast<int>(a.cols()));
+  }
+  bool Evaluate(double const* const* x, double* residuals, double** jac) const override {
+    Eigen::Map<Eigen::VectorXd> r(residuals, c_.size());
+    r = -c_;
+    for (size_t b = 0; b < A_.size(); ++b) {
+      r += A_[b] * Eigen::Map<const Eigen::VectorXd>(x[b], A_[b].cols());
+      if (jac && jac[b])
+        Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+            jac[b], A_[b].rows(), A_[b].cols()) = A_[b];
+    }
+    return true;
+  }
+
+ private:
+  std::vector<Eigen::MatrixXd> A_;
+  Eigen::VectorXd c_;
+};
+
+// The window's oldest-frame case: a dropped 6-vector (the frame) and dropped scalars (inverse
+// depths anchored in it), each scalar sharing residuals with the frame and the kept blocks but
+// with no other scalar. The prior must be the dense Schur complement H_kk - H_kd H_dd^-1 H_dk.
+TEST(Marginalization, DroppedScalarsGiveTheDenseSchurComplement) {
+  std::srand(3);
+  const int kScalars = 12;
+  std::vector<double> frame(6, 0.1), kept_a(6, -0.2), kept_b(3, 0.3), depth(kScalars, 0.5);
+  std::vector<LinearizableResidual> res;
+  auto add = [&](std::vector<double*> blocks, std::vector<int> sizes, int rows) {
+    std::vector<Eigen::MatrixXd> A;
+    for (int s : sizes) A.push_back(Eigen::MatrixXd::Random(rows, s));
+    res.push_back(
+        {std::make_shared<LinearResidual>(A, Eigen::VectorXd::Random(rows)), nullptr, blocks});
+  };
+  add({frame.data()}, {6}, 6);                    // earlier information on the frame
+  add({frame.data(), kept_a.data()}, {6, 6}, 9);  // an IMU-like link to the next frame
+  for (int i = 0; i < kScalars; ++i) {
+    add({frame.data(), kept_a.data(), &depth[i]}, {6, 6, 1}, 2);
+    add({frame.data(), kept_b.data(), &depth[i]}, {6, 3, 1}, 2);
+  }
+  std::set<double*> drop = {frame.data()};
+  for (double& d : depth) drop.insert(&d);
+  const auto prior = MarginalizationPrior::Build(res, drop, {});
+  ASSERT_EQ(prior->kept_blocks(), (std::vector<double*>{kept_a.data(), kept_b.data()}));
+
+  // The dense reference, in the order frame, scalars, kept_a, kept_b.
+  std::map<double*, int> at = {
+      {frame.data(), 0}, {kept_a.data(), 6 + kScalars}, {kept_b.data(), 12 + kScalars}};
+  for (int i = 0; i < kScalars; ++i) at[&depth[i]] = 6 + i;
+  const int n = 15 + kScalars, m = 6 + kScalars;
+  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(n, n);
+  Eigen::VectorXd g = Eigen::VectorXd::Zero(n);
+  for (const auto& r : res) {
+    const int rows = r.cost->num_residuals();
+    Eigen::MatrixXd J = Eigen::MatrixXd::Zero(rows, n);
+    std::vector<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> jb;
+    std::vector<double*> jp;
+    for (size_t b = 0; b < r.blocks.size(); ++b) {
+      jb.emplace_back(rows, r.cost->parameter_block_sizes()[b]);
+      jp.push_back(jb.back().data());
+    }
+    Eigen::VectorXd e(rows);
+    r.cost->Evaluate(r.blocks.data(), e.data(), jp.data());
+    for (size_t b = 0; b < r.blocks.size(); ++b)
+      J.middleCols(at[r.blocks[b]], jb[b].cols()) = jb[b];
+    H += J.transpose() * J;
+    g += J.transpose() * e;
+  }
+  const Eigen::MatrixXd Hdd_inv = H.topLeftCorner(m, m).inverse();
+  const Eigen::MatrixXd Hs = H.bottomRightCorner(15 - 6, 15 - 6) -
+                             H.bottomLeftCorner(9, m) * Hdd_inv * H.topRightCorner(m, 9);
+  const Eigen::VectorXd gs = g.tail(9) - H.bottomLeftCorner(9, m) * Hdd_inv * g.head(m);
+
+  // The prior at its linearization point: r = r0, J = J*; so J*^T J* = H* and J*^T r0 = b*.
+  std::vector<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> jb = {
+      Eigen::MatrixXd(prior->dimension(), 6), Eigen::MatrixXd(prior->dimension(), 3)};
+  double* jp[2] = {jb[0].data(), jb[1].data()};
+  const double* x[2] = {kept_a.data(), kept_b.data()};
+  Eigen::VectorXd r0(prior->dimension());
+  ASSERT_TRUE(prior->Evaluate(x, r0.data(), jp));
+  Eigen::MatrixXd Js(prior->dimension(), 9);
+  Js << jb[0], jb[1];
+  EXPECT_LT((Js.transpose() * Js - Hs).norm(), 1e-8 * Hs.norm());
+  EXPECT_LT((Js.transpose() * r0 - gs).norm(), 1e-8 * gs.norm());
 }
 
 }  // namespace
