@@ -168,8 +168,8 @@ BENCHMARK(BM_FrontendTenFrames)->Unit(benchmark::kMillisecond);
 }  // namespace mfvins
 
 // One thread per camera, as in `mfvins` (which sets OpenCV to one thread and runs the cameras in
-// parallel). Left to its default, OpenCV would spread Shi-Tomasi and Harris over every core
-// while grid FAST runs on one, and the ratio would compare a core against the machine.
+// parallel), so the ratio compares one core with one core whatever OpenCV's build would thread.
+// (On the 2-core AMD host the figures were the same either way: Shi-Tomasi ran on one thread.)
 int main(int argc, char** argv) {
   cv::setNumThreads(1);
   benchmark::Initialize(&argc, argv);
