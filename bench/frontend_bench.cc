@@ -117,6 +117,7 @@ void BM_Fast9Kernel(benchmark::State& state) {
 }
 BENCHMARK(BM_Fast9Kernel)
     ->Arg(static_cast<int>(Fast9Kernel::kAvx2))
+    ->Arg(static_cast<int>(Fast9Kernel::kAvx512))
     ->Arg(static_cast<int>(Fast9Kernel::kOpenCv))
     ->Unit(benchmark::kMillisecond);
 

@@ -18,7 +18,7 @@ namespace {
 // The kernels this CPU runs (the automatic choice and each vector kernel it has).
 std::vector<Fast9Kernel> Kernels() {
   std::vector<Fast9Kernel> k;
-  for (Fast9Kernel c : {Fast9Kernel::kAuto, Fast9Kernel::kAvx2})
+  for (Fast9Kernel c : {Fast9Kernel::kAuto, Fast9Kernel::kAvx2, Fast9Kernel::kAvx512})
     if (Fast9KernelAvailable(c)) k.push_back(c);
   return k;
 }
@@ -56,17 +56,26 @@ cv::Mat To8Bit(const cv::Mat& img) {
 TEST(Fast9, UsesItsVectorCodeWhereTheCpuHasAvx2) {
 #if defined(__x86_64__) || defined(__i386__)
   const bool avx2 = __builtin_cpu_supports("avx2") != 0;
+  const bool avx512 =
+      __builtin_cpu_supports("avx512f") != 0 && __builtin_cpu_supports("avx512bw") != 0;
 #else
-  const bool avx2 = false;
+  const bool avx2 = false, avx512 = false;
 #endif
   EXPECT_EQ(Fast9IsVectorized(), avx2);
   EXPECT_EQ(Fast9KernelAvailable(Fast9Kernel::kAvx2), avx2);
-  std::printf("vectorized: %s\n", Fast9IsVectorized() ? "yes (AVX2)" : "no (cv::FAST)");
+  EXPECT_EQ(Fast9KernelAvailable(Fast9Kernel::kAvx512), avx512);
+  std::printf("vectorized: %s\n",
+              avx512 ? "yes (AVX-512BW)" : (Fast9IsVectorized() ? "yes (AVX2)" : "no (cv::FAST)"));
   // Asking for a kernel the CPU lacks is refused in one line, not run.
   std::vector<cv::KeyPoint> kps;
   if (!avx2) {
     EXPECT_THROW(DetectFast9(cv::Mat(100, 100, CV_8U, cv::Scalar(0)), 20, &kps, Fast9Kernel::kAvx2),
                  std::invalid_argument);
+  }
+  if (!avx512) {
+    EXPECT_THROW(
+        DetectFast9(cv::Mat(100, 100, CV_8U, cv::Scalar(0)), 20, &kps, Fast9Kernel::kAvx512),
+        std::invalid_argument);
   }
 }
 
@@ -89,8 +98,11 @@ TEST(Fast9, MatchesOpenCvOnRealImages) {
 TEST(Fast9, MatchesOpenCvOnNoiseAndSaturatedBlocks) {
   std::mt19937 rng(7);
   size_t corners = 0;
-  for (const cv::Size size : {cv::Size(640, 360), cv::Size(38, 7), cv::Size(101, 53),
-                              cv::Size(37, 40), cv::Size(200, 6)}) {
+  // The narrowest image each kernel takes (38 and 70 columns), one less, blocks that overlap
+  // the one before them (101, 133), and fewer rows than the ring needs (6).
+  for (const cv::Size size :
+       {cv::Size(640, 360), cv::Size(38, 7), cv::Size(101, 53), cv::Size(37, 40), cv::Size(200, 6),
+        cv::Size(70, 7), cv::Size(69, 20), cv::Size(133, 11)}) {
     cv::Mat noise(size, CV_8U);
     cv::randu(noise, 0, 256);
     for (int t : {0, 1, 20, 60, 254, 255}) corners += ExpectSameAsOpenCv(noise, t);

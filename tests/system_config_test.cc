@@ -32,6 +32,11 @@ TEST(SystemConfig, ShippedConfigurationsLoad) {
   EXPECT_EQ(omni.cameras.size(), 4u);
   EXPECT_TRUE(omni.frontend.normalized_plane_filter);
   EXPECT_EQ(omni.frontend.detector.type, DetectorType::kGridFast);
+  EXPECT_EQ(omni.frontend.detector.fast_kernel, Fast9Kernel::kAuto);
+  // The FAST-9 code can be named (cv::FAST is there on every CPU).
+  const SystemConfig cv =
+      LoadSystemConfig(Write("mfvins_opencv.yaml", "frontend: {fast_kernel: opencv}\n"));
+  EXPECT_EQ(cv.frontend.detector.fast_kernel, Fast9Kernel::kOpenCv);
 }
 
 // The rows name their cameras by where they look: front_rear is the front and the rear lens
@@ -68,10 +73,13 @@ TEST(SystemConfig, MistakesNameTheFileAndTheKey) {
   EXPECT_NE(message(sfm).find("not in 'cameras'"), std::string::npos) << message(sfm);
   const std::string fast = Write("mfvins_fast.yaml", "frontend: {fast_threshold: 300}\n");
   EXPECT_NE(message(fast).find("frontend.fast_threshold"), std::string::npos) << message(fast);
+  const std::string kernel = Write("mfvins_kernel.yaml", "frontend: {fast_kernel: neon}\n");
+  EXPECT_NE(message(kernel).find("frontend.fast_kernel"), std::string::npos) << message(kernel);
+  EXPECT_NE(message(kernel).find("auto, avx2, avx512 or opencv"), std::string::npos);
   EXPECT_NE(message("/nonexistent/omni.yaml").find("file not found"), std::string::npos);
   const std::string broken = Write("mfvins_broken.yaml", "name: [unclosed\n");
   EXPECT_NE(message(broken).find("not valid YAML"), std::string::npos) << message(broken);
-  for (const std::string& p : {typo, type, det, sfm, fast, broken}) {
+  for (const std::string& p : {typo, type, det, sfm, fast, kernel, broken}) {
     EXPECT_EQ(message(p).find('\n'), std::string::npos) << "one line: " << message(p);
   }
 }

@@ -20,7 +20,7 @@ namespace {
 constexpr int kRing[16][2] = {{0, -3}, {1, -3},  {2, -2},  {3, -1}, {3, 0},  {3, 1},
                               {2, 2},  {1, 3},   {0, 3},   {-1, 3}, {-2, 2}, {-3, 1},
                               {-3, 0}, {-3, -1}, {-2, -2}, {-1, -3}};
-constexpr int kLanes = 32;
+constexpr int kLanes256 = 32, kLanes512 = 64;
 
 #ifdef MFVINS_FAST9_X86
 __attribute__((target("avx2"))) inline __m256i Load(const uint8_t* p) {
@@ -49,31 +49,41 @@ __attribute__((target("avx2"))) inline __m256i Across(__m256i a, __m256i b) {
   return _mm256_min_epu8(a, b);
 }
 
+// The 16 arcs in groups of four, k = 0, 4, 8, 12: arcs k..k+3 share the ring pixels
+// A = r[k+3..k+8], and each adds three of s = (r[k], r[k+1], r[k+2], r[k+9], r[k+10], r[k+11]),
+// the arcs of three in s. Across two neighbouring arcs of three the middle pair is shared
+// again, so with p[j] = In(r[j], r[j+1]) for odd j (lattice identities, exact on integers):
+//   Across(arcs k..k+3) = In(A, Across(In(p[k+1], Across(r[k], r[k+9])),
+//                                      In(p[k+9], Across(r[k+2], r[k+11])))),
+//   A = In(p[k+3], p[k+5], p[k+7]).
+// 43 operations against 79 for every arc on its own.
 template <bool kBright>
 __attribute__((target("avx2"))) inline __m256i ArcExtreme(const __m256i (&r)[16]) {
-  __m256i pair[16], quad[16];
-#pragma GCC unroll 16
-  for (int k = 0; k < 16; ++k) pair[k] = In<kBright>(r[k], r[(k + 1) & 15]);
-#pragma GCC unroll 16
-  for (int k = 0; k < 16; ++k) quad[k] = In<kBright>(pair[k], pair[(k + 2) & 15]);
-  __m256i best = In<kBright>(In<kBright>(quad[0], quad[4]), r[8]);
-#pragma GCC unroll 15
-  for (int k = 1; k < 16; ++k)
-    best = Across<kBright>(best,
-                           In<kBright>(In<kBright>(quad[k], quad[(k + 4) & 15]), r[(k + 8) & 15]));
+  __m256i p[16];
+#pragma GCC unroll 8
+  for (int j = 1; j < 16; j += 2) p[j] = In<kBright>(r[j], r[(j + 1) & 15]);
+  __m256i best;
+#pragma GCC unroll 4
+  for (int k = 0; k < 16; k += 4) {
+    const __m256i a = In<kBright>(In<kBright>(p[k + 3], p[(k + 5) & 15]), p[(k + 7) & 15]);
+    const __m256i e0 = In<kBright>(p[k + 1], Across<kBright>(r[k], r[(k + 9) & 15]));
+    const __m256i e1 = In<kBright>(p[(k + 9) & 15], Across<kBright>(r[k + 2], r[(k + 11) & 15]));
+    const __m256i g = In<kBright>(a, Across<kBright>(e0, e1));
+    best = k == 0 ? g : Across<kBright>(best, g);
+  }
   return best;
 }
 
 // Emits the corners of score row `mid` (scores of the rows above and below beside it) that
 // beat all eight neighbours, in column order. Only the blocks of 32 columns listed in
 // `blocks` (their first columns, rising) hold scores.
-__attribute__((target("avx2"))) void SuppressRow(const uint8_t* above, const uint8_t* mid,
-                                                 const uint8_t* below,
-                                                 const std::vector<int>& blocks, int y, int W,
-                                                 std::vector<cv::KeyPoint>* out) {
+__attribute__((target("avx2"))) void SuppressRowAvx2(const uint8_t* above, const uint8_t* mid,
+                                                     const uint8_t* below,
+                                                     const std::vector<int>& blocks, int y, int W,
+                                                     std::vector<cv::KeyPoint>* out) {
   const __m256i zero = _mm256_setzero_si256();
   for (const int x : blocks) {
-    const int j = std::min(x, W - 3 - kLanes);
+    const int j = std::min(x, W - 3 - kLanes256);
     const __m256i s = Load(mid + j);
     const __m256i none = _mm256_cmpeq_epi8(s, zero);
     // Lanes where some neighbour n has s - n = 0 (saturated), i.e. s <= n, lose.
@@ -106,21 +116,22 @@ struct Candidate {
 
 // Scores of one image row, columns [3, W - 3): 0 where the pixel is no corner. `scored` gets
 // the blocks that hold a nonzero score; blocks not listed are left as they were (zero).
-__attribute__((target("avx2"))) void ScoreRow(const uint8_t* row, const std::array<long, 16>& off,
-                                              int W, uint8_t t, std::vector<Candidate>* cand,
-                                              uint8_t* score, std::vector<int>* scored) {
+__attribute__((target("avx2"))) void ScoreRowAvx2(const uint8_t* row,
+                                                  const std::array<long, 16>& off, int W, uint8_t t,
+                                                  std::vector<Candidate>* cand, uint8_t* score,
+                                                  std::vector<int>* scored) {
   const __m256i tv = _mm256_set1_epi8(static_cast<char>(t));
   const __m256i one = _mm256_set1_epi8(1);
   const __m256i zero = _mm256_setzero_si256();
   // First the rejection on the compass pixels (0, 4, 8, 12) for every block, without a
   // branch on its outcome: every 9-arc holds two neighbouring ones. Each polarity is
   // rejected on its own: one that no lane can pass adds nothing to the score of the other.
-  const size_t blocks = static_cast<size_t>((W - 6 + kLanes - 1) / kLanes);
+  const size_t blocks = static_cast<size_t>((W - 6 + kLanes256 - 1) / kLanes256);
   if (cand->size() < blocks) cand->resize(blocks);
   Candidate* list = cand->data();
   int n = 0;
-  for (int x = 3; x < W - 3; x += kLanes) {
-    const int j = std::min(x, W - 3 - kLanes);  // the last block overlaps the one before
+  for (int x = 3; x < W - 3; x += kLanes256) {
+    const int j = std::min(x, W - 3 - kLanes256);  // the last block overlaps the one before
     const uint8_t* p = row + j;
     const __m256i c = Load(p);
     const __m256i r0 = Load(p + off[0]), r4 = Load(p + off[4]), r8 = Load(p + off[8]),
@@ -135,7 +146,7 @@ __attribute__((target("avx2"))) void ScoreRow(const uint8_t* row, const std::arr
   }
   for (int k = 0; k < n; ++k) {
     const Candidate& b = list[k];
-    const int j = std::min(b.x, W - 3 - kLanes);
+    const int j = std::min(b.x, W - 3 - kLanes256);
     const uint8_t* p = row + j;
     const __m256i c = Load(p);
     __m256i ring[16];
@@ -152,7 +163,105 @@ __attribute__((target("avx2"))) void ScoreRow(const uint8_t* row, const std::arr
   }
 }
 
-void DetectAvx2(const cv::Mat& gray, int threshold, std::vector<cv::KeyPoint>* out) {
+// The same on 64 lanes with AVX-512BW: comparisons give mask registers, so the tests for a
+// block and the score's corner lanes need no vector compare and test.
+#define MFVINS_AVX512 __attribute__((target("avx512f,avx512bw")))
+MFVINS_AVX512 inline __m512i Load64(const uint8_t* p) { return _mm512_loadu_si512(p); }
+template <bool kBright>
+MFVINS_AVX512 inline __m512i In64(__m512i a, __m512i b) {
+  if constexpr (kBright) return _mm512_min_epu8(a, b);
+  return _mm512_max_epu8(a, b);
+}
+template <bool kBright>
+MFVINS_AVX512 inline __m512i Across64(__m512i a, __m512i b) {
+  if constexpr (kBright) return _mm512_max_epu8(a, b);
+  return _mm512_min_epu8(a, b);
+}
+// ArcExtreme's grouping, on 64 lanes.
+template <bool kBright>
+MFVINS_AVX512 inline __m512i ArcExtreme64(const __m512i (&r)[16]) {
+  __m512i p[16];
+#pragma GCC unroll 8
+  for (int j = 1; j < 16; j += 2) p[j] = In64<kBright>(r[j], r[(j + 1) & 15]);
+  __m512i best;
+#pragma GCC unroll 4
+  for (int k = 0; k < 16; k += 4) {
+    const __m512i a = In64<kBright>(In64<kBright>(p[k + 3], p[(k + 5) & 15]), p[(k + 7) & 15]);
+    const __m512i e0 = In64<kBright>(p[k + 1], Across64<kBright>(r[k], r[(k + 9) & 15]));
+    const __m512i e1 =
+        In64<kBright>(p[(k + 9) & 15], Across64<kBright>(r[k + 2], r[(k + 11) & 15]));
+    const __m512i g = In64<kBright>(a, Across64<kBright>(e0, e1));
+    best = k == 0 ? g : Across64<kBright>(best, g);
+  }
+  return best;
+}
+
+MFVINS_AVX512 void ScoreRowAvx512(const uint8_t* row, const std::array<long, 16>& off, int W,
+                                  uint8_t t, std::vector<Candidate>* cand, uint8_t* score,
+                                  std::vector<int>* scored) {
+  const __m512i tv = _mm512_set1_epi8(static_cast<char>(t));
+  const __m512i one = _mm512_set1_epi8(1);
+  const size_t blocks = static_cast<size_t>((W - 6 + kLanes512 - 1) / kLanes512);
+  if (cand->size() < blocks) cand->resize(blocks);
+  Candidate* list = cand->data();
+  int n = 0;
+  for (int x = 3; x < W - 3; x += kLanes512) {
+    const int j = std::min(x, W - 3 - kLanes512);
+    const uint8_t* p = row + j;
+    const __m512i c = Load64(p);
+    const __m512i r0 = Load64(p + off[0]), r4 = Load64(p + off[4]), r8 = Load64(p + off[8]),
+                  r12 = Load64(p + off[12]);
+    const __m512i bright_in = _mm512_min_epu8(_mm512_max_epu8(r0, r8), _mm512_max_epu8(r4, r12));
+    const __m512i dark_in = _mm512_max_epu8(_mm512_min_epu8(r0, r8), _mm512_min_epu8(r4, r12));
+    list[n] = {x, _mm512_cmpgt_epu8_mask(bright_in, _mm512_adds_epu8(c, tv)) != 0,
+               _mm512_cmplt_epu8_mask(dark_in, _mm512_subs_epu8(c, tv)) != 0};
+    n += list[n].bright | list[n].dark;
+  }
+  for (int k = 0; k < n; ++k) {
+    const Candidate& b = list[k];
+    const int j = std::min(b.x, W - 3 - kLanes512);
+    const uint8_t* p = row + j;
+    const __m512i c = Load64(p);
+    __m512i ring[16];
+#pragma GCC unroll 16
+    for (int q = 0; q < 16; ++q) ring[q] = Load64(p + off[q]);
+    __m512i best = _mm512_setzero_si512();
+    if (b.bright) best = _mm512_subs_epu8(ArcExtreme64<true>(ring), c);
+    if (b.dark) best = _mm512_max_epu8(best, _mm512_subs_epu8(c, ArcExtreme64<false>(ring)));
+    const __mmask64 corner = _mm512_cmpgt_epu8_mask(best, tv);
+    _mm512_storeu_si512(score + j, _mm512_maskz_sub_epi8(corner, best, one));
+    if (corner) scored->push_back(b.x);
+  }
+}
+
+MFVINS_AVX512 void SuppressRowAvx512(const uint8_t* above, const uint8_t* mid, const uint8_t* below,
+                                     const std::vector<int>& blocks, int y, int W,
+                                     std::vector<cv::KeyPoint>* out) {
+  for (const int x : blocks) {
+    const int j = std::min(x, W - 3 - kLanes512);
+    const __m512i s = Load64(mid + j);
+    // Lanes with no score, or not above some neighbour, lose.
+    __mmask64 beaten = _mm512_cmpeq_epu8_mask(s, _mm512_setzero_si512());
+    for (const uint8_t* r : {above, mid, below})
+      beaten |= _mm512_cmple_epu8_mask(s, Load64(r + j - 1)) |
+                _mm512_cmple_epu8_mask(s, Load64(r + j + 1));
+    beaten |=
+        _mm512_cmple_epu8_mask(s, Load64(above + j)) | _mm512_cmple_epu8_mask(s, Load64(below + j));
+    uint64_t kept = ~static_cast<uint64_t>(beaten) & (~uint64_t{0} << (x - j));
+    while (kept) {
+      const int i = j + __builtin_ctzll(kept);
+      kept &= kept - 1;
+      out->emplace_back(static_cast<float>(i), static_cast<float>(y), 7.f, -1.f,
+                        static_cast<float>(mid[i]));
+    }
+  }
+}
+#undef MFVINS_AVX512
+
+// The rows of the image, for a kernel K of K::kLanes lanes (K::ScoreRow, K::SuppressRow).
+template <class K>
+void DetectRows(const cv::Mat& gray, int threshold, std::vector<cv::KeyPoint>* out) {
+  constexpr int kL = K::kLanes;
   const int W = gray.cols, H = gray.rows;
   const uint8_t t = static_cast<uint8_t>(threshold);
   std::array<long, 16> off;
@@ -167,12 +276,43 @@ void DetectAvx2(const cv::Mat& gray, int threshold, std::vector<cv::KeyPoint>* o
     uint8_t* cur = row_of(y);
     std::vector<int>& cur_scored = scored[y % 3];
     // Only the blocks scored last time can hold a nonzero score.
-    for (const int x : cur_scored) std::memset(cur + std::min(x, W - 3 - kLanes), 0, kLanes);
+    for (const int x : cur_scored) std::memset(cur + std::min(x, W - 3 - kL), 0, kL);
     cur_scored.clear();
-    if (y < H - 3) ScoreRow(gray.ptr<uint8_t>(y), off, W, t, &cand, cur, &cur_scored);
+    if (y < H - 3) K::ScoreRow(gray.ptr<uint8_t>(y), off, W, t, &cand, cur, &cur_scored);
     if (y - 1 >= 3)
-      SuppressRow(row_of(y - 2), row_of(y - 1), cur, scored[(y - 1) % 3], y - 1, W, out);
+      K::SuppressRow(row_of(y - 2), row_of(y - 1), cur, scored[(y - 1) % 3], y - 1, W, out);
   }
+}
+
+struct Avx2Rows {
+  static constexpr int kLanes = kLanes256;
+  static void ScoreRow(const uint8_t* row, const std::array<long, 16>& off, int W, uint8_t t,
+                       std::vector<Candidate>* cand, uint8_t* score, std::vector<int>* scored) {
+    ScoreRowAvx2(row, off, W, t, cand, score, scored);
+  }
+  static void SuppressRow(const uint8_t* above, const uint8_t* mid, const uint8_t* below,
+                          const std::vector<int>& blocks, int y, int W,
+                          std::vector<cv::KeyPoint>* out) {
+    SuppressRowAvx2(above, mid, below, blocks, y, W, out);
+  }
+};
+
+struct Avx512Rows {
+  static constexpr int kLanes = kLanes512;
+  static void ScoreRow(const uint8_t* row, const std::array<long, 16>& off, int W, uint8_t t,
+                       std::vector<Candidate>* cand, uint8_t* score, std::vector<int>* scored) {
+    ScoreRowAvx512(row, off, W, t, cand, score, scored);
+  }
+  static void SuppressRow(const uint8_t* above, const uint8_t* mid, const uint8_t* below,
+                          const std::vector<int>& blocks, int y, int W,
+                          std::vector<cv::KeyPoint>* out) {
+    SuppressRowAvx512(above, mid, below, blocks, y, W, out);
+  }
+};
+
+bool HaveAvx512() {
+  static const bool have = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw");
+  return have;
 }
 
 bool HaveAvx2() {
@@ -188,19 +328,31 @@ bool Fast9KernelAvailable(Fast9Kernel k) {
     case Fast9Kernel::kAuto:
     case Fast9Kernel::kOpenCv:
       return true;
-    case Fast9Kernel::kAvx2:
 #ifdef MFVINS_FAST9_X86
+    case Fast9Kernel::kAvx2:
       return HaveAvx2();
+    case Fast9Kernel::kAvx512:
+      return HaveAvx512();
 #endif
     default:
       return false;
   }
 }
 
+Fast9Kernel ParseFast9Kernel(const std::string& name) {
+  if (name == "auto") return Fast9Kernel::kAuto;
+  if (name == "avx2") return Fast9Kernel::kAvx2;
+  if (name == "avx512") return Fast9Kernel::kAvx512;
+  if (name == "opencv") return Fast9Kernel::kOpenCv;
+  throw std::invalid_argument("unknown FAST-9 kernel '" + name + "' (auto, avx2, avx512, opencv)");
+}
+
 const char* Fast9KernelName(Fast9Kernel k) {
   switch (k) {
     case Fast9Kernel::kAvx2:
       return "AVX2";
+    case Fast9Kernel::kAvx512:
+      return "AVX-512";
     case Fast9Kernel::kOpenCv:
       return "cv::FAST";
     default:
@@ -223,9 +375,17 @@ void DetectFast9(const cv::Mat& gray, int threshold, std::vector<cv::KeyPoint>* 
   keypoints->clear();
 #ifdef MFVINS_FAST9_X86
   // One block of lanes plus the ring on both sides; smaller images are not worth the vectors.
-  if (kernel != Fast9Kernel::kOpenCv && HaveAvx2() && gray.cols >= kLanes + 6 && gray.rows >= 7) {
-    DetectAvx2(gray, threshold, keypoints);
-    return;
+  if (kernel != Fast9Kernel::kOpenCv && gray.rows >= 7) {
+    const bool wide =
+        kernel == Fast9Kernel::kAvx512 || (kernel == Fast9Kernel::kAuto && HaveAvx512());
+    if (wide && gray.cols >= kLanes512 + 6) {
+      DetectRows<Avx512Rows>(gray, threshold, keypoints);
+      return;
+    }
+    if (HaveAvx2() && gray.cols >= kLanes256 + 6) {
+      DetectRows<Avx2Rows>(gray, threshold, keypoints);
+      return;
+    }
   }
 #endif
   cv::FAST(gray, *keypoints, threshold, true);

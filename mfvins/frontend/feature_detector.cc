@@ -66,7 +66,7 @@ class GridFastDetector final : public FeatureDetector {
     };
     std::vector<cv::KeyPoint> kps;
     if (2 * needing >= cells) {
-      DetectFast9(gray, o_.fast_threshold, &kps);
+      DetectFast9(gray, o_.fast_threshold, &kps, o_.fast_kernel);
       found.reserve(kps.size());
       for (const auto& k : kps) keep(k);
     } else {
@@ -77,7 +77,8 @@ class GridFastDetector final : public FeatureDetector {
                   y1 = (cy + 1) * H / rows;
         const int gx0 = std::max(0, x0 - 3), gy0 = std::max(0, y0 - 3);
         const int gx1 = std::min(W, x1 + 3), gy1 = std::min(H, y1 + 3);
-        DetectFast9(gray(cv::Rect(gx0, gy0, gx1 - gx0, gy1 - gy0)), o_.fast_threshold, &kps);
+        DetectFast9(gray(cv::Rect(gx0, gy0, gx1 - gx0, gy1 - gy0)), o_.fast_threshold, &kps,
+                    o_.fast_kernel);
         for (cv::KeyPoint k : kps) {
           k.pt.x += gx0;
           k.pt.y += gy0;

@@ -12,6 +12,8 @@
 #include <string>
 #include <vector>
 
+#include "mfvins/frontend/fast9.h"
+
 namespace mfvins {
 
 enum class DetectorType { kGridFast, kShiTomasi, kHarris };
@@ -20,9 +22,11 @@ std::string DetectorName(DetectorType type);
 
 struct DetectorOptions {
   DetectorType type = DetectorType::kGridFast;
-  int grid_rows = 4;            // N
-  int grid_cols = 8;            // M
-  int fast_threshold = 20;      // intensity difference of the FAST segment test
+  int grid_rows = 4;        // N
+  int grid_cols = 8;        // M
+  int fast_threshold = 20;  // intensity difference of the FAST segment test
+  // FAST-9 code (all give the same corners): auto = the widest vector code the CPU has.
+  Fast9Kernel fast_kernel = Fast9Kernel::kAuto;
   double quality_level = 0.01;  // Shi-Tomasi / Harris relative response threshold
   double min_distance = 20.0;   // [px] between new corners (Shi-Tomasi / Harris)
 };

@@ -71,10 +71,11 @@ SystemConfig LoadSystemConfig(const std::string& path) {
 
   FrontendOptions& f = c.frontend;
   const Section fe(top.Child("frontend"), path, "frontend.",
-                   {"detector", "max_features", "imu_prediction", "ransac", "outlier_filter", "tau",
-                    "lens_fov_deg", "forward_backward", "fast_threshold", "grid_rows", "grid_cols",
-                    "mask_radius", "lk_window", "lk_levels", "parallel", "health_checks",
-                    "dark_mean", "covered_contrast", "exposure_jump_ratio"});
+                   {"detector",       "max_features", "imu_prediction",   "ransac",
+                    "outlier_filter", "tau",          "lens_fov_deg",     "forward_backward",
+                    "fast_threshold", "fast_kernel",  "grid_rows",        "grid_cols",
+                    "mask_radius",    "lk_window",    "lk_levels",        "parallel",
+                    "health_checks",  "dark_mean",    "covered_contrast", "exposure_jump_ratio"});
   std::string detector = DetectorName(f.detector.type);
   fe.Get("detector", &detector);
   try {
@@ -90,6 +91,16 @@ SystemConfig LoadSystemConfig(const std::string& path) {
   fe.Get("lens_fov_deg", &f.lens_fov_deg);
   fe.Get("forward_backward", &f.forward_backward);
   fe.Get("fast_threshold", &f.detector.fast_threshold);
+  std::string fast_kernel = "auto";
+  fe.Get("fast_kernel", &fast_kernel);
+  try {
+    f.detector.fast_kernel = ParseFast9Kernel(fast_kernel);
+  } catch (const std::exception&) {
+    throw ConfigError(path, "frontend.fast_kernel", "expected auto, avx2, avx512 or opencv");
+  }
+  if (!Fast9KernelAvailable(f.detector.fast_kernel))
+    throw ConfigError(path, "frontend.fast_kernel",
+                      "'" + fast_kernel + "' needs an instruction set this CPU lacks");
   fe.Get("grid_rows", &f.detector.grid_rows);
   fe.Get("grid_cols", &f.detector.grid_cols);
   fe.Get("mask_radius", &f.mask_radius);
