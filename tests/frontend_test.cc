@@ -99,6 +99,79 @@ TEST(GridFast, FillsEachCellWithItsStrongestCornersUpToItsQuota) {
   }
 }
 
+// The selection, exactly: each cell in turn takes its strongest corners up to what it lacks
+// while the budget lasts, then the budget left goes to the strongest corners left over; equal
+// FAST scores go in raster order (among the leftovers, cell by cell). A plain implementation
+// with std::stable_sort is the reference, point for point and in order: with every cell
+// empty and with some full (the whole-image pass; the cell-only pass differs from it on
+// cell borders, see feature_detector.cc), and with budgets that run out part way through
+// the cells and that the leftovers must fill.
+TEST(GridFast, SelectsAsStableSortsWouldPointForPoint) {
+  cv::Mat img(360, 640, CV_8U);
+  cv::randu(img, 0, 256);
+  cv::GaussianBlur(img, img, cv::Size(5, 5), 1.2);
+  DetectorOptions o;
+  o.fast_threshold = 10;
+  cv::Mat mask(img.size(), CV_8U, cv::Scalar(255));
+  cv::circle(mask, cv::Point(300, 170), 120, cv::Scalar(0), -1);
+  const auto detector = MakeFeatureDetector(o);
+  const int cells = o.grid_rows * o.grid_cols;
+  const auto cell_of = [&](cv::Point2f p) {
+    return std::clamp(static_cast<int>(p.y * o.grid_rows / img.rows), 0, o.grid_rows - 1) *
+               o.grid_cols +
+           std::clamp(static_cast<int>(p.x * o.grid_cols / img.cols), 0, o.grid_cols - 1);
+  };
+  std::vector<cv::KeyPoint> all;  // raster order
+  cv::FAST(img, all, o.fast_threshold, true);
+  const auto stronger = [](const cv::KeyPoint& a, const cv::KeyPoint& b) {
+    return a.response > b.response;
+  };
+  size_t ties = 0;
+  for (size_t i = 1; i < all.size(); ++i) ties += all[i].response == all[i - 1].response;
+  ASSERT_GT(ties, 100u);  // scores are small integers: the order among equals matters
+  for (const int max_total : {160, 100, 40}) {
+    for (const int full_cells : {0, 8}) {
+      SCOPED_TRACE(std::to_string(max_total) + " budget, " + std::to_string(full_cells) +
+                   " cells full");
+      const int quota = std::max(1, (max_total + cells - 1) / cells);
+      std::vector<cv::Point2f> existing;
+      std::vector<int> have(cells, 0);
+      for (int i = 0; i < full_cells; ++i) {
+        const int c = (i * 5) % cells;
+        have[c] = quota;
+        for (int k = 0; k < quota; ++k)
+          existing.emplace_back((c % o.grid_cols + 0.5f) * img.cols / o.grid_cols,
+                                (c / o.grid_cols + 0.5f) * img.rows / o.grid_rows);
+      }
+      const int max_new = max_total - static_cast<int>(existing.size());
+      std::vector<std::vector<cv::KeyPoint>> per_cell(cells);
+      for (const auto& k : all) {
+        const int c = cell_of(k.pt);
+        if (have[c] < quota && mask.at<uchar>(static_cast<int>(k.pt.y), static_cast<int>(k.pt.x)))
+          per_cell[c].push_back(k);
+      }
+      std::vector<cv::Point2f> expected;
+      std::vector<cv::KeyPoint> left;
+      for (int c = 0; c < cells; ++c) {
+        std::stable_sort(per_cell[c].begin(), per_cell[c].end(), stronger);
+        for (size_t i = 0; i < per_cell[c].size(); ++i) {
+          if (static_cast<int>(i) < quota - have[c] && static_cast<int>(expected.size()) < max_new)
+            expected.push_back(per_cell[c][i].pt);
+          else
+            left.push_back(per_cell[c][i]);
+        }
+      }
+      std::stable_sort(left.begin(), left.end(), stronger);
+      for (size_t i = 0; i < left.size() && static_cast<int>(expected.size()) < max_new; ++i)
+        expected.push_back(left[i].pt);
+      std::vector<cv::Point2f> out;
+      detector->Detect(img, mask, existing, max_total, &out);
+      ASSERT_EQ(out.size(), expected.size());
+      for (size_t i = 0; i < out.size(); ++i) ASSERT_EQ(out[i], expected[i]) << "corner " << i;
+    }
+  }
+}
+
 TEST(NormalizedPlaneFilter, RemovesExactlyTheFeaturesBeyondTau) {
   std::mt19937 rng(3);
   std::vector<Vec3> bearings;

@@ -85,17 +85,12 @@ __attribute__((target("avx2"))) void SuppressRowAvx2(const uint8_t* above, const
   for (const int x : blocks) {
     const int j = std::min(x, W - 3 - kLanes256);
     const __m256i s = Load(mid + j);
-    const __m256i none = _mm256_cmpeq_epi8(s, zero);
-    // Lanes where some neighbour n has s - n = 0 (saturated), i.e. s <= n, lose.
-    __m256i beaten = none;
-    for (const uint8_t* r : {above, mid, below}) {
-      beaten =
-          _mm256_or_si256(beaten, _mm256_cmpeq_epi8(_mm256_subs_epu8(s, Load(r + j - 1)), zero));
-      beaten =
-          _mm256_or_si256(beaten, _mm256_cmpeq_epi8(_mm256_subs_epu8(s, Load(r + j + 1)), zero));
-    }
-    beaten = _mm256_or_si256(beaten, _mm256_cmpeq_epi8(_mm256_subs_epu8(s, Load(above + j)), zero));
-    beaten = _mm256_or_si256(beaten, _mm256_cmpeq_epi8(_mm256_subs_epu8(s, Load(below + j)), zero));
+    // A lane is kept when its score is above its neighbours' largest, which s - n = 0
+    // (saturated) denies; that also takes lanes without a score (s = 0) out.
+    __m256i n = _mm256_max_epu8(Load(above + j), Load(below + j));
+    for (const uint8_t* r : {above, mid, below})
+      n = _mm256_max_epu8(n, _mm256_max_epu8(Load(r + j - 1), Load(r + j + 1)));
+    const __m256i beaten = _mm256_cmpeq_epi8(_mm256_subs_epu8(s, n), zero);
     // Lanes left of x belong to the block before (the last block overlaps it).
     uint32_t kept = ~static_cast<uint32_t>(_mm256_movemask_epi8(beaten)) & (0xFFFFFFFFu << (x - j));
     while (kept) {
@@ -240,13 +235,11 @@ MFVINS_AVX512 void SuppressRowAvx512(const uint8_t* above, const uint8_t* mid, c
   for (const int x : blocks) {
     const int j = std::min(x, W - 3 - kLanes512);
     const __m512i s = Load64(mid + j);
-    // Lanes with no score, or not above some neighbour, lose.
-    __mmask64 beaten = _mm512_cmpeq_epu8_mask(s, _mm512_setzero_si512());
+    // Kept where above the neighbours' largest score (so lanes without a score lose too).
+    __m512i n = _mm512_max_epu8(Load64(above + j), Load64(below + j));
     for (const uint8_t* r : {above, mid, below})
-      beaten |= _mm512_cmple_epu8_mask(s, Load64(r + j - 1)) |
-                _mm512_cmple_epu8_mask(s, Load64(r + j + 1));
-    beaten |=
-        _mm512_cmple_epu8_mask(s, Load64(above + j)) | _mm512_cmple_epu8_mask(s, Load64(below + j));
+      n = _mm512_max_epu8(n, _mm512_max_epu8(Load64(r + j - 1), Load64(r + j + 1)));
+    const __mmask64 beaten = _mm512_cmple_epu8_mask(s, n);
     uint64_t kept = ~static_cast<uint64_t>(beaten) & (~uint64_t{0} << (x - j));
     while (kept) {
       const int i = j + __builtin_ctzll(kept);
@@ -268,9 +261,12 @@ void DetectRows(const cv::Mat& gray, int threshold, std::vector<cv::KeyPoint>* o
   for (int k = 0; k < 16; ++k) off[k] = kRing[k][1] * static_cast<long>(gray.step) + kRing[k][0];
   // Three score rows (y - 2, y - 1, y), zero outside [3, H - 3) x [3, W - 3), and the blocks
   // of each that hold a score.
-  std::vector<uint8_t> buf(3 * static_cast<size_t>(W), 0);
-  std::array<std::vector<int>, 3> scored;
-  std::vector<Candidate> cand;
+  // Kept from call to call (per thread): the detector runs on every camera every frame.
+  thread_local std::vector<uint8_t> buf;
+  thread_local std::array<std::vector<int>, 3> scored;
+  thread_local std::vector<Candidate> cand;
+  buf.assign(3 * static_cast<size_t>(W), 0);
+  for (auto& s : scored) s.clear();
   auto row_of = [&](int y) { return buf.data() + static_cast<size_t>(y % 3) * W; };
   for (int y = 3; y <= H - 3; ++y) {
     uint8_t* cur = row_of(y);

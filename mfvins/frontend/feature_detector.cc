@@ -1,6 +1,7 @@
 #include "mfvins/frontend/feature_detector.h"
 
 #include <algorithm>
+#include <array>
 #include <cstdint>
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
@@ -30,6 +31,26 @@ std::string DetectorName(DetectorType type) {
 namespace {
 
 class GridFastDetector final : public FeatureDetector {
+  struct Corner {
+    cv::Point2f pt;
+    int cell;
+    int response;  // the FAST score, 0..255
+  };
+  // The indices item(0), ..., item(n - 1) into `found`, strongest first, equal scores in the
+  // order given (a counting sort on the score).
+  template <class Item>
+  static void SortByScore(const std::vector<Corner>& found, Item item, size_t n,
+                          std::vector<int>* out) {
+    std::array<int, 257> at{};
+    for (size_t i = 0; i < n; ++i) ++at[256 - found[item(i)].response];
+    for (int r = 0; r < 256; ++r) at[r + 1] += at[r];
+    out->resize(n);
+    for (size_t i = 0; i < n; ++i) {
+      const int idx = item(i);
+      (*out)[at[255 - found[idx].response]++] = idx;
+    }
+  }
+
  public:
   explicit GridFastDetector(const DetectorOptions& o) : o_(o) {}
   void Detect(const cv::Mat& gray, const cv::Mat& mask, const std::vector<cv::Point2f>& existing,
@@ -51,11 +72,12 @@ class GridFastDetector final : public FeatureDetector {
     // Candidates per cell. When most cells need corners one whole-image pass is cheaper;
     // when few do (steady tracking), FAST runs on those cells only, grown by the 3-pixel
     // ring the segment test needs. Candidates are kept compact, in the order found.
-    struct Corner {
-      cv::Point2f pt;
-      int cell;
-      int response;  // the FAST score, 0..255
-    };
+    // Known difference (2026-12-17): on a cell's border row and column the suppression does
+    // not see the neighbour across the border (it has no score there), so the cell-only pass
+    // can keep a corner that a whole-image pass suppresses. Growing the cells by 4 pixels
+    // removes it, and moved the omni smoke run's first window from 0.37 to 1.40 degrees of
+    // gravity error (docs/results.md, "Grid FAST's selection"): the initialization is what
+    // is fragile, and that change waits for it.
     std::vector<Corner> found;
     auto keep = [&](const cv::KeyPoint& k) {
       const int c = cell_of(k.pt.x, k.pt.y);
@@ -86,44 +108,39 @@ class GridFastDetector final : public FeatureDetector {
         }
       }
     }
-    // Grouped by cell, each cell's candidates in the order found (a stable counting sort),
-    // as keys: the response above, the candidate's index below.
-    std::vector<int> start(cells + 1, 0);
-    for (const Corner& k : found) ++start[k.cell + 1];
-    for (int c = 0; c < cells; ++c) start[c + 1] += start[c];
-    std::vector<uint64_t> by_cell(found.size());
-    {
-      std::vector<int> next(start.begin(), start.end() - 1);
-      for (size_t i = 0; i < found.size(); ++i)
-        by_cell[next[found[i].cell]++] = static_cast<uint64_t>(found[i].response) << 32 | i;
-    }
-    // Cell by cell, each takes its strongest corners up to its quota while the budget lasts.
-    // The order among equal responses is std::sort's: the comparison sees the response only.
-    // (A selection that breaks ties another way changes which corners are kept, and on
-    // 2026-12-17 that alone moved the first window's scale on driving_case1_smoke from 0.5 %
-    // to 10 %: see docs/results.md.)
-    const auto stronger = [](uint64_t a, uint64_t b) { return (a >> 32) > (b >> 32); };
-    const auto point = [&](uint64_t key) { return found[key & 0xFFFFFFFFu].pt; };
-    std::vector<uint64_t> spare;
+    // Cell by cell, each takes its strongest corners up to its quota while the budget lasts;
+    // the budget a cell could not use goes to the strongest corners left over. Equal FAST
+    // scores go in the order found (raster order; among the leftovers, cell by cell), so the
+    // selection is std::stable_sort's, done here by counting sorts on the 8-bit score.
+    const size_t n = found.size();
+    std::vector<int> order(n), by_cell(n);
+    SortByScore(
+        found, [](size_t i) { return static_cast<int>(i); }, n, &order);
+    std::vector<int> next(cells + 1, 0);
+    for (const Corner& k : found) ++next[k.cell + 1];
+    for (int c = 0; c < cells; ++c) next[c + 1] += next[c];
+    const std::vector<int> start = next;
+    for (const int i : order) by_cell[next[found[i].cell]++] = i;
+    std::vector<int> spare;
+    spare.reserve(n);
     int taken = 0;
     for (int c = 0; c < cells; ++c) {
-      const auto first = by_cell.begin() + start[c], last = by_cell.begin() + start[c + 1];
-      std::sort(first, last, stronger);
       const int need = quota - have[c];
-      int i = 0;
-      for (auto it = first; it != last; ++it, ++i) {
-        if (i < need && taken < max_new) {
-          corners->push_back(point(*it));
+      for (int k = start[c], m = 0; k < start[c + 1]; ++k, ++m) {
+        if (m < need && taken < max_new) {
+          corners->push_back(found[by_cell[k]].pt);
           ++taken;
         } else {
-          spare.push_back(*it);
+          spare.push_back(by_cell[k]);
         }
       }
     }
-    // Budget a cell could not use goes to the strongest spare corners elsewhere.
-    std::sort(spare.begin(), spare.end(), stronger);
-    for (size_t i = 0; i < spare.size() && taken < max_new; ++i, ++taken)
-      corners->push_back(point(spare[i]));
+    if (taken < max_new && !spare.empty()) {
+      SortByScore(
+          found, [&](size_t i) { return spare[i]; }, spare.size(), &order);
+      for (size_t i = 0; i < order.size() && taken < max_new; ++i, ++taken)
+        corners->push_back(found[order[i]].pt);
+    }
   }
 
  private:
