@@ -36,6 +36,13 @@ class GridFastDetector final : public FeatureDetector {
     int cell;
     int response;  // the FAST score, 0..255
   };
+  struct Scratch {
+    int W = -1, H = -1, rows = -1, cols = -1;
+    std::vector<int> col_cell, row_cell;  // cy * cols for rows
+    std::vector<Corner> found;
+    std::vector<cv::KeyPoint> kps;
+    std::vector<int> order, by_cell, next, start, spare;
+  };
   // The indices item(0), ..., item(n - 1) into `found`, strongest first, equal scores in the
   // order given (a counting sort on the score).
   template <class Item>
@@ -78,18 +85,28 @@ class GridFastDetector final : public FeatureDetector {
     // removes it, and moved the omni smoke run's first window from 0.37 to 1.40 degrees of
     // gravity error (docs/results.md, "Grid FAST's selection"): the initialization is what
     // is fragile, and that change waits for it.
-    std::vector<Corner> found;
+    // Per thread, kept from call to call: the buffers, and each pixel column's and row's cell
+    // (cell_of at whole pixels, which FAST's corners are at).
+    thread_local Scratch sc;
+    if (sc.W != W || sc.H != H || sc.rows != rows || sc.cols != cols) {
+      sc.col_cell.resize(W);
+      sc.row_cell.resize(H);
+      for (int x = 0; x < W; ++x) sc.col_cell[x] = cell_of(static_cast<float>(x), 0.f);
+      for (int y = 0; y < H; ++y) sc.row_cell[y] = cell_of(0.f, static_cast<float>(y));
+      sc.W = W, sc.H = H, sc.rows = rows, sc.cols = cols;
+    }
+    std::vector<Corner>& found = sc.found;
+    found.clear();
     auto keep = [&](const cv::KeyPoint& k) {
-      const int c = cell_of(k.pt.x, k.pt.y);
+      const int x = static_cast<int>(k.pt.x), y = static_cast<int>(k.pt.y);
+      const int c = sc.row_cell[y] + sc.col_cell[x];
       if (have[c] >= quota) return;
-      if (!mask.empty() && !mask.at<uchar>(static_cast<int>(k.pt.y), static_cast<int>(k.pt.x)))
-        return;
+      if (!mask.empty() && !mask.ptr<uchar>(y)[x]) return;
       found.push_back({k.pt, c, std::clamp(static_cast<int>(k.response), 0, 255)});
     };
-    std::vector<cv::KeyPoint> kps;
+    std::vector<cv::KeyPoint>& kps = sc.kps;
     if (2 * needing >= cells) {
       DetectFast9(gray, o_.fast_threshold, &kps, o_.fast_kernel);
-      found.reserve(kps.size());
       for (const auto& k : kps) keep(k);
     } else {
       for (int c = 0; c < cells; ++c) {
@@ -113,16 +130,17 @@ class GridFastDetector final : public FeatureDetector {
     // scores go in the order found (raster order; among the leftovers, cell by cell), so the
     // selection is std::stable_sort's, done here by counting sorts on the 8-bit score.
     const size_t n = found.size();
-    std::vector<int> order(n), by_cell(n);
+    std::vector<int>&order = sc.order, &by_cell = sc.by_cell, &next = sc.next, &start = sc.start,
+    &spare = sc.spare;
+    by_cell.resize(n);
     SortByScore(
         found, [](size_t i) { return static_cast<int>(i); }, n, &order);
-    std::vector<int> next(cells + 1, 0);
+    next.assign(cells + 1, 0);
     for (const Corner& k : found) ++next[k.cell + 1];
     for (int c = 0; c < cells; ++c) next[c + 1] += next[c];
-    const std::vector<int> start = next;
+    start = next;
     for (const int i : order) by_cell[next[found[i].cell]++] = i;
-    std::vector<int> spare;
-    spare.reserve(n);
+    spare.clear();
     int taken = 0;
     for (int c = 0; c < cells; ++c) {
       const int need = quota - have[c];
