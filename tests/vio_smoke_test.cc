@@ -117,7 +117,9 @@ TEST_F(VioSmoke, OmniInitializesAndTracksDrivingCase1) {
   EXPECT_LT(r.gravity_err_deg, 1.0);
   EXPECT_LT(r.scale_err, 0.05);
   EXPECT_EQ(r.resets, 0);
-  EXPECT_LT(r.eval.ate_rmse_m, 0.6);  // measured 0.340 m (0.9 % of 37 m); 0.265 m before
+  // Measured 0.383 m (1.0 % of 37 m; scale 2.0 %, gravity 0.37 deg) since grid FAST breaks
+  // equal scores in raster order (2026-12-17); 0.340 m before, 0.265 m before that.
+  EXPECT_LT(r.eval.ate_rmse_m, 0.6);
 }
 
 TEST_F(VioSmoke, FrontInitializesAndTracksDrivingCase1) {
@@ -125,13 +127,15 @@ TEST_F(VioSmoke, FrontInitializesAndTracksDrivingCase1) {
   ASSERT_GE(r.init_after_s, 0.0) << "never initialized";
   EXPECT_LT(r.init_after_s, 3.0);
   EXPECT_LT(r.gravity_err_deg, 1.0);
-  // Measured 0.4 % (2.25 s, gravity 0.45 deg) since the first window holds a keyframe every
-  // 0.25 s; 12.4 % when it filled with the first frames (docs/results.md). Driving on at
-  // constant speed does not observe the scale again, so this figure carries the run's ATE.
+  // Measured 1.9 % (2.25 s, gravity 0.28 deg) with grid FAST's raster-order ties, 0.4 % before
+  // (2026-12-17); 12.4 % when the first window filled with the first frames (docs/results.md).
+  // Driving on at constant speed does not observe the scale again, so this figure carries
+  // the run's ATE.
   EXPECT_LT(r.scale_err, 0.05);
   EXPECT_EQ(r.resets, 0);
-  // Measured 0.374 m (AMD host, 2026-12-17); 1.62 and 2.40 m on earlier hosts and builds,
-  // before the first window's keyframes were spaced.
+  // Measured 1.216 m (AMD host, 2026-12-17, raster-order ties in grid FAST); 0.374 m just
+  // before; 1.62 and 2.40 m on earlier hosts and builds, before the first window's keyframes
+  // were spaced.
   EXPECT_LT(r.eval.ate_rmse_m, 3.0);
 }
 
