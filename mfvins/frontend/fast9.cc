@@ -159,7 +159,10 @@ __attribute__((target("avx2"))) void ScoreRowAvx2(const uint8_t* row,
 }
 
 // The same on 64 lanes with AVX-512BW: comparisons give mask registers, so the tests for a
-// block and the score's corner lanes need no vector compare and test.
+// block and the score's corner lanes need no vector compare and test. These functions follow
+// the AVX2 ones above step for step. They are not one template because GCC sets the
+// instruction set per function (the target attribute), not per instantiation, and a call
+// across targets is not inlined.
 #define MFVINS_AVX512 __attribute__((target("avx512f,avx512bw")))
 MFVINS_AVX512 inline __m512i Load64(const uint8_t* p) { return _mm512_loadu_si512(p); }
 template <bool kBright>
@@ -251,10 +254,9 @@ MFVINS_AVX512 void SuppressRowAvx512(const uint8_t* above, const uint8_t* mid, c
 }
 #undef MFVINS_AVX512
 
-// The rows of the image, for a kernel K of K::kLanes lanes (K::ScoreRow, K::SuppressRow).
-template <class K>
+// The rows of the image, for a kernel of kL lanes: its ScoreRow and SuppressRow.
+template <int kL, auto ScoreRow, auto SuppressRow>
 void DetectRows(const cv::Mat& gray, int threshold, std::vector<cv::KeyPoint>* out) {
-  constexpr int kL = K::kLanes;
   const int W = gray.cols, H = gray.rows;
   const uint8_t t = static_cast<uint8_t>(threshold);
   std::array<long, 16> off;
@@ -274,37 +276,11 @@ void DetectRows(const cv::Mat& gray, int threshold, std::vector<cv::KeyPoint>* o
     // Only the blocks scored last time can hold a nonzero score.
     for (const int x : cur_scored) std::memset(cur + std::min(x, W - 3 - kL), 0, kL);
     cur_scored.clear();
-    if (y < H - 3) K::ScoreRow(gray.ptr<uint8_t>(y), off, W, t, &cand, cur, &cur_scored);
+    if (y < H - 3) ScoreRow(gray.ptr<uint8_t>(y), off, W, t, &cand, cur, &cur_scored);
     if (y - 1 >= 3)
-      K::SuppressRow(row_of(y - 2), row_of(y - 1), cur, scored[(y - 1) % 3], y - 1, W, out);
+      SuppressRow(row_of(y - 2), row_of(y - 1), cur, scored[(y - 1) % 3], y - 1, W, out);
   }
 }
-
-struct Avx2Rows {
-  static constexpr int kLanes = kLanes256;
-  static void ScoreRow(const uint8_t* row, const std::array<long, 16>& off, int W, uint8_t t,
-                       std::vector<Candidate>* cand, uint8_t* score, std::vector<int>* scored) {
-    ScoreRowAvx2(row, off, W, t, cand, score, scored);
-  }
-  static void SuppressRow(const uint8_t* above, const uint8_t* mid, const uint8_t* below,
-                          const std::vector<int>& blocks, int y, int W,
-                          std::vector<cv::KeyPoint>* out) {
-    SuppressRowAvx2(above, mid, below, blocks, y, W, out);
-  }
-};
-
-struct Avx512Rows {
-  static constexpr int kLanes = kLanes512;
-  static void ScoreRow(const uint8_t* row, const std::array<long, 16>& off, int W, uint8_t t,
-                       std::vector<Candidate>* cand, uint8_t* score, std::vector<int>* scored) {
-    ScoreRowAvx512(row, off, W, t, cand, score, scored);
-  }
-  static void SuppressRow(const uint8_t* above, const uint8_t* mid, const uint8_t* below,
-                          const std::vector<int>& blocks, int y, int W,
-                          std::vector<cv::KeyPoint>* out) {
-    SuppressRowAvx512(above, mid, below, blocks, y, W, out);
-  }
-};
 
 bool HaveAvx512() {
   static const bool have = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw");
@@ -375,11 +351,11 @@ void DetectFast9(const cv::Mat& gray, int threshold, std::vector<cv::KeyPoint>* 
     const bool wide =
         kernel == Fast9Kernel::kAvx512 || (kernel == Fast9Kernel::kAuto && HaveAvx512());
     if (wide && gray.cols >= kLanes512 + 6) {
-      DetectRows<Avx512Rows>(gray, threshold, keypoints);
+      DetectRows<kLanes512, ScoreRowAvx512, SuppressRowAvx512>(gray, threshold, keypoints);
       return;
     }
     if (HaveAvx2() && gray.cols >= kLanes256 + 6) {
-      DetectRows<Avx2Rows>(gray, threshold, keypoints);
+      DetectRows<kLanes256, ScoreRowAvx2, SuppressRowAvx2>(gray, threshold, keypoints);
       return;
     }
   }

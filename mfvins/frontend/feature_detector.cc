@@ -38,7 +38,7 @@ class GridFastDetector final : public FeatureDetector {
   };
   struct Scratch {
     int W = -1, H = -1, rows = -1, cols = -1;
-    std::vector<int> col_cell, row_cell;  // cy * cols for rows
+    std::vector<int> col_cell, row_cell;  // a column's cell column; a row's first cell
     std::vector<Corner> found;
     std::vector<cv::KeyPoint> kps;
     std::vector<int> order, by_cell, next, start, spare;
@@ -79,12 +79,6 @@ class GridFastDetector final : public FeatureDetector {
     // Candidates per cell. When most cells need corners one whole-image pass is cheaper;
     // when few do (steady tracking), FAST runs on those cells only, grown by the 3-pixel
     // ring the segment test needs. Candidates are kept compact, in the order found.
-    // Known difference (2026-12-17): on a cell's border row and column the suppression does
-    // not see the neighbour across the border (it has no score there), so the cell-only pass
-    // can keep a corner that a whole-image pass suppresses. Growing the cells by 4 pixels
-    // removes it, and moved the omni smoke run's first window from 0.37 to 1.40 degrees of
-    // gravity error (docs/results.md, "Grid FAST's selection"): the initialization is what
-    // is fragile, and that change waits for it.
     // Per thread, kept from call to call: the buffers, and each pixel column's and row's cell
     // (cell_of at whole pixels, which FAST's corners are at).
     thread_local Scratch sc;
@@ -109,6 +103,12 @@ class GridFastDetector final : public FeatureDetector {
       DetectFast9(gray, o_.fast_threshold, &kps, o_.fast_kernel);
       for (const auto& k : kps) keep(k);
     } else {
+      // Known difference (2026-12-17): on a cell's border row and column the suppression
+      // does not see the neighbour across the border (it has no score there), so this pass
+      // can keep a corner that a whole-image pass suppresses. Growing the cells by 4 pixels
+      // removes it, and moved the omni smoke run's first window from 0.37 to 1.40 degrees of
+      // gravity error (docs/results.md, "Grid FAST's selection"): the initialization is what
+      // is fragile, and that change waits for it.
       for (int c = 0; c < cells; ++c) {
         if (have[c] >= quota) continue;
         const int cx = c % cols, cy = c / cols;
@@ -130,8 +130,11 @@ class GridFastDetector final : public FeatureDetector {
     // scores go in the order found (raster order; among the leftovers, cell by cell), so the
     // selection is std::stable_sort's, done here by counting sorts on the 8-bit score.
     const size_t n = found.size();
-    std::vector<int>&order = sc.order, &by_cell = sc.by_cell, &next = sc.next, &start = sc.start,
-    &spare = sc.spare;
+    std::vector<int>& order = sc.order;
+    std::vector<int>& by_cell = sc.by_cell;  // grouped by cell, each strongest first
+    std::vector<int>& next = sc.next;
+    std::vector<int>& start = sc.start;
+    std::vector<int>& spare = sc.spare;
     by_cell.resize(n);
     SortByScore(
         found, [](size_t i) { return static_cast<int>(i); }, n, &order);
