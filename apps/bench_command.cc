@@ -13,6 +13,7 @@
 #include <thread>
 #include <vector>
 
+#include "apps/bench_executor.h"
 #include "apps/frontend_run.h"
 #include "apps/vio_run.h"
 #include "mfvins/io/euroc_dataset.h"
@@ -28,6 +29,9 @@ struct BenchOptions {
   bool reuse = false;  // read a job's earlier result when the code it ran is the same
   std::string out = "results/bench", cache = "results/cache", root = ".";
   std::vector<std::string> scenarios, configs;  // filters (empty: all of the table's)
+  int seeds = 1;                                // noise seeds 0 .. seeds-1 per cell
+  double duration = 0.0;  // > 0: every scenario cut to its first `duration` seconds
+  ExecutorOptions exec;
 };
 
 bool Selected(const std::vector<std::string>& filter, const std::string& name) {
@@ -78,7 +82,14 @@ std::string Command(const BenchOptions& o) {
   std::string c = "mfvins bench --table " + std::to_string(o.table) + (o.quick ? " --quick" : "");
   if (!o.scenarios.empty()) c += " --scenarios " + join(o.scenarios);
   if (!o.configs.empty()) c += " --configs " + join(o.configs);
+  if (o.seeds > 1) c += " --seeds " + std::to_string(o.seeds);
+  if (o.duration > 0) {
+    char d[32];
+    std::snprintf(d, sizeof(d), " --duration %g", o.duration);
+    c += d;
+  }
   if (o.reuse) c += " --reuse";
+  if (o.exec.kind != "local") c += " --executor " + o.exec.kind;
   return c;
 }
 
@@ -86,12 +97,22 @@ std::string Command(const BenchOptions& o) {
 // dataset), the scenarios, the configurations and the trained models. The key hashes (FNV-1a)
 // their git listing at HEAD, and, when the working tree differs there, the diff against HEAD
 // and the untracked files too, so that uncommitted code is never mistaken for a commit. This
-// file is left out: it only assembles tables. Empty outside a git checkout (nothing reused).
+// file and the executor are left out: they only run jobs and assemble tables. Empty outside a git
+// checkout (nothing reused).
 constexpr const char* kKeyPaths = " -- mfvins apps sim renderer scenarios config models vocab";
+const std::string kKeyExcludes =
+    " ':(exclude)apps/bench_command.cc' ':(exclude)apps/bench_executor.cc'"
+    " ':(exclude)apps/bench_executor.h'";
+bool KeyExcluded(const std::string& listing_line) {
+  for (const char* f :
+       {"\tapps/bench_command.cc", "\tapps/bench_executor.cc", "\tapps/bench_executor.h"})
+    if (listing_line.find(f) != std::string::npos) return true;
+  return false;
+}
 
 bool TreeDiffers(const BenchOptions& o) {
   static const bool differs = !Shell(("git -C '" + o.root + "' status --porcelain" + kKeyPaths +
-                                      " ':(exclude)apps/bench_command.cc' 2>/dev/null")
+                                      kKeyExcludes + " 2>/dev/null")
                                          .c_str())
                                    .empty();
   return differs;
@@ -109,9 +130,9 @@ std::string CodeKey(const BenchOptions& o) {
     if (listing.find("\tmfvins/") == std::string::npos) return std::string();  // not a checkout
     std::istringstream lines(listing);
     for (std::string line; std::getline(lines, line);)
-      if (line.find("\tapps/bench_command.cc") == std::string::npos) add(line + "\n");
+      if (!KeyExcluded(line)) add(line + "\n");
     if (TreeDiffers(o)) {
-      add(Shell((git + "diff HEAD" + kKeyPaths + " ':(exclude)apps/bench_command.cc'").c_str()));
+      add(Shell((git + "diff HEAD" + kKeyPaths + kKeyExcludes).c_str()));
       std::istringstream untracked(
           Shell((git + "ls-files --others --exclude-standard" + kKeyPaths).c_str()));
       for (std::string f; std::getline(untracked, f);) {
@@ -126,6 +147,65 @@ std::string CodeKey(const BenchOptions& o) {
   return key;
 }
 
+struct JobResult {
+  std::string scenario, config;
+  uint64_t seed = 0;
+  VioRunOutput run;
+  std::string reused_from;  // the machine line of the bench that ran it, when reused
+  bool failed = false;
+};
+
+// The figures a table needs from a run, kept beside its result.json so that a later bench
+// with the same code can reuse them (`--reuse`).
+void SaveJob(const BenchOptions& o, const std::string& dir, const std::string& key, uint64_t seed,
+             const VioRunOutput& r) {
+  YAML::Emitter e;
+  e << YAML::BeginMap << YAML::Key << "code" << YAML::Value << key << YAML::Key << "noise_seed"
+    << YAML::Value << seed << YAML::Key << "machine" << YAML::Value
+    << MachineLine() + (TreeDiffers(o) ? " with uncommitted changes" : "") << YAML::Key << "summary"
+    << YAML::Value << r.summary << YAML::Key << "has_ground_truth" << YAML::Value
+    << r.has_ground_truth << YAML::Key << "initialized" << YAML::Value << r.initialized << YAML::Key
+    << "ate_rmse_m" << YAML::Value << r.eval.ate_rmse_m << YAML::Key << "path_length_m"
+    << YAML::Value << r.eval.path_length_m << YAML::Key << "poses" << YAML::Value << r.eval.poses
+    << YAML::Key << "init_after_s" << YAML::Value << r.init_after_s << YAML::Key << "resets"
+    << YAML::Value << r.resets << YAML::Key << "frontend_ms" << YAML::Value << r.frontend_ms
+    << YAML::Key << "estimator_ms" << YAML::Value << r.estimator_ms << YAML::Key << "solve_ms"
+    << YAML::Value << r.solve_ms << YAML::Key << "depth_ms" << YAML::Value << r.depth_ms
+    << YAML::Key << "depth_ms_per_camera" << YAML::Value << r.depth_ms_per_camera << YAML::Key
+    << "realtime_factor" << YAML::Value << r.realtime_factor << YAML::EndMap;
+  std::ofstream(fs::path(dir) / "bench_job.yaml") << e.c_str() << "\n";
+}
+
+bool LoadJob(const std::string& dir, const std::string& key, uint64_t seed, VioRunOutput* r,
+             std::string* machine) {
+  const fs::path p = fs::path(dir) / "bench_job.yaml";
+  if (key.empty() || !fs::exists(p)) return false;
+  try {
+    const YAML::Node n = YAML::LoadFile(p.string());
+    if (n["code"].as<std::string>() != key) return false;
+    if (!n["noise_seed"] || n["noise_seed"].as<uint64_t>() != seed) return false;
+    *machine = n["machine"].as<std::string>();
+    r->summary = n["summary"].as<std::string>() + " (reused: " + *machine + ")";
+    r->has_ground_truth = n["has_ground_truth"].as<bool>();
+    r->initialized = n["initialized"].as<bool>();
+    r->eval.ate_rmse_m = n["ate_rmse_m"].as<double>();
+    r->eval.path_length_m = n["path_length_m"].as<double>();
+    r->eval.poses = n["poses"].as<int>();
+    r->init_after_s = n["init_after_s"].as<double>();
+    r->resets = n["resets"].as<int>();
+    r->frontend_ms = n["frontend_ms"].as<double>();
+    r->estimator_ms = n["estimator_ms"].as<double>();
+    r->solve_ms = n["solve_ms"].as<double>();
+    r->depth_ms = n["depth_ms"].as<double>();
+    r->depth_ms_per_camera = n["depth_ms_per_camera"].as<double>();
+    r->realtime_factor = n["realtime_factor"].as<double>();
+    return true;
+  } catch (const YAML::Exception& e) {
+    std::printf("[bench] %s: unreadable (%s), running again\n", p.c_str(), e.what());
+    return false;
+  }
+}
+
 // Whether a csv has a row under its header line.
 bool HasRows(const fs::path& csv) {
   std::ifstream in(csv);
@@ -133,31 +213,213 @@ bool HasRows(const fs::path& csv) {
   return std::getline(in, line) && std::getline(in, line) && !line.empty();
 }
 
-// The scenario's dataset in the cache, rendered on first use (no LiDAR; range images only
-// when asked for, and a cached copy without them is rendered again when they are). A render
-// goes to <name>.partial and takes its name only when complete, so an interrupted one is
-// never taken for a dataset.
-std::string CachedDataset(const BenchOptions& o, const std::string& scenario, bool depth = false) {
-  const fs::path dir = fs::path(o.cache) / scenario;
-  if (fs::exists(dir / "sim_info.yaml") && HasRows(dir / "mav0" / "cam0" / "data.csv") &&
-      (!depth || HasRows(dir / "mav0" / "depth0" / "data.csv"))) {
-    std::printf("[bench] using cached %s\n", dir.c_str());
-    return dir.string();
-  }
-  std::printf("[bench] rendering %s into %s\n", scenario.c_str(), dir.c_str());
-  const fs::path partial = fs::path(o.cache) / (scenario + ".partial");
-  fs::remove_all(partial);
-  sim::Simulation sim(
-      sim::LoadScenario((fs::path(o.root) / "scenarios" / (scenario + ".yaml")).string(), o.root));
-  sim::ExportOptions eo;
-  eo.out = partial.string();
-  eo.depth = depth;
-  eo.lidar = false;
-  sim::ExportEuroc(sim, eo);
-  fs::remove_all(dir);
-  fs::rename(partial, dir);
-  return dir.string();
+std::vector<uint64_t> Seeds(const BenchOptions& o) {
+  std::vector<uint64_t> s;
+  for (int k = 0; k < o.seeds; ++k) s.push_back(static_cast<uint64_t>(k));
+  return s;
 }
+
+// The noise seed a dataset was rendered with (0 when its sim_info.yaml predates them), -1 when
+// it has none.
+int64_t DatasetNoiseSeed(const fs::path& dir) {
+  try {
+    const YAML::Node n = YAML::LoadFile((dir / "sim_info.yaml").string());
+    return n["noise_seed"] ? n["noise_seed"].as<int64_t>() : 0;
+  } catch (const YAML::Exception&) {
+    return -1;
+  }
+}
+
+std::string SeedLabel(uint64_t seed) { return "seed" + std::to_string(seed); }
+
+// The bench's plan: the datasets it needs (cached, or rendered by a job of stage 0) and the
+// runs (reused, or a job of stage 1, `mfvins run` on the dataset). Execute() hands the jobs to
+// the executor, then reads every run's figures back from its result.json, as it would after
+// any executor.
+class Sweep {
+ public:
+  explicit Sweep(const BenchOptions& o) : o_(o), key_(CodeKey(o)) {}
+
+  // The dataset of a scenario and noise seed: <cache>/<scenario> for seed 0 (the name datasets
+  // had before seeds), <cache>/<scenario>_noise<K> otherwise; `_first<S>s` with --duration.
+  std::string Dataset(const std::string& scenario, uint64_t seed, bool depth) {
+    std::string name = scenario + (seed ? "_noise" + std::to_string(seed) : "");
+    if (o_.duration > 0) name += "_first" + Trimmed(o_.duration) + "s";
+    Planned& d = datasets_[name];
+    if (d.dir.empty()) {
+      d.dir = (fs::path(o_.cache) / name).string();
+      d.scenario = scenario;
+      d.seed = seed;
+    }
+    d.depth |= depth;
+    return d.dir;
+  }
+
+  void Run(const std::string& table, const std::string& scenario, uint64_t seed,
+           const std::string& config, const std::string& dataset,
+           const std::vector<std::string>& overrides = {}, const std::string& label = "") {
+    RunPlan r;
+    r.result.scenario = scenario;
+    r.result.config = label.empty() ? config : label;
+    r.result.seed = seed;
+    r.dataset = dataset;
+    r.out = (fs::path(o_.out) / table / scenario / SeedLabel(seed) / r.result.config).string();
+    r.argv = {Self(),  "run",      "--dataset",
+              dataset, "--config", (fs::path(o_.root) / "config" / (config + ".yaml")).string(),
+              "--out", r.out,      "--quiet"};
+    for (const auto& s : overrides) {
+      r.argv.push_back("--set");
+      r.argv.push_back(s);
+    }
+    runs_.push_back(std::move(r));
+  }
+
+  // Renders what is missing, runs what cannot be reused, and returns every run in the order
+  // it was planned (a run that failed is marked so, with its reason).
+  std::vector<JobResult> Execute() {
+    std::vector<BenchJob> jobs;
+    for (auto& [name, d] : datasets_) {
+      const fs::path dir(d.dir);
+      const bool ready = fs::exists(dir / "sim_info.yaml") &&
+                         HasRows(dir / "mav0" / "cam0" / "data.csv") &&
+                         (!d.depth || HasRows(dir / "mav0" / "depth0" / "data.csv")) &&
+                         DatasetNoiseSeed(dir) == static_cast<int64_t>(d.seed);
+      if (ready) {
+        std::printf("[bench] using cached %s\n", d.dir.c_str());
+        continue;
+      }
+      BenchJob j;
+      j.name = "render " + name;
+      j.stage = 0;
+      j.argv = {Self(),
+                "sim",
+                "--scenario",
+                (fs::path(o_.root) / "scenarios" / (d.scenario + ".yaml")).string(),
+                "--root",
+                o_.root,
+                "--out",
+                d.dir,
+                "--atomic",
+                "--no-lidar",
+                "--quiet",
+                "--noise-seed",
+                std::to_string(d.seed)};
+      if (!d.depth) j.argv.push_back("--no-depth");
+      if (o_.duration > 0) {
+        j.argv.push_back("--duration");
+        j.argv.push_back(Trimmed(o_.duration));
+      }
+      jobs.push_back(j);
+    }
+    for (auto& r : runs_) {
+      if (o_.reuse && LoadJob(r.out, key_, r.result.seed, &r.result.run, &r.result.reused_from))
+        continue;
+      BenchJob j;
+      j.name = "run " + r.result.config + " on " + r.result.scenario + " (noise seed " +
+               std::to_string(r.result.seed) + ")";
+      j.stage = 1;
+      j.argv = r.argv;
+      r.job = static_cast<int>(jobs.size());
+      fs::remove(fs::path(r.out) / "result.json");  // what was there is not this run's
+      jobs.push_back(j);
+    }
+    if (!jobs.empty())
+      std::printf("[bench] %zu jobs on the %s executor\n", jobs.size(), o_.exec.kind.c_str());
+    std::fflush(stdout);
+    ExecutorOptions eo = o_.exec;
+    if (eo.work.empty()) eo.work = (fs::path(o_.out) / "jobs").string();
+    const std::vector<JobFailure> failures = RunBenchJobs(jobs, eo);
+    for (const auto& f : failures) {
+      std::printf("[bench] failed: %s: %s (log %s)\n", f.name.c_str(), f.reason.c_str(),
+                  f.log.c_str());
+      failed_.push_back(f.name + ": " + f.reason + " (log " + f.log + ")");
+    }
+    std::vector<JobResult> out;
+    for (auto& r : runs_) {
+      if (r.job >= 0) {
+        std::string why;
+        if (ReadResult(r.out, &r.result.run, &why)) {
+          if (!key_.empty()) SaveJob(o_, r.out, key_, r.result.seed, r.result.run);
+        } else {
+          r.result.failed = true;
+          r.result.run.summary = "failed: " + why;
+          for (const auto& f : failures)
+            if (f.name == jobs[r.job].name) r.result.run.summary = "failed: " + f.reason;
+        }
+      }
+      std::printf("[bench] %s %s seed %llu: %s\n", r.result.scenario.c_str(),
+                  r.result.config.c_str(), static_cast<unsigned long long>(r.result.seed),
+                  r.result.run.summary.c_str());
+      out.push_back(r.result);
+    }
+    std::fflush(stdout);
+    return out;
+  }
+
+  // One line per job that failed, for the table's foot and the exit status.
+  const std::vector<std::string>& failed() const { return failed_; }
+
+ private:
+  struct Planned {
+    std::string dir, scenario;
+    uint64_t seed = 0;
+    bool depth = false;
+  };
+  struct RunPlan {
+    JobResult result;
+    std::string dataset, out;
+    std::vector<std::string> argv;
+    int job = -1;  // index into the executed jobs, -1 when reused
+  };
+
+  static std::string Self() { return fs::read_symlink("/proc/self/exe").string(); }
+  static std::string Trimmed(double v) {
+    char b[32];
+    std::snprintf(b, sizeof(b), "%g", v);
+    return b;
+  }
+
+  // A run's figures from the result.json that `mfvins run` wrote.
+  static bool ReadResult(const std::string& dir, VioRunOutput* r, std::string* why) {
+    const fs::path p = fs::path(dir) / "result.json";
+    if (!fs::exists(p)) {
+      *why = p.string() + " was not written";
+      return false;
+    }
+    try {
+      const YAML::Node n = YAML::LoadFile(p.string());
+      r->summary = n["summary"].as<std::string>();
+      r->initialized = n["initialized"].as<bool>();
+      r->init_after_s = n["initialized_after_s"].as<double>();
+      r->resets = n["resets"].as<int>();
+      r->realtime_factor = n["realtime_factor"].as<double>();
+      r->noise_seed = n["noise_seed"].IsNull() ? -1 : n["noise_seed"].as<int64_t>();
+      const YAML::Node t = n["timing_ms_per_frame"];
+      r->frontend_ms = t["frontend"].as<double>();
+      r->estimator_ms = t["estimator"].as<double>();
+      r->solve_ms = t["solve"].as<double>();
+      r->depth_ms = t["learned_depth"].as<double>();
+      r->depth_ms_per_camera = t["learned_depth_per_camera"].as<double>();
+      const YAML::Node e = n["evaluation"];
+      r->has_ground_truth = e && !e.IsNull();
+      if (r->has_ground_truth) {
+        r->eval.ate_rmse_m = e["ate_rmse_m"].as<double>();
+        r->eval.path_length_m = e["path_length_m"].as<double>();
+        r->eval.poses = e["poses"].as<int>();
+      }
+      return true;
+    } catch (const YAML::Exception& ex) {
+      *why = p.string() + " is unreadable (" + ex.what() + ")";
+      return false;
+    }
+  }
+
+  const BenchOptions& o_;
+  std::string key_;
+  std::map<std::string, Planned> datasets_;
+  std::vector<RunPlan> runs_;
+  std::vector<std::string> failed_;
+};
 
 FrontendMetrics Track(const std::string& dataset, DetectorType detector, bool prediction) {
   EurocStream stream(LoadEurocDataset(dataset));
@@ -167,9 +429,178 @@ FrontendMetrics Track(const std::string& dataset, DetectorType detector, bool pr
   return RunFrontend(stream, fo, "", "bench").metrics;
 }
 
+// The tables end by naming the jobs that failed; the bench then exits non-zero.
+std::string Failures(const Sweep& sweep) {
+  if (sweep.failed().empty()) return "";
+  std::string s =
+      "\n### Jobs that failed (rerun the same command with --reuse: only what is missing runs)\n\n";
+  for (const auto& f : sweep.failed()) s += "- " + f + "\n";
+  return s;
+}
+
+void Finish(const Sweep& sweep) {
+  if (!sweep.failed().empty())
+    throw std::runtime_error(std::to_string(sweep.failed().size()) +
+                             " bench jobs failed; their logs are named above");
+}
+
+std::string PaperCell(const YAML::Node& v) {
+  if (!v || v.IsNull()) return "-";
+  char b[32];
+  std::snprintf(b, sizeof(b), "%.3f", v.as<double>());
+  return b;
+}
+
+double Median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+// ATE of the runs of one cell (scenario, configuration), over its seeds.
+std::vector<double> CellAtes(const std::vector<JobResult>& jobs, const std::string& scenario,
+                             const std::string& config, int* runs) {
+  std::vector<double> v;
+  *runs = 0;
+  for (const auto& j : jobs) {
+    if (j.scenario != scenario || j.config != config) continue;
+    ++*runs;
+    if (!j.failed && j.run.has_ground_truth) v.push_back(j.run.eval.ate_rmse_m);
+  }
+  return v;
+}
+
+// One seed: the ATE. Several: the median with [min, max], and how many runs gave no ATE.
+std::string Cell(const std::vector<JobResult>& jobs, const std::string& scenario,
+                 const std::string& config) {
+  int runs = 0;
+  const std::vector<double> v = CellAtes(jobs, scenario, config, &runs);
+  if (runs == 0) return "-";
+  bool failed = false;
+  for (const auto& j : jobs)
+    if (j.scenario == scenario && j.config == config) failed |= j.failed;
+  if (v.empty()) return failed ? "failed" : "not initialized";
+  char b[96];
+  if (runs == 1) {
+    std::snprintf(b, sizeof(b), "%.3f", v[0]);
+  } else {
+    std::snprintf(b, sizeof(b), "%.3f [%.3f, %.3f]", Median(v),
+                  *std::min_element(v.begin(), v.end()), *std::max_element(v.begin(), v.end()));
+  }
+  std::string s = b;
+  if (static_cast<int>(v.size()) < runs)
+    s += " (" + std::to_string(runs - static_cast<int>(v.size())) + " of " + std::to_string(runs) +
+         (failed ? " failed or not initialized)" : " not initialized)");
+  return s;
+}
+
+// The paper's orderings, as measured: a < b on the medians of every scenario where both ran,
+// and on every (scenario, seed) pair.
+std::string Ordering(const std::vector<JobResult>& jobs, const std::string& a,
+                     const std::string& b) {
+  int holds = 0, total = 0, pair_holds = 0, pairs = 0;
+  std::vector<std::string> scenarios;
+  for (const auto& j : jobs)
+    if (std::find(scenarios.begin(), scenarios.end(), j.scenario) == scenarios.end())
+      scenarios.push_back(j.scenario);
+  for (const auto& s : scenarios) {
+    int na = 0, nb = 0;
+    const std::vector<double> va = CellAtes(jobs, s, a, &na), vb = CellAtes(jobs, s, b, &nb);
+    if (va.empty() || vb.empty()) continue;
+    ++total;
+    holds += Median(va) < Median(vb);
+  }
+  for (const auto& ja : jobs) {
+    if (ja.config != a || ja.failed || !ja.run.has_ground_truth) continue;
+    for (const auto& jb : jobs) {
+      if (jb.config != b || jb.scenario != ja.scenario || jb.seed != ja.seed || jb.failed ||
+          !jb.run.has_ground_truth)
+        continue;
+      ++pairs;
+      pair_holds += ja.run.eval.ate_rmse_m < jb.run.eval.ate_rmse_m;
+    }
+  }
+  if (total == 0) return "- " + a + " < " + b + ": no scenario ran both\n";
+  std::string s = "- " + a + " < " + b + ": holds on " + std::to_string(holds) + " of " +
+                  std::to_string(total) + " scenarios";
+  if (pairs > total)
+    s += " (medians); on " + std::to_string(pair_holds) + " of " + std::to_string(pairs) +
+         " (scenario, seed) pairs";
+  return s + (holds == total ? "" : " (does not hold everywhere)") + "\n";
+}
+
+// Per cell, the medians over its seeds.
+std::string TimingTable(const std::vector<JobResult>& jobs) {
+  std::ostringstream md;
+  md << "\n### Timing (per frame, this machine; medians over the seeds)\n\n";
+  int reused = 0;
+  for (const auto& j : jobs) reused += !j.reused_from.empty();
+  if (reused)
+    md << reused << " of " << jobs.size()
+       << " runs were reused from earlier benches of the same code (cells marked *): their "
+          "figures were measured then, on the machine their `bench_job.yaml` names.\n\n";
+  md << "| scenario | config | frontend ms | learned depth ms (per camera) | estimator ms | of "
+        "which solve ms | real-time factor |\n|---|---|---|---|---|---|---|\n";
+  std::vector<std::pair<std::string, std::string>> cells;
+  for (const auto& j : jobs)
+    if (!j.failed &&
+        std::find(cells.begin(), cells.end(), std::make_pair(j.scenario, j.config)) == cells.end())
+      cells.push_back({j.scenario, j.config});
+  for (const auto& [scenario, config] : cells) {
+    std::vector<double> fe, de, dc, es, so, rt;
+    bool any_reused = false;
+    for (const auto& j : jobs) {
+      if (j.failed || j.scenario != scenario || j.config != config) continue;
+      fe.push_back(j.run.frontend_ms);
+      de.push_back(j.run.depth_ms);
+      dc.push_back(j.run.depth_ms_per_camera);
+      es.push_back(j.run.estimator_ms);
+      so.push_back(j.run.solve_ms);
+      rt.push_back(j.run.realtime_factor);
+      any_reused |= !j.reused_from.empty();
+    }
+    char line[256], depth[64] = "-";
+    if (Median(de) > 0) std::snprintf(depth, sizeof(depth), "%.1f (%.1f)", Median(de), Median(dc));
+    std::snprintf(line, sizeof(line), "| %s | %s%s | %.1f | %s | %.1f | %.1f | %.2f |\n",
+                  scenario.c_str(), config.c_str(), any_reused ? " *" : "", Median(fe), depth,
+                  Median(es), Median(so), Median(rt));
+    md << line;
+  }
+  return md.str();
+}
+
+std::string JobsJson(int table, const std::vector<JobResult>& jobs) {
+  std::ostringstream js;
+  js << "{\n  \"table\": " << table << ",\n  \"machine\": \"" << MachineLine()
+     << "\",\n  \"runs\": [";
+  for (size_t i = 0; i < jobs.size(); ++i) {
+    const auto& j = jobs[i];
+    js << (i ? "," : "") << "\n    {\"scenario\": \"" << j.scenario << "\", \"config\": \""
+       << j.config << "\", \"noise_seed\": " << j.seed
+       << ", \"failed\": " << (j.failed ? "true" : "false")
+       << ", \"initialized\": " << (j.run.initialized ? "true" : "false")
+       << ", \"ate_rmse_m\": " << (j.run.has_ground_truth ? j.run.eval.ate_rmse_m : -1.0)
+       << ", \"path_length_m\": " << j.run.eval.path_length_m
+       << ", \"init_after_s\": " << j.run.init_after_s << ", \"resets\": " << j.run.resets
+       << ", \"frontend_ms\": " << j.run.frontend_ms << ", \"estimator_ms\": " << j.run.estimator_ms
+       << ", \"realtime_factor\": " << j.run.realtime_factor << "}";
+  }
+  js << "\n  ]\n}\n";
+  return js.str();
+}
+
+std::string SeedsLine(const BenchOptions& o) {
+  if (o.seeds <= 1) return "";
+  return " Every cell: the median [min, max] over noise seeds 0-" + std::to_string(o.seeds - 1) +
+         " (the same world and path, the sensor noise redrawn).";
+}
+
 void Table3(const BenchOptions& o) {
   const std::string scenario = o.quick ? "driving_case1_smoke" : "driving_case1";
-  const std::string dataset = CachedDataset(o, scenario);
+  Sweep sweep(o);
+  const std::string dataset = sweep.Dataset(scenario, 0, false);
+  sweep.Execute();
+  Finish(sweep);
   const YAML::Node paper =
       YAML::LoadFile((fs::path(o.root) / "bench" / "paper_figures.yaml").string());
   std::ostringstream md, js;
@@ -205,165 +636,13 @@ void Table3(const BenchOptions& o) {
   }
   js << "\n  ]\n}\n";
   md << "\nOurs: four 640x360 cameras, every frame, 150 features per camera; detection time is the "
-        "mean "
-        "cost per camera and frame in the running frontend (cameras in parallel on two cores). The "
-        "paper's "
-        "untracked figure counts one sequence of its rig; ours counts the whole simulated run.\n";
+        "mean cost per camera and frame in the running frontend (cameras in parallel on two "
+        "cores), on noise seed 0. The paper's untracked figure counts one sequence of its rig; "
+        "ours counts the whole simulated run.\n";
   fs::create_directories(o.out);
   std::ofstream(fs::path(o.out) / "table3.md") << md.str();
   std::ofstream(fs::path(o.out) / "table3.json") << js.str();
   std::printf("%s", md.str().c_str());
-}
-
-struct JobResult {
-  std::string scenario, config;
-  VioRunOutput run;
-  std::string reused_from;  // the machine line of the bench that ran it, when reused
-};
-
-// The figures a table needs from a run, kept beside its result.json so that a later bench
-// with the same code can reuse them (`--reuse`).
-void SaveJob(const BenchOptions& o, const std::string& dir, const std::string& key,
-             const VioRunOutput& r) {
-  YAML::Emitter e;
-  e << YAML::BeginMap << YAML::Key << "code" << YAML::Value << key << YAML::Key << "machine"
-    << YAML::Value << MachineLine() + (TreeDiffers(o) ? " with uncommitted changes" : "")
-    << YAML::Key << "summary" << YAML::Value << r.summary << YAML::Key << "has_ground_truth"
-    << YAML::Value << r.has_ground_truth << YAML::Key << "initialized" << YAML::Value
-    << r.initialized << YAML::Key << "ate_rmse_m" << YAML::Value << r.eval.ate_rmse_m << YAML::Key
-    << "path_length_m" << YAML::Value << r.eval.path_length_m << YAML::Key << "poses" << YAML::Value
-    << r.eval.poses << YAML::Key << "init_after_s" << YAML::Value << r.init_after_s << YAML::Key
-    << "resets" << YAML::Value << r.resets << YAML::Key << "frontend_ms" << YAML::Value
-    << r.frontend_ms << YAML::Key << "estimator_ms" << YAML::Value << r.estimator_ms << YAML::Key
-    << "solve_ms" << YAML::Value << r.solve_ms << YAML::Key << "depth_ms" << YAML::Value
-    << r.depth_ms << YAML::Key << "depth_ms_per_camera" << YAML::Value << r.depth_ms_per_camera
-    << YAML::Key << "realtime_factor" << YAML::Value << r.realtime_factor << YAML::EndMap;
-  std::ofstream(fs::path(dir) / "bench_job.yaml") << e.c_str() << "\n";
-}
-
-bool LoadJob(const std::string& dir, const std::string& key, VioRunOutput* r,
-             std::string* machine) {
-  const fs::path p = fs::path(dir) / "bench_job.yaml";
-  if (key.empty() || !fs::exists(p)) return false;
-  try {
-    const YAML::Node n = YAML::LoadFile(p.string());
-    if (n["code"].as<std::string>() != key) return false;
-    *machine = n["machine"].as<std::string>();
-    r->summary = n["summary"].as<std::string>() + " (reused: " + *machine + ")";
-    r->has_ground_truth = n["has_ground_truth"].as<bool>();
-    r->initialized = n["initialized"].as<bool>();
-    r->eval.ate_rmse_m = n["ate_rmse_m"].as<double>();
-    r->eval.path_length_m = n["path_length_m"].as<double>();
-    r->eval.poses = n["poses"].as<int>();
-    r->init_after_s = n["init_after_s"].as<double>();
-    r->resets = n["resets"].as<int>();
-    r->frontend_ms = n["frontend_ms"].as<double>();
-    r->estimator_ms = n["estimator_ms"].as<double>();
-    r->solve_ms = n["solve_ms"].as<double>();
-    r->depth_ms = n["depth_ms"].as<double>();
-    r->depth_ms_per_camera = n["depth_ms_per_camera"].as<double>();
-    r->realtime_factor = n["realtime_factor"].as<double>();
-    return true;
-  } catch (const YAML::Exception& e) {
-    std::printf("[bench] %s: unreadable (%s), running again\n", p.c_str(), e.what());
-    return false;
-  }
-}
-
-JobResult RunJob(const BenchOptions& o, const std::string& table, const std::string& scenario,
-                 const std::string& config, const std::string& dataset,
-                 const std::function<void(SystemConfig&)>& tweak = nullptr,
-                 const std::string& label = "") {
-  VioRunInput in;
-  in.dataset = dataset;
-  in.config = (fs::path(o.root) / "config" / (config + ".yaml")).string();
-  in.out = (fs::path(o.out) / table / scenario / (label.empty() ? config : label)).string();
-  in.quiet = true;
-  in.tweak = tweak;
-  JobResult r{scenario, label.empty() ? config : label, {}, ""};
-  const std::string key = CodeKey(o);
-  if (!(o.reuse && LoadJob(in.out, key, &r.run, &r.reused_from))) {
-    r.run = RunVioJob(in);
-    if (!key.empty()) SaveJob(o, in.out, key, r.run);
-  }
-  std::printf("[bench] %s %s: %s\n", scenario.c_str(), r.config.c_str(), r.run.summary.c_str());
-  std::fflush(stdout);
-  return r;
-}
-
-std::string Cell(const VioRunOutput& r) {
-  if (!r.has_ground_truth) return "not initialized";
-  char b[64];
-  std::snprintf(b, sizeof(b), "%.3f", r.eval.ate_rmse_m);
-  return b;
-}
-
-std::string PaperCell(const YAML::Node& v) {
-  if (!v || v.IsNull()) return "-";
-  char b[32];
-  std::snprintf(b, sizeof(b), "%.3f", v.as<double>());
-  return b;
-}
-
-// The paper's orderings, as measured: a < b on every scenario where both ran.
-std::string Ordering(const std::vector<JobResult>& jobs, const std::string& a,
-                     const std::string& b) {
-  int holds = 0, total = 0;
-  std::string detail;
-  for (const auto& ja : jobs) {
-    if (ja.config != a || !ja.run.has_ground_truth) continue;
-    for (const auto& jb : jobs) {
-      if (jb.config != b || jb.scenario != ja.scenario || !jb.run.has_ground_truth) continue;
-      ++total;
-      if (ja.run.eval.ate_rmse_m < jb.run.eval.ate_rmse_m) ++holds;
-    }
-  }
-  if (total == 0) return "- " + a + " < " + b + ": no scenario ran both\n";
-  return "- " + a + " < " + b + ": holds on " + std::to_string(holds) + " of " +
-         std::to_string(total) + " scenarios" +
-         (holds == total ? "" : " (does not hold everywhere)") + "\n";
-}
-
-std::string TimingTable(const std::vector<JobResult>& jobs) {
-  std::ostringstream md;
-  md << "\n### Timing (per frame, this machine)\n\n";
-  int reused = 0;
-  for (const auto& j : jobs) reused += !j.reused_from.empty();
-  if (reused)
-    md << reused << " of " << jobs.size()
-       << " runs were reused from earlier benches of the same code (rows marked *): their "
-          "figures were measured then, on the machine their `bench_job.yaml` names.\n\n";
-  md << "| scenario | config | frontend ms | learned depth ms (per camera) | estimator ms | of "
-        "which solve ms | real-time factor |\n|---|---|---|---|---|---|---|\n";
-  for (const auto& j : jobs) {
-    char line[256], depth[64] = "-";
-    if (j.run.depth_ms > 0)
-      std::snprintf(depth, sizeof(depth), "%.1f (%.1f)", j.run.depth_ms, j.run.depth_ms_per_camera);
-    std::snprintf(line, sizeof(line), "| %s | %s%s | %.1f | %s | %.1f | %.1f | %.2f |\n",
-                  j.scenario.c_str(), j.config.c_str(), j.reused_from.empty() ? "" : " *",
-                  j.run.frontend_ms, depth, j.run.estimator_ms, j.run.solve_ms,
-                  j.run.realtime_factor);
-    md << line;
-  }
-  return md.str();
-}
-
-std::string JobsJson(int table, const std::vector<JobResult>& jobs) {
-  std::ostringstream js;
-  js << "{\n  \"table\": " << table << ",\n  \"machine\": \"" << MachineLine()
-     << "\",\n  \"runs\": [";
-  for (size_t i = 0; i < jobs.size(); ++i) {
-    const auto& j = jobs[i];
-    js << (i ? "," : "") << "\n    {\"scenario\": \"" << j.scenario << "\", \"config\": \""
-       << j.config << "\", \"initialized\": " << (j.run.initialized ? "true" : "false")
-       << ", \"ate_rmse_m\": " << (j.run.has_ground_truth ? j.run.eval.ate_rmse_m : -1.0)
-       << ", \"path_length_m\": " << j.run.eval.path_length_m
-       << ", \"init_after_s\": " << j.run.init_after_s << ", \"resets\": " << j.run.resets
-       << ", \"frontend_ms\": " << j.run.frontend_ms << ", \"estimator_ms\": " << j.run.estimator_ms
-       << ", \"realtime_factor\": " << j.run.realtime_factor << "}";
-  }
-  js << "\n  ]\n}\n";
-  return js.str();
 }
 
 void Table2(const BenchOptions& o) {
@@ -380,24 +659,27 @@ void Table2(const BenchOptions& o) {
       "front_rear_depth", "omni_depth", "front_pinhole_depth"};
   Keep(o.scenarios, &scenarios);
   Keep(o.configs, &configs);
-  std::vector<JobResult> jobs;
+  Sweep sweep(o);
   for (const std::string& base : scenarios) {
     const std::string scenario = o.quick ? base + "_smoke" : base;
     const bool occlusion = base.rfind("occlusion", 0) == 0;
-    const std::string dataset = CachedDataset(o, scenario, !occlusion);
-    for (const std::string& c : configs) {
-      // The paper runs no depth variant on the occlusion sequences.
-      if (occlusion && c.find("_depth") != std::string::npos) continue;
-      jobs.push_back(RunJob(o, "table2", scenario, c, dataset));
+    for (const uint64_t seed : Seeds(o)) {
+      const std::string dataset = sweep.Dataset(scenario, seed, !occlusion);
+      for (const std::string& c : configs) {
+        // The paper runs no depth variant on the occlusion sequences.
+        if (occlusion && c.find("_depth") != std::string::npos) continue;
+        sweep.Run("table2", scenario, seed, c, dataset);
+      }
     }
   }
+  const std::vector<JobResult> jobs = sweep.Execute();
   std::ostringstream md;
   md << "## Table 2: ATE RMSE [m] (posyaw alignment, before loop closure)\n\n"
      << "Machine: " << MachineLine() << ". Command: `" << Command(o)
      << "`. Paper: real garage, Jetson; ours: the simulated "
      << "scenarios"
      << (o.quick ? " (30 s smoke variants, so the paper's column is not comparable in length)" : "")
-     << ".\n\n| config | paper method |";
+     << "." << SeedsLine(o) << "\n\n| config | paper method |";
   for (const auto& s : scenarios) md << " " << s << " paper | ours |";
   md << "\n|---|---|";
   for (size_t i = 0; i < scenarios.size(); ++i) md << "---|---|";
@@ -416,11 +698,8 @@ void Table2(const BenchOptions& o) {
     md << "| " << c << " | " << method << " |";
     for (const auto& s : scenarios) {
       const auto col = std::find(cols.begin(), cols.end(), s) - cols.begin();
-      md << " " << (paper_row ? PaperCell(paper_row["ate"][col]) : "-") << " | ";
-      std::string ours = "-";
-      for (const auto& j : jobs)
-        if (j.config == c && j.scenario == (o.quick ? s + "_smoke" : s)) ours = Cell(j.run);
-      md << ours << " |";
+      md << " " << (paper_row ? PaperCell(paper_row["ate"][col]) : "-") << " | "
+         << Cell(jobs, o.quick ? s + "_smoke" : s, c) << " |";
     }
     md << "\n";
   }
@@ -428,11 +707,12 @@ void Table2(const BenchOptions& o) {
      << Ordering(jobs, "omni", "front_rear") << Ordering(jobs, "front_rear", "front")
      << Ordering(jobs, "omni_depth", "omni") << Ordering(jobs, "front_rear_depth", "front_rear")
      << Ordering(jobs, "front_pinhole_depth", "front_pinhole");
-  md << TimingTable(jobs);
+  md << TimingTable(jobs) << Failures(sweep);
   fs::create_directories(o.out);
   std::ofstream(fs::path(o.out) / "table2.md") << md.str();
   std::ofstream(fs::path(o.out) / "table2.json") << JobsJson(2, jobs);
   std::printf("%s", md.str().c_str());
+  Finish(sweep);
 }
 
 void Table5(const BenchOptions& o) {
@@ -443,92 +723,101 @@ void Table5(const BenchOptions& o) {
   std::vector<std::string> scenarios = cols;
   if (o.quick) scenarios = {"driving_case1", "occlusion_case1"};
   Keep(o.scenarios, &scenarios);
-  std::vector<JobResult> jobs;
+  Sweep sweep(o);
   for (const std::string& base : scenarios) {
     const std::string scenario = o.quick ? base + "_smoke" : base;
-    const std::string dataset = CachedDataset(o, scenario, base.rfind("occlusion", 0) != 0);
-    jobs.push_back(RunJob(
-        o, "table5", scenario, "omni", dataset,
-        [](SystemConfig& c) { c.frontend.normalized_plane_filter = false; }, "filter_off"));
-    // The filter on is the default omni: the same run as Table 2's (reused from it with --reuse).
-    jobs.push_back(RunJob(o, "table2", scenario, "omni", dataset));
-    jobs.back().config = "filter_on";
+    for (const uint64_t seed : Seeds(o)) {
+      const std::string dataset = sweep.Dataset(scenario, seed, base.rfind("occlusion", 0) != 0);
+      sweep.Run("table5", scenario, seed, "omni", dataset, {"frontend.outlier_filter=false"},
+                "filter_off");
+      // The filter on is the default omni: the same run as Table 2's (reused from it with
+      // --reuse), labelled here by what it shows.
+      sweep.Run("table2", scenario, seed, "omni", dataset);
+    }
   }
+  std::vector<JobResult> jobs = sweep.Execute();
+  for (auto& j : jobs)
+    if (j.config == "omni") j.config = "filter_on";
   std::ostringstream md;
   md << "## Table 5: the normalized-plane outlier filter (omni), ATE RMSE [m]\n\n"
-     << "Machine: " << MachineLine() << ". Command: `" << Command(o)
-     << "`.\n\n| scenario | off paper | off ours | on paper | on ours |\n|---|---|---|---|---|\n";
+     << "Machine: " << MachineLine() << ". Command: `" << Command(o) << "`." << SeedsLine(o)
+     << "\n\n| scenario | off paper | off ours | on paper | on ours |\n|---|---|---|---|---|\n";
   for (const std::string& base : scenarios) {
     const auto col = std::find(cols.begin(), cols.end(), base) - cols.begin();
     const std::string scenario = o.quick ? base + "_smoke" : base;
-    std::string off = "-", on = "-";
-    for (const auto& j : jobs) {
-      if (j.scenario != scenario) continue;
-      (j.config == "filter_off" ? off : on) = Cell(j.run);
-    }
-    md << "| " << scenario << " | " << PaperCell(t5["ate_off"][col]) << " | " << off << " | "
-       << PaperCell(t5["ate_on"][col]) << " | " << on << " |\n";
+    md << "| " << scenario << " | " << PaperCell(t5["ate_off"][col]) << " | "
+       << Cell(jobs, scenario, "filter_off") << " | " << PaperCell(t5["ate_on"][col]) << " | "
+       << Cell(jobs, scenario, "filter_on") << " |\n";
   }
   md << "\n### The paper's ordering, as measured here\n\n"
      << Ordering(jobs, "filter_on", "filter_off");
-  md << TimingTable(jobs);
+  md << TimingTable(jobs) << Failures(sweep);
   fs::create_directories(o.out);
   std::ofstream(fs::path(o.out) / "table5.md") << md.str();
   std::ofstream(fs::path(o.out) / "table5.json") << JobsJson(5, jobs);
   std::printf("%s", md.str().c_str());
+  Finish(sweep);
 }
 
 void Table4(const BenchOptions& o) {
   const YAML::Node paper =
       YAML::LoadFile((fs::path(o.root) / "bench" / "paper_figures.yaml").string());
   const YAML::Node t4 = paper["table4_imu_aided_tracker"];
-  std::ostringstream md, js;
-  md << "## Table 4: IMU-aided tracker (omni, before loop closure)\n\n"
-     << "Machine: " << MachineLine() << ". Command: `" << Command(o)
-     << "`. Frames per tracked feature from the frontend alone "
-     << "(150 features per camera); ATE RMSE [m] (posyaw) from `config/omni.yaml` with the "
-     << "IMU prediction off and on.\n\n"
-     << "| scenario | frames off paper | off ours | frames on paper | on ours | ATE off paper | "
-        "off "
-        "ours | ATE on paper | on ours |\n|---|---|---|---|---|---|---|---|---|\n";
-  std::vector<JobResult> jobs;
-  js << "{\n  \"table\": 4,\n  \"machine\": \"" << MachineLine() << "\",\n  \"rows\": [";
+  Sweep sweep(o);
+  std::vector<std::pair<size_t, std::string>> rows;  // paper index, scenario
   for (size_t i = 0; i < t4["scenarios"].size(); ++i) {
     const std::string base = t4["scenarios"][i].as<std::string>();
     if (!Selected(o.scenarios, base)) continue;
     const std::string scenario = o.quick ? base + "_smoke" : base;
-    const std::string dataset = CachedDataset(o, scenario);
+    rows.push_back({i, scenario});
+    for (const uint64_t seed : Seeds(o)) {
+      const std::string dataset = sweep.Dataset(scenario, seed, false);
+      sweep.Run("table4", scenario, seed, "omni", dataset, {"frontend.imu_prediction=false"},
+                "imu_off");
+      sweep.Run("table4", scenario, seed, "omni", dataset, {}, "imu_on");
+    }
+  }
+  const std::vector<JobResult> jobs = sweep.Execute();
+  std::ostringstream md, js;
+  md << "## Table 4: IMU-aided tracker (omni, before loop closure)\n\n"
+     << "Machine: " << MachineLine() << ". Command: `" << Command(o)
+     << "`. Frames per tracked feature from the frontend alone "
+     << "(150 features per camera, noise seed 0); ATE RMSE [m] (posyaw) from `config/omni.yaml` "
+        "with the IMU prediction off and on."
+     << SeedsLine(o) << "\n\n"
+     << "| scenario | frames off paper | off ours | frames on paper | on ours | ATE off paper | "
+        "off "
+        "ours | ATE on paper | on ours |\n|---|---|---|---|---|---|---|---|---|\n";
+  js << "{\n  \"table\": 4,\n  \"machine\": \"" << MachineLine() << "\",\n  \"rows\": [";
+  for (size_t r = 0; r < rows.size(); ++r) {
+    const auto& [i, scenario] = rows[r];
+    const std::string dataset = sweep.Dataset(scenario, 0, false);
     const FrontendMetrics off = Track(dataset, DetectorType::kGridFast, false);
     const FrontendMetrics on = Track(dataset, DetectorType::kGridFast, true);
-    jobs.push_back(RunJob(
-        o, "table4", scenario, "omni", dataset,
-        [](SystemConfig& c) { c.frontend.imu_prediction = false; }, "imu_off"));
-    const JobResult& ate_off = jobs.back();
-    jobs.push_back(RunJob(o, "table4", scenario, "omni", dataset, nullptr, "imu_on"));
-    const JobResult& ate_on = jobs.back();
     char line[512];
     std::snprintf(line, sizeof(line), "| %s | %.2f | %.2f | %.2f | %.2f | %s | %s | %s | %s |\n",
                   scenario.c_str(), t4["avg_tracked_frames_off"][i].as<double>(),
                   off.AverageTrackedFrames(), t4["avg_tracked_frames_on"][i].as<double>(),
                   on.AverageTrackedFrames(), PaperCell(t4["ate_off"][i]).c_str(),
-                  Cell(ate_off.run).c_str(), PaperCell(t4["ate_on"][i]).c_str(),
-                  Cell(ate_on.run).c_str());
+                  Cell(jobs, scenario, "imu_off").c_str(), PaperCell(t4["ate_on"][i]).c_str(),
+                  Cell(jobs, scenario, "imu_on").c_str());
     md << line;
     std::snprintf(line, sizeof(line),
                   "%s\n    {\"scenario\": \"%s\", \"avg_tracked_frames_off\": %.4f, "
                   "\"avg_tracked_frames_on\": %.4f}",
-                  i ? "," : "", scenario.c_str(), off.AverageTrackedFrames(),
+                  r ? "," : "", scenario.c_str(), off.AverageTrackedFrames(),
                   on.AverageTrackedFrames());
     js << line;
   }
   js << "\n  ]\n}\n";
   md << "\n### The paper's ordering, as measured here\n\n" << Ordering(jobs, "imu_on", "imu_off");
-  md << TimingTable(jobs);
+  md << TimingTable(jobs) << Failures(sweep);
   fs::create_directories(o.out);
   std::ofstream(fs::path(o.out) / "table4_runs.json") << JobsJson(4, jobs);
   std::ofstream(fs::path(o.out) / "table4.md") << md.str();
   std::ofstream(fs::path(o.out) / "table4.json") << js.str();
   std::printf("%s", md.str().c_str());
+  Finish(sweep);
 }
 
 }  // namespace
@@ -555,6 +844,29 @@ void AddBenchCommand(CLI::App& app) {
   cmd->add_flag("--reuse", o->reuse,
                 "Reuse a run's figures from an earlier bench into the same --out when the code, "
                 "scenarios, configurations and models are unchanged (git listing and diff)");
+  cmd->add_option("--seeds", o->seeds,
+                  "Noise seeds per cell (0 .. N-1): tables give the median [min, max] and count "
+                  "the orderings per seed")
+      ->check(CLI::Range(1, 1000))
+      ->capture_default_str();
+  cmd->add_option("--duration", o->duration,
+                  "Cut every scenario to its first S seconds (quick checks of the machinery)");
+  cmd->add_option("--executor", o->exec.kind,
+                  "Where jobs run: local (a pool of processes) or slurm")
+      ->check(CLI::IsMember({"local", "slurm"}))
+      ->capture_default_str();
+  cmd->add_option("--jobs", o->exec.jobs, "local: jobs at once")
+      ->check(CLI::Range(1, 256))
+      ->capture_default_str();
+  cmd->add_option("--work", o->exec.work,
+                  "Job scripts, logs and exit statuses (default OUT/jobs; on a cluster a folder "
+                  "the compute nodes share)");
+  cmd->add_option("--partition", o->exec.partition, "slurm: sbatch --partition");
+  cmd->add_option("--time", o->exec.time, "slurm: sbatch --time, per job (e.g. 01:00:00)");
+  cmd->add_option("--mem", o->exec.mem, "slurm: sbatch --mem, per job (e.g. 4G)");
+  cmd->add_option("--cpus-per-task", o->exec.cpus_per_task, "slurm: sbatch --cpus-per-task")
+      ->check(CLI::Range(1, 256))
+      ->capture_default_str();
   cmd->callback([o]() {
     if (o->table == 3) return Table3(*o);
     if (o->table == 4) return Table4(*o);

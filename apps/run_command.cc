@@ -17,9 +17,17 @@ void AddRunCommand(CLI::App& app) {
   input->require_option(1);
   cmd->add_option("--config", o->config, "Configuration (config/omni.yaml, front.yaml, ...)")
       ->capture_default_str();
+  cmd->add_option("--set", o->overrides,
+                  "Override a configuration key, section.key=value (YAML value), repeatable: "
+                  "--set frontend.max_features=150")
+      ->allow_extra_args(false);
   cmd->add_option("--out", o->out, "Folder for trajectory.tum, result.json, trajectory.png")
       ->capture_default_str();
   cmd->add_option("--duration", o->duration, "Scenario input: seconds to simulate");
+  cmd->add_option("--noise-seed", o->noise_seed,
+                  "Scenario input: redraw the sensor noise over the same world and path (0: the "
+                  "scenario's own)")
+      ->capture_default_str();
   cmd->add_option("--root", o->root, "Folder the scenario's rig paths are relative to")
       ->capture_default_str();
   cmd->add_option("--debug-frames", o->debug_frames, "Write per-frame frontend mosaics here");
@@ -30,6 +38,9 @@ void AddRunCommand(CLI::App& app) {
   cmd->add_option("--loop", *loop, "Loop closure on or off (default: the configuration's)")
       ->check(CLI::IsMember({"on", "off"}));
   cmd->callback([o, loop]() {
+    if (o->noise_seed != 0 && o->scenario.empty())
+      throw CLI::ValidationError("--noise-seed",
+                                 "applies to --scenario only (a dataset's noise is in its files)");
     if (!loop->empty()) {
       const bool on = *loop == "on";
       o->tweak = [on](SystemConfig& c) { c.loop.enabled = on; };

@@ -1,5 +1,7 @@
 #include "apps/vio_run.h"
 
+#include <yaml-cpp/yaml.h>
+
 #include <array>
 #include <chrono>
 #include <cstdio>
@@ -29,6 +31,19 @@ std::string JsonEscape(const std::string& s) {
   return o;
 }
 
+// The noise seed a simulated dataset was rendered with (its sim_info.yaml; written as 0 or
+// absent before noise seeds existed), -1 for a dataset the simulator did not write.
+int64_t SimulatedNoiseSeed(const std::string& dataset) {
+  const fs::path info = fs::path(dataset) / "sim_info.yaml";
+  if (!fs::exists(info)) return -1;
+  try {
+    const YAML::Node n = YAML::LoadFile(info.string());
+    return n["noise_seed"] ? n["noise_seed"].as<int64_t>() : 0;
+  } catch (const YAML::Exception& e) {
+    throw std::runtime_error(info.string() + ": unreadable (" + e.what() + ")");
+  }
+}
+
 // Ground truth as StampedPose (seconds).
 std::vector<StampedPose> FromStates(const std::vector<GroundTruthState>& gt) {
   std::vector<StampedPose> out;
@@ -39,7 +54,7 @@ std::vector<StampedPose> FromStates(const std::vector<GroundTruthState>& gt) {
 }  // namespace
 
 VioRunOutput RunVioJob(const VioRunInput& in) {
-  SystemConfig config = LoadSystemConfig(in.config);
+  SystemConfig config = LoadSystemConfig(in.config, in.overrides);
   if (in.tweak) in.tweak(config);
   const bool with_depth = config.NeedsSensorDepth();
   std::unique_ptr<sim::Simulation> simulation;
@@ -49,6 +64,7 @@ VioRunOutput RunVioJob(const VioRunInput& in) {
   std::array<int, 3> reader_drops = {0, 0, 0};  // IMU out of order, IMU non-finite, frames
   std::vector<StampedPose> gt;
   std::string input_name;
+  int64_t noise_seed = -1;
   if (!in.dataset.empty()) {
     EurocDataset ds = LoadEurocDataset(in.dataset);
     for (const std::string& w : ds.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
@@ -60,10 +76,14 @@ VioRunOutput RunVioJob(const VioRunInput& in) {
     reader_drops = {ds.dropped_imu_out_of_order, ds.dropped_imu_non_finite,
                     ds.dropped_frames_out_of_order};
     stream = std::make_unique<EurocStream>(std::move(ds), with_depth);
+    noise_seed = SimulatedNoiseSeed(in.dataset);
   } else {
     sim::SimulationOptions so;
     so.duration = in.duration;
-    simulation = std::make_unique<sim::Simulation>(sim::LoadScenario(in.scenario, in.root), so);
+    sim::Scenario scenario = sim::LoadScenario(in.scenario, in.root);
+    sim::ApplyNoiseSeed(&scenario, in.noise_seed);
+    noise_seed = static_cast<int64_t>(in.noise_seed);
+    simulation = std::make_unique<sim::Simulation>(std::move(scenario), so);
     for (double t = 0.0; t <= simulation->duration(); t += 0.01) {
       gt.push_back({simulation->ToNs(t) * 1e-9, simulation->trajectory().Pose(t)});
     }
@@ -77,7 +97,9 @@ VioRunOutput RunVioJob(const VioRunInput& in) {
   }
   if (with_depth && config.depth.sensor_noise == "d455") {
     exact_depth_stream = std::move(stream);
-    stream = std::make_unique<sim::DepthSensorStream>(*exact_depth_stream, sim::DepthSensorModel{});
+    sim::DepthSensorModel d455;
+    d455.seed = sim::NoiseSeedFor(d455.seed, noise_seed > 0 ? noise_seed : 0);
+    stream = std::make_unique<sim::DepthSensorStream>(*exact_depth_stream, d455);
   }
   fs::create_directories(in.out);
   VioSystem vio(stream->rig(), stream->imu_calibration(), config);
@@ -227,12 +249,45 @@ VioRunOutput RunVioJob(const VioRunInput& in) {
         std::fprintf(stderr, "warning: %s\n", f.warnings[i].c_str());
   }
 
+  char line[512];
+  if (out.has_ground_truth) {
+    std::snprintf(
+        line, sizeof(line),
+        "%s: ATE %.3f m (%.2f %% of %.1f m, posyaw) over %d poses, initialized after "
+        "%.1f s, %d resets, %.2fx real time",
+        config.name.c_str(), out.eval.ate_rmse_m,
+        out.eval.path_length_m > 0 ? 100 * out.eval.ate_rmse_m / out.eval.path_length_m : 0.0,
+        out.eval.path_length_m, out.eval.poses, out.init_after_s, out.resets, out.realtime_factor);
+  } else {
+    std::snprintf(line, sizeof(line), "%s: %zu poses, %s, %d resets, %.2fx real time",
+                  config.name.c_str(), traj.size(),
+                  out.initialized ? "initialized" : "not initialized (waiting for excitation)",
+                  out.resets, out.realtime_factor);
+  }
+  out.summary = line;
+  if (out.loop_enabled) {
+    std::snprintf(line, sizeof(line), "; loop closure: %d loops accepted (%d false by the truth)",
+                  out.loop.accepted, out.loops_false);
+    out.summary += line;
+    if (out.has_ground_truth) {
+      std::snprintf(line, sizeof(line),
+                    ", ATE after the pose graph %.3f m, relocalized live %.3f m",
+                    out.eval_loop.ate_rmse_m, out.eval_relocalized.ate_rmse_m);
+      out.summary += line;
+    }
+  }
   const FrontendMetrics m = vio.frontend().Metrics();
   const EstimatorTimings& et = vio.estimator().timings();
   const double nf = std::max(vt.frames, 1);
   std::ofstream j((fs::path(in.out) / "result.json").string());
   j << "{\n  \"config\": \"" << JsonEscape(config.name) << "\",\n  \"config_file\": \""
     << JsonEscape(in.config) << "\",\n  \"input\": \"" << JsonEscape(input_name) << "\",\n";
+  j << "  \"summary\": \"" << JsonEscape(out.summary) << "\",\n";
+  j << "  \"config_overrides\": [";
+  for (size_t i = 0; i < in.overrides.size(); ++i)
+    j << (i ? ", " : "") << "\"" << JsonEscape(in.overrides[i]) << "\"";
+  j << "],\n";
+  j << "  \"noise_seed\": " << (noise_seed >= 0 ? std::to_string(noise_seed) : "null") << ",\n";
   j << "  \"cameras\": " << config.cameras.size() << ",\n  \"frames\": " << vt.frames
     << ",\n  \"data_duration_s\": " << out.data_s << ",\n  \"wall_time_s\": " << out.wall_s
     << ",\n  \"processing_time_s\": " << out.processing_s
@@ -288,34 +343,8 @@ VioRunOutput RunVioJob(const VioRunInput& in) {
   } else {
     j << "null\n}\n";
   }
-  char line[512];
-  if (out.has_ground_truth) {
-    std::snprintf(
-        line, sizeof(line),
-        "%s: ATE %.3f m (%.2f %% of %.1f m, posyaw) over %d poses, initialized after "
-        "%.1f s, %d resets, %.2fx real time",
-        config.name.c_str(), out.eval.ate_rmse_m,
-        out.eval.path_length_m > 0 ? 100 * out.eval.ate_rmse_m / out.eval.path_length_m : 0.0,
-        out.eval.path_length_m, out.eval.poses, out.init_after_s, out.resets, out.realtime_factor);
-  } else {
-    std::snprintf(line, sizeof(line), "%s: %zu poses, %s, %d resets, %.2fx real time",
-                  config.name.c_str(), traj.size(),
-                  out.initialized ? "initialized" : "not initialized (waiting for excitation)",
-                  out.resets, out.realtime_factor);
-  }
-  out.summary = line;
-  if (out.loop_enabled) {
-    std::snprintf(line, sizeof(line), "; loop closure: %d loops accepted (%d false by the truth)",
-                  out.loop.accepted, out.loops_false);
-    out.summary += line;
-    if (out.has_ground_truth) {
-      std::snprintf(line, sizeof(line),
-                    ", ATE after the pose graph %.3f m, relocalized live %.3f m",
-                    out.eval_loop.ate_rmse_m, out.eval_relocalized.ate_rmse_m);
-      out.summary += line;
-    }
-  }
   out.config_name = config.name;
+  out.noise_seed = noise_seed;
   out.frontend_ms = vt.frontend_ms / nf;
   out.estimator_ms = vt.estimator_ms / nf;
   out.depth_ms = vt.depth_ms / nf;

@@ -9,8 +9,10 @@
 //   trajectory_relocalized.tum  the live output: each frame moved by the correction known then
 //   loop_keyframes.tum          the pose graph's keyframes after its final optimization
 
+#include <cstdint>
 #include <functional>
 #include <string>
+#include <vector>
 
 #include "mfvins/eval/trajectory_eval.h"
 #include "mfvins/system/system_config.h"
@@ -21,8 +23,10 @@ struct VioRunInput {
   std::string dataset;   // EuRoC/ASL folder, or
   std::string scenario;  // scenario YAML simulated in memory
   std::string root = ".";
-  double duration = 0.0;  // scenario input: seconds to simulate (0: the scenario's)
+  double duration = 0.0;    // scenario input: seconds to simulate (0: the scenario's)
+  uint64_t noise_seed = 0;  // scenario input: sim/scenario.h ApplyNoiseSeed
   std::string config;
+  std::vector<std::string> overrides;  // "section.key=value" over the configuration (--set)
   std::string out;
   std::string debug_frames;  // folder for frontend mosaics (empty: none)
   bool quiet = false;
@@ -39,6 +43,8 @@ struct VioRunOutput {
   int resets = 0;
   std::string summary;  // one line
   std::string config_name;
+  int64_t noise_seed =
+      -1;  // the input's (a scenario's, or a simulated dataset's sim_info.yaml); -1: none
   double frontend_ms = 0.0, estimator_ms = 0.0, solve_ms = 0.0;  // per frame
   double depth_ms = 0.0, depth_ms_per_camera = 0.0;              // learned depth, per frame / image
   // Loop closure (when enabled).

@@ -99,10 +99,11 @@ ExportSummary ExportEuroc(Simulation& sim, const ExportOptions& o) {
     char buf[1024];
     std::snprintf(
         buf, sizeof(buf),
-        "scenario: %s\nscenario_file: %s\nworld_seed: %llu\nduration: %.6f\npath_length: %.4f\n"
-        "time_base_ns: %lld\ndepth: range_along_ray_mm\n",
+        "scenario: %s\nscenario_file: %s\nworld_seed: %llu\nnoise_seed: %llu\nduration: %.6f\n"
+        "path_length: %.4f\ntime_base_ns: %lld\ndepth: range_along_ray_mm\n",
         sim.scenario().name.c_str(), sim.scenario().file.c_str(),
-        static_cast<unsigned long long>(sim.scenario().world.seed), sim.duration(),
+        static_cast<unsigned long long>(sim.scenario().world.seed),
+        static_cast<unsigned long long>(sim.scenario().noise_seed), sim.duration(),
         sim.trajectory().DistanceAt(sim.duration()), static_cast<long long>(sim.ToNs(0.0)));
     WriteText(root / "sim_info.yaml", buf);
   }

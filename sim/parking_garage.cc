@@ -298,7 +298,12 @@ render::Scene BuildParkingGarage(const GarageOptions& o,
     Rng r = StreamFor(o.seed, "dynamic.person", p);
     const double x = lanes.aisle_x[p % 2] + (uni(r) - 0.5) * 2.0;
     const double y0 = 6.0 + uni(r) * 4.0, y1 = o.width - 6.0 - uni(r) * 4.0;
-    const double speed = 1.0 + 0.4 * uni(r), phase = uni(r) * 100.0;
+    const double speed = 1.0 + 0.4 * uni(r);
+    double phase = uni(r) * 100.0;
+    if (o.noise_seed != 0) {
+      Rng rp = StreamFor(o.noise_seed, "noise.person.phase", p);
+      phase = uni(rp) * 100.0;
+    }
     render::DynamicObject person{PersonMesh(t.clothing[p % t.clothing.size()]), nullptr};
     person.T_w_o = [=](double time) {
       // Back and forth between y0 and y1.
@@ -337,9 +342,15 @@ render::Scene BuildParkingGarage(const GarageOptions& o,
   }
 
   // Light drifts slowly (+-4 %, 30 s period) and flickers slightly (1 %, 7.3 Hz).
-  scene.light_scale = [](double time) {
-    return static_cast<float>(1.0 + 0.04 * std::sin(2 * M_PI * time / 30.0) +
-                              0.01 * std::sin(2 * M_PI * 7.3 * time));
+  double drift_phase = 0.0, flicker_phase = 0.0;
+  if (o.noise_seed != 0) {
+    Rng rl = StreamFor(o.noise_seed, "noise.light.phase");
+    drift_phase = 2 * M_PI * uni(rl);
+    flicker_phase = 2 * M_PI * uni(rl);
+  }
+  scene.light_scale = [drift_phase, flicker_phase](double time) {
+    return static_cast<float>(1.0 + 0.04 * std::sin(2 * M_PI * time / 30.0 + drift_phase) +
+                              0.01 * std::sin(2 * M_PI * 7.3 * time + flicker_phase));
   };
   scene.ambient = 0.1f;
   scene.BakeLighting();

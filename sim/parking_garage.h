@@ -29,6 +29,10 @@ struct GarageOptions {
   float lamp_intensity = 1.25f;
   double plain_wall_fraction = 0.35;  // share of wall segments left textureless
   int texture_size = 512;
+  // Noise seed (scenario.h, ApplyNoiseSeed): 0 keeps the walkers' start phases and the light's
+  // drift and flicker phases that the world seed gives; any other value redraws them (never
+  // the layout, textures or the walkers' routes and speeds).
+  uint64_t noise_seed = 0;
 };
 
 // Lanes of the layout, where a robot can drive: y of the three long lanes, x of the two

@@ -2,7 +2,10 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <cmath>
 #include <filesystem>
+#include <random>
+#include <stdexcept>
 
 #include "mfvins/io/config_error.h"
 
@@ -170,6 +173,28 @@ Scenario LoadScenario(const std::string& path, const std::string& root) {
   sc.imu = Resolve(root, sc.imu);
   if (doc["sensor"]) ReadSensor(doc["sensor"], path, &sc.sensor);
   return sc;
+}
+
+uint64_t NoiseSeedFor(uint64_t base, uint64_t noise_seed) {
+  if (noise_seed == 0) return base;
+  auto splitmix = [](uint64_t x) {
+    x += 0x9E3779B97F4A7C15ull;
+    x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
+    x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
+    return x ^ (x >> 31);
+  };
+  return splitmix(base ^ splitmix(noise_seed));
+}
+
+void ApplyNoiseSeed(Scenario* sc, uint64_t noise_seed) {
+  // Only once, from the scenario as loaded: a second call would mix the seeds twice.
+  if (sc->noise_seed != 0) throw std::logic_error("ApplyNoiseSeed: the noise seed is already set");
+  sc->noise_seed = noise_seed;
+  if (noise_seed == 0) return;
+  sc->trajectory.seed = NoiseSeedFor(sc->trajectory.seed, noise_seed);
+  sc->world.noise_seed = NoiseSeedFor(sc->world.seed, noise_seed);
+  std::mt19937_64 rng(NoiseSeedFor(0x6A17ull, noise_seed));
+  sc->occluder.gait_phase = std::uniform_real_distribution<double>(0.0, 2 * M_PI)(rng);
 }
 
 }  // namespace mfvins::sim

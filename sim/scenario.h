@@ -56,6 +56,7 @@ struct OccluderOptions {
   bool enabled = false;
   double distance = 1.0;
   double lateral = 0.0;
+  double gait_phase = 0.0;  // [rad] of the sideways sway; 0 unless a noise seed redraws it
 };
 
 struct Scenario {
@@ -70,7 +71,23 @@ struct Scenario {
   SensorSettings sensor;
   OccluderOptions occluder;
   FaultPlan faults;
+  // 0: the noise the world seed gives (every dataset rendered before noise seeds existed).
+  // K > 0: the same world, textures and path, with every noise stream redrawn. Set by
+  // ApplyNoiseSeed (`--noise-seed K`), never in the scenario file: K is how a sweep repeats a
+  // scenario, not part of what the scenario is.
+  uint64_t noise_seed = 0;
 };
+
+// The seed of one noise stream: `base` itself when noise_seed is 0, else a mix of both
+// (splitmix64), so that every K gives independent streams.
+uint64_t NoiseSeedFor(uint64_t base, uint64_t noise_seed);
+
+// Redraws what is noise and nothing else: the IMU's white noise, bias walks and initial
+// biases, the image read noise, the D455-class depth noise, the vibration phases, the
+// walkers' start phases, the occluder's gait phase and the phases of the light's drift and
+// flicker. The world (layout, textures, the walkers' routes and speeds, the moving vehicle,
+// whose pass beside the robot is part of what a scenario is) and the path stay as they are.
+void ApplyNoiseSeed(Scenario* scenario, uint64_t noise_seed);
 
 // Loads and validates a scenario; relative rig paths are resolved against `root`.
 Scenario LoadScenario(const std::string& path, const std::string& root = ".");

@@ -55,7 +55,7 @@ render::DynamicObject MakeOccluder(std::shared_ptr<const Trajectory> trajectory,
     const Mat3 R = T_w_b.R();
     const double yaw = std::atan2(R(1, 0), R(0, 0));
     const Vec3 forward(std::cos(yaw), std::sin(yaw), 0.0), left(-std::sin(yaw), std::cos(yaw), 0.0);
-    const double sway = 0.04 * std::sin(2 * M_PI * 0.9 * t);
+    const double sway = 0.04 * std::sin(2 * M_PI * 0.9 * t + o.gait_phase);
     const Vec3 p = T_w_b.translation() + o.distance * forward + (o.lateral + sway) * left;
     return SE3(ExpQuat(Vec3(0, 0, yaw)), Vec3(p.x(), p.y(), 0.0));
   };
@@ -79,8 +79,10 @@ Simulation::Simulation(Scenario scenario, SimulationOptions options)
 
   ImuSimOptions imu;
   imu.noise = imu_calibration_;
-  imu.seed = scenario_.world.seed;
-  Rng bias_rng = StreamFor(scenario_.world.seed, "sensor.imu.bias");
+  // Every sensor noise stream from the world seed, redrawn by the noise seed (scenario.h).
+  const uint64_t noise = NoiseSeedFor(scenario_.world.seed, scenario_.noise_seed);
+  imu.seed = noise;
+  Rng bias_rng = StreamFor(noise, "sensor.imu.bias");
   std::normal_distribution<double> n(0.0, 1.0);
   imu.initial_gyro_bias = 0.002 * Vec3(n(bias_rng), n(bias_rng), n(bias_rng));
   imu.initial_accel_bias = 0.03 * Vec3(n(bias_rng), n(bias_rng), n(bias_rng));
@@ -91,7 +93,7 @@ Simulation::Simulation(Scenario scenario, SimulationOptions options)
     sensor.noise_std_dn = scenario_.sensor.noise_std_dn;
     sensor.vignetting = scenario_.sensor.vignetting;
     sensor.exposure = scenario_.sensor.exposure;
-    sensor.noise_seed = scenario_.world.seed;
+    sensor.noise_seed = noise;
     renderer_ =
         render::MakeRenderer(options_.backend, *scene_, render::MakeRenderRig(rig_), sensor);
   }

@@ -29,6 +29,7 @@ set_tests_properties(clang_format PROPERTIES LABELS lint)
 mfvins_test(renderer_test LABEL integration SOURCES renderer_test.cc
             LIBS mfvins_sim mfvins_renderer opencv_features2d opencv_imgproc)
 mfvins_test(sim_trajectory_test LABEL unit SOURCES sim_trajectory_test.cc LIBS mfvins_sim)
+mfvins_test(noise_seed_test LABEL unit SOURCES noise_seed_test.cc LIBS mfvins_sim mfvins_renderer)
 mfvins_test(sim_dataset_test LABEL integration SOURCES sim_dataset_test.cc LIBS mfvins_sim)
 mfvins_test(frontend_test LABEL integration SOURCES frontend_test.cc
             LIBS mfvins_frontend mfvins_sim opencv_imgcodecs opencv_features2d)
@@ -82,7 +83,8 @@ add_test(NAME bench_table2_reuse
                  --root ${PROJECT_SOURCE_DIR})
 set_tests_properties(bench_table2_reuse PROPERTIES LABELS integration DEPENDS bench_table2_quick
   FIXTURES_REQUIRED smoke_dataset
-  PASS_REGULAR_EXPRESSION "driving_case1_smoke omni: omni: ATE [0-9.]+ m[^\n]*\\(reused: ")
+  PASS_REGULAR_EXPRESSION "driving_case1_smoke omni seed 0: omni: ATE [0-9.]+ m[^\n]*\\(reused: ")
+mfvins_test(bench_executor_test LABEL unit SOURCES bench_executor_test.cc ../apps/bench_executor.cc)
 mfvins_test(system_config_test LABEL unit SOURCES system_config_test.cc LIBS mfvins_system)
 mfvins_test(loop_test LABEL unit SOURCES loop_test.cc LIBS mfvins_loop)
 

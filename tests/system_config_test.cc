@@ -52,6 +52,38 @@ TEST(SystemConfig, FrontRearLooksForwardAndBack) {
   }
 }
 
+// `mfvins run --set`: overrides meet the same checks as the file's own keys.
+TEST(SystemConfig, OverridesChangeKeysAndMistakesNameThem) {
+  const std::string omni = test::SourceDir() + "/config/omni.yaml";
+  const SystemConfig c =
+      LoadSystemConfig(omni, {"frontend.outlier_filter=false", "frontend.max_features=150",
+                              "estimator.sigma_px=0.5", "loop.enabled=true", "pipeline=false"});
+  EXPECT_FALSE(c.frontend.normalized_plane_filter);
+  EXPECT_EQ(c.frontend.max_features, 150);
+  EXPECT_DOUBLE_EQ(c.estimator.sigma_px, 0.5);
+  EXPECT_TRUE(c.loop.enabled);
+  EXPECT_FALSE(c.pipeline);
+  EXPECT_EQ(c.name, "omni");
+  // A section the file does not have is created.
+  const std::string bare = Write("mfvins_bare.yaml", "name: bare\ncameras: [0]\n");
+  EXPECT_EQ(LoadSystemConfig(bare, {"estimator.window=6"}).estimator.window, 6);
+  auto message = [&](const std::string& o) {
+    try {
+      LoadSystemConfig(omni, {o});
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(message("frontend.max_featres=9").find("did you mean 'max_features'"),
+            std::string::npos)
+      << message("frontend.max_featres=9");
+  EXPECT_NE(message("frontend.max_features=many").find("frontend.max_features"), std::string::npos);
+  EXPECT_NE(message("frontend").find("section.key=value"), std::string::npos);
+  EXPECT_NE(message("frontend..tau=3").find("section.key=value"), std::string::npos);
+  EXPECT_NE(message("name.x=3").find("not a section"), std::string::npos) << message("name.x=3");
+}
+
 TEST(SystemConfig, MistakesNameTheFileAndTheKey) {
   auto message = [](const std::string& path) {
     try {

@@ -53,13 +53,44 @@ class Section {
 
 }  // namespace
 
-SystemConfig LoadSystemConfig(const std::string& path) {
+SystemConfig LoadSystemConfig(const std::string& path, const std::vector<std::string>& overrides) {
   if (!std::filesystem::exists(path)) throw ConfigError(path, "", "file not found");
   YAML::Node root;
   try {
     root = YAML::LoadFile(path);
   } catch (const YAML::Exception& e) {
     throw ConfigError(path, "", std::string("not valid YAML: ") + e.what());
+  }
+  // Overrides go into the document before it is read, so they meet the same key and type
+  // checks as the file's own lines.
+  for (const std::string& o : overrides) {
+    const size_t eq = o.find('=');
+    if (eq == std::string::npos || eq == 0)
+      throw ConfigError(path, o, "an override is section.key=value");
+    const std::string key = o.substr(0, eq);
+    YAML::Node value;
+    try {
+      value = YAML::Load(o.substr(eq + 1));
+    } catch (const YAML::Exception& e) {
+      throw ConfigError(path, key, std::string("override value is not valid YAML: ") + e.what());
+    }
+    std::vector<std::string> parts;
+    for (size_t b = 0;;) {
+      const size_t dot = key.find('.', b);
+      parts.push_back(key.substr(b, dot == std::string::npos ? std::string::npos : dot - b));
+      if (dot == std::string::npos) break;
+      b = dot + 1;
+    }
+    if (std::any_of(parts.begin(), parts.end(), [](const std::string& p) { return p.empty(); }))
+      throw ConfigError(path, key, "an override is section.key=value");
+    std::vector<YAML::Node> chain = {root};  // yaml-cpp nodes are handles: keep each level
+    for (size_t i = 0; i + 1 < parts.size(); ++i) {
+      YAML::Node next = chain.back()[parts[i]];
+      if (next.IsDefined() && !next.IsMap())
+        throw ConfigError(path, key, "'" + parts[i] + "' is not a section");
+      chain.push_back(next);
+    }
+    chain.back()[parts.back()] = value;
   }
   SystemConfig c;
   const Section top(root, path, "",

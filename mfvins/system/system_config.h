@@ -55,6 +55,9 @@ struct SystemConfig {
   }
 };
 
-SystemConfig LoadSystemConfig(const std::string& path);
+// `overrides`: "section.key=value" lines (value in YAML), applied over the file's content
+// before it is checked, e.g. {"frontend.outlier_filter=false"} (`mfvins run --set`).
+SystemConfig LoadSystemConfig(const std::string& path,
+                              const std::vector<std::string>& overrides = {});
 
 }  // namespace mfvins
