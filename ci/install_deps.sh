@@ -8,6 +8,7 @@ PACKAGES=(
   libeigen3-dev libceres-dev libopencv-dev libembree-dev libosmesa6-dev
   libyaml-cpp-dev libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev
   libopengv-dev libtbb-dev libgl-dev libtorch-dev
+  slurm-wlm munge
 )
 
 missing=()

@@ -110,3 +110,11 @@ set_tests_properties(fault_test PROPERTIES LABELS accuracy COST 700 FIXTURES_REQ
                      ENVIRONMENT MFVINS_SMOKE_DATASET=${MFVINS_SMOKE_DATASET})
 mfvins_test(depth_test LABEL unit SOURCES depth_test.cc LIBS mfvins_depth mfvins_system)
 mfvins_test(depth_accuracy_test LABEL accuracy SOURCES depth_accuracy_test.cc LIBS mfvins_depth mfvins_sim)
+
+# The bench's Slurm executor against a one-node Slurm brought up on this machine
+# (ci/slurm_local.sh, as root): the same table as the local executor, cell for cell; failed
+# tasks named; bad Slurm input as one line. It fails, never skips, when Slurm cannot start.
+add_test(NAME cluster_bench
+         COMMAND bash ${PROJECT_SOURCE_DIR}/tests/cluster_test.sh $<TARGET_FILE:mfvins>
+                 ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/cluster)
+set_tests_properties(cluster_bench PROPERTIES LABELS cluster COST 300)

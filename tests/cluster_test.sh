@@ -1,0 +1,93 @@
+#!/usr/bin/env bash
+# `mfvins bench --executor slurm` against a real one-node Slurm (ci/slurm_local.sh):
+#  1. a quick Table 2 of 2 scenarios x 1 configuration x 2 noise seeds through Slurm and the
+#     same jobs through the local executor give the same table, cell for cell, and the same
+#     ATE per run (six significant digits, as table2.json has them);
+#  2. a job that fails is named with its log, the bench exits non-zero, the other jobs'
+#     results stay, and a rerun with --reuse runs only what is missing;
+#  3. a partition Slurm does not have, and a controller that does not answer, are one line.
+# If Slurm cannot be started the test fails with the reason (it never skips).
+# Usage: cluster_test.sh MFVINS ROOT WORK
+set -euo pipefail
+MFVINS=$1 ROOT=$2 WORK=$3
+export SLURM_LOCAL_DIR="$WORK/slurm-daemons"
+rm -rf "$WORK"
+mkdir -p "$WORK"
+start=$(date +%s)
+bash "$ROOT/ci/slurm_local.sh" start
+trap 'bash "$ROOT/ci/slurm_local.sh" stop' EXIT
+export SLURM_CONF="$SLURM_LOCAL_DIR/slurm.conf"
+
+check() {  # check WHAT COMMAND...: fails the test with WHAT when COMMAND fails
+  local what=$1
+  shift
+  if ! "$@"; then
+    echo "cluster_test: FAILED: $what" >&2
+    exit 1
+  fi
+}
+
+bench=(bench --table 2 --quick --scenarios driving_case1,occlusion_case1 --configs omni
+       --seeds 2 --duration 8 --root "$ROOT")
+
+echo "== 1. the same table from Slurm and from the local executor"
+t0=$(date +%s)
+"$MFVINS" "${bench[@]}" --cache "$WORK/cache" --executor slurm --out "$WORK/slurm" \
+  --time 00:20:00 > "$WORK/slurm.log"
+t1=$(date +%s)
+# The local executor on the same run jobs (the datasets Slurm rendered are read from the cache).
+"$MFVINS" "${bench[@]}" --cache "$WORK/cache" --executor local --jobs 2 --out "$WORK/local" \
+  > "$WORK/local.log"
+t2=$(date +%s)
+echo "slurm: $((t1 - t0)) s (4 renders, 4 runs); local: $((t2 - t1)) s (4 runs)"
+cells() { grep '^| omni ' "$1/table2.md"; }
+ates() { grep -o '"noise_seed": [0-9]*, "failed": [a-z]*, "initialized": [a-z]*, "ate_rmse_m": [-0-9.e]*' "$1/table2.json"; }
+cells "$WORK/slurm"
+check "the Slurm table has 4 runs with an ATE" test "$(ates "$WORK/slurm" | grep -c '"failed": false, "initialized": true')" -eq 4
+check "the Slurm and local tables differ" diff <(cells "$WORK/slurm") <(cells "$WORK/local")
+check "the Slurm and local runs differ" diff <(ates "$WORK/slurm") <(ates "$WORK/local")
+check "a cell is not a median [min, max] over 2 seeds" grep -q '^| omni .*\[[0-9.]*, [0-9.]*\]' "$WORK/slurm/table2.md"
+
+echo "== 2. a failed job is named, the rest is kept, a rerun runs only what is missing"
+# A cached dataset that is broken (frames listed, no IMU): its run fails; occlusion's runs work.
+bad="$WORK/badcache"
+mkdir -p "$bad"
+cp -r "$WORK/cache/occlusion_case1_smoke_first8s" "$bad/"
+broken="$bad/driving_case1_smoke_first8s"
+mkdir -p "$broken/mav0/cam0" "$broken/mav0/depth0"
+printf 'noise_seed: 0\n' > "$broken/sim_info.yaml"
+printf '#timestamp [ns],filename\n1,1.png\n' > "$broken/mav0/cam0/data.csv"
+cp "$broken/mav0/cam0/data.csv" "$broken/mav0/depth0/data.csv"
+base=(bench --table 2 --quick --scenarios driving_case1,occlusion_case1 --configs omni --seeds 1
+      --duration 8 --root "$ROOT" --executor slurm)
+one=("${base[@]}" --cache "$bad" --out "$WORK/partial")
+set +e
+"$MFVINS" "${one[@]}" > "$WORK/partial.log" 2>&1
+status=$?
+set -e
+check "a failed job did not make the bench fail" test "$status" -ne 0
+check "the failed job is not named with its log" \
+  grep -q 'failed: run omni on driving_case1_smoke (noise seed 0): exit status [0-9]*.*(log .*\.log)' "$WORK/partial.log"
+log=$(grep -o '(log [^)]*\.log)' "$WORK/partial.log" | head -n 1 | sed 's/^(log //; s/)$//')
+check "the failed job's log $log is missing" test -s "$log"
+check "the other job's result was lost" test -f "$WORK/partial/table2/occlusion_case1_smoke/seed0/omni/bench_job.yaml"
+# Mend the dataset (it is rendered again) and rerun: occlusion's run is reused, not submitted.
+rm -rf "$broken"
+"$MFVINS" "${one[@]}" --reuse > "$WORK/rerun.log"
+check "the finished run was submitted again" grep -q 'occlusion_case1_smoke omni seed 0: .*(reused: ' "$WORK/rerun.log"
+check "the rerun did not submit the missing render and run" grep -q 'slurm: stage 1, 1 tasks' "$WORK/rerun.log"
+
+echo "== 3. bad Slurm input is one line"
+set +e
+msg=$("$MFVINS" "${base[@]}" --partition nosuch --out "$WORK/nopart" --cache "$WORK/cache" 2>&1 >/dev/null)
+set -e
+echo "$msg"
+check "a partition Slurm lacks is not one line naming it" test "$(echo "$msg" | grep -c 'sbatch failed.*nosuch')" -eq 1
+sed 's/^SlurmctldPort=.*/SlurmctldPort=6999/' "$SLURM_CONF" > "$WORK/unreachable.conf"
+set +e
+msg=$(SLURM_CONF="$WORK/unreachable.conf" "$MFVINS" "${base[@]}" --out "$WORK/unreachable" \
+  --cache "$WORK/cache" 2>&1 >/dev/null)
+set -e
+echo "$msg"
+check "an unreachable controller is not one line" test "$(echo "$msg" | grep -c 'controller does not answer')" -eq 1
+echo "cluster_test: passed in $(( $(date +%s) - start )) s"
