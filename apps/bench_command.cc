@@ -659,12 +659,18 @@ void Table2(const BenchOptions& o) {
       "front_rear_depth", "omni_depth", "front_pinhole_depth"};
   Keep(o.scenarios, &scenarios);
   Keep(o.configs, &configs);
+  // Range images are rendered only where a row reads the sensor's depth (the RGB-D baseline);
+  // the learned depth rows need none.
+  bool sensor_depth = false;
+  for (const std::string& c : configs)
+    sensor_depth |= LoadSystemConfig((fs::path(o.root) / "config" / (c + ".yaml")).string())
+                        .NeedsSensorDepth();
   Sweep sweep(o);
   for (const std::string& base : scenarios) {
     const std::string scenario = o.quick ? base + "_smoke" : base;
     const bool occlusion = base.rfind("occlusion", 0) == 0;
     for (const uint64_t seed : Seeds(o)) {
-      const std::string dataset = sweep.Dataset(scenario, seed, !occlusion);
+      const std::string dataset = sweep.Dataset(scenario, seed, sensor_depth && !occlusion);
       for (const std::string& c : configs) {
         // The paper runs no depth variant on the occlusion sequences.
         if (occlusion && c.find("_depth") != std::string::npos) continue;
@@ -727,7 +733,7 @@ void Table5(const BenchOptions& o) {
   for (const std::string& base : scenarios) {
     const std::string scenario = o.quick ? base + "_smoke" : base;
     for (const uint64_t seed : Seeds(o)) {
-      const std::string dataset = sweep.Dataset(scenario, seed, base.rfind("occlusion", 0) != 0);
+      const std::string dataset = sweep.Dataset(scenario, seed, false);
       sweep.Run("table5", scenario, seed, "omni", dataset, {"frontend.outlier_filter=false"},
                 "filter_off");
       // The filter on is the default omni: the same run as Table 2's (reused from it with

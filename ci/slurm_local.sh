@@ -9,7 +9,8 @@
 #   bash ci/slurm_local.sh status  sinfo
 #
 # Everything lives under $SLURM_LOCAL_DIR (default /tmp/mfvins-slurm): configuration, state,
-# logs, pid files. The daemons run as root (CI) with SlurmUser=root. Any failure prints one
+# logs, pid files. The daemons run as root (CI) with SlurmUser=root, on 127.0.0.1 (a
+# container's hostname need not resolve). Any failure prints one
 # line naming what did not come up, and the last lines of that daemon's log.
 set -euo pipefail
 DIR=${SLURM_LOCAL_DIR:-/tmp/mfvins-slurm}
@@ -43,7 +44,7 @@ write_config() {
   cat > "$CONF" <<EOF
 # Written by ci/slurm_local.sh: one node, this host.
 ClusterName=mfvins-local
-SlurmctldHost=$host
+SlurmctldHost=$host(127.0.0.1)
 SlurmUser=root
 SlurmdUser=root
 AuthType=auth/munge
@@ -70,7 +71,7 @@ MinJobAge=30
 InactiveLimit=0
 KillWait=10
 Waittime=0
-NodeName=$host CPUs=$cpus RealMemory=$mem_mb State=UNKNOWN
+NodeName=$host NodeAddr=127.0.0.1 CPUs=$cpus RealMemory=$mem_mb State=UNKNOWN
 PartitionName=main Nodes=$host Default=YES MaxTime=INFINITE State=UP
 EOF
 }

@@ -5,12 +5,14 @@
 #     ATE per run (six significant digits, as table2.json has them);
 #  2. a job that fails is named with its log, the bench exits non-zero, the other jobs'
 #     results stay, and a rerun with --reuse runs only what is missing;
-#  3. a partition Slurm does not have, and a controller that does not answer, are one line.
+#  3. a partition Slurm does not have, and a controller that does not answer, are one line;
+#     a task on a node that does not see the work folder refuses with one line.
 # If Slurm cannot be started the test fails with the reason (it never skips).
 # Usage: cluster_test.sh MFVINS ROOT WORK
 set -euo pipefail
 MFVINS=$1 ROOT=$2 WORK=$3
 export SLURM_LOCAL_DIR="$WORK/slurm-daemons"
+bash "$ROOT/ci/slurm_local.sh" stop > /dev/null 2>&1 || true  # daemons a killed run left
 rm -rf "$WORK"
 mkdir -p "$WORK"
 start=$(date +%s)
@@ -47,6 +49,15 @@ check "the Slurm table has 4 runs with an ATE" test "$(ates "$WORK/slurm" | grep
 check "the Slurm and local tables differ" diff <(cells "$WORK/slurm") <(cells "$WORK/local")
 check "the Slurm and local runs differ" diff <(ates "$WORK/slurm") <(ates "$WORK/local")
 check "a cell is not a median [min, max] over 2 seeds" grep -q '^| omni .*\[[0-9.]*, [0-9.]*\]' "$WORK/slurm/table2.md"
+
+# A node that cannot see the work folder (not shared): the task says so and computes nothing.
+set +e
+msg=$(SLURM_ARRAY_TASK_ID=0 bash "$WORK/slurm/jobs/task.sh" "$WORK/slurm/jobs/stage1/commands.txt" \
+  "$WORK/noshare" /nonexistent/shared.probe 2>&1)
+status=$?
+set -e
+check "a task on a node without the shared folder did not refuse ($status: $msg)" \
+  test "$status" -eq 3 -a "$(echo "$msg" | grep -c 'not visible.*shared with the compute nodes')" -eq 1
 
 echo "== 2. a failed job is named, the rest is kept, a rerun runs only what is missing"
 # A cached dataset that is broken (frames listed, no IMU): its run fails; occlusion's runs work.

@@ -4,7 +4,11 @@
 // values with margin (docs/results.md lists the measured figures).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdlib>
+#include <limits>
+#include <sstream>
+#include <string>
 
 #include "mfvins/eval/track_accuracy.h"
 #include "mfvins/io/euroc_dataset.h"
@@ -20,14 +24,21 @@ std::string SmokeDir() {
   return d ? d : "";
 }
 
+// The same scenario with its noise redrawn (`mfvins sim --noise-seed K`, the fixtures
+// sim_smoke_dataset_noise1 and _noise2 beside seed 0's dataset, named as the bench's cache
+// names them).
+std::string SmokeDir(uint64_t noise_seed) {
+  return noise_seed == 0 ? SmokeDir() : SmokeDir() + "_noise" + std::to_string(noise_seed);
+}
+
 struct SmokeRun {
   EvalResult eval;
   double init_after_s = -1, gravity_err_deg = -1, scale_err = -1;
   int resets = 0;
 };
 
-SmokeRun RunSmoke(const std::string& config_name) {
-  const EurocDataset ds = LoadEurocDataset(SmokeDir());
+SmokeRun RunSmoke(const std::string& config_name, uint64_t noise_seed = 0) {
+  const EurocDataset ds = LoadEurocDataset(SmokeDir(noise_seed));
   std::vector<StampedPose> gt;
   for (const auto& s : ds.ground_truth) gt.push_back({s.t_ns * 1e-9, s.T_w_b});
   const char* dir = std::getenv("MFVINS_CONFIG_DIR");
@@ -57,11 +68,54 @@ SmokeRun RunSmoke(const std::string& config_name) {
   if (vio.trajectory().size() > 10)
     r.eval = EvaluateTrajectory(vio.trajectory(), gt, AlignMode::kPosYaw);
   std::printf(
-      "%s: initialized %.2f s after the start, gravity off by %.2f deg, window scale off "
-      "by %.1f %%, %d resets; %s\n",
-      config_name.c_str(), r.init_after_s, r.gravity_err_deg, 100 * r.scale_err, r.resets,
-      EvalSummaryLine(r.eval).c_str());
+      "%s, noise seed %llu: initialized %.2f s after the start, gravity off by %.2f deg, window "
+      "scale off by %.1f %%, %d resets; %s\n",
+      config_name.c_str(), static_cast<unsigned long long>(noise_seed), r.init_after_s,
+      r.gravity_err_deg, 100 * r.scale_err, r.resets, EvalSummaryLine(r.eval).c_str());
   return r;
+}
+
+double Median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+}
+
+// One configuration on noise seeds 0, 1 and 2: the median of each figure (a run that never
+// initialized counts as infinitely bad), and the most resets of any seed.
+struct SmokeMedians {
+  double init_after_s, gravity_err_deg, scale_err, ate_m;
+  int max_resets = 0;
+};
+
+// MFVINS_SMOKE_SEEDS=0,1,2,3,4 measures a wider spread (datasets rendered as the fixtures do).
+std::vector<uint64_t> SmokeSeeds() {
+  const char* env = std::getenv("MFVINS_SMOKE_SEEDS");
+  std::vector<uint64_t> seeds;
+  std::stringstream in(env ? env : "0,1,2");
+  for (std::string tok; std::getline(in, tok, ',');) seeds.push_back(std::stoull(tok));
+  return seeds;
+}
+
+SmokeMedians RunSeeds(const std::string& config_name) {
+  std::vector<double> init, gravity, scale, ate;
+  SmokeMedians m{};
+  for (uint64_t seed : SmokeSeeds()) {
+    const SmokeRun r = RunSmoke(config_name, seed);
+    const bool ok = r.init_after_s >= 0;
+    const double inf = std::numeric_limits<double>::infinity();
+    init.push_back(ok ? r.init_after_s : inf);
+    gravity.push_back(ok && r.gravity_err_deg >= 0 ? r.gravity_err_deg : inf);
+    scale.push_back(ok && r.scale_err >= 0 ? r.scale_err : inf);
+    ate.push_back(r.eval.poses > 0 ? r.eval.ate_rmse_m : inf);
+    m.max_resets = std::max(m.max_resets, r.resets);
+  }
+  m = {Median(init), Median(gravity), Median(scale), Median(ate), m.max_resets};
+  std::printf(
+      "%s, median of the noise seeds: initialized after %.2f s, gravity %.2f deg, scale %.1f %%, "
+      "ATE %.3f m; at most %d resets\n",
+      config_name.c_str(), m.init_after_s, m.gravity_err_deg, 100 * m.scale_err, m.ate_m,
+      m.max_resets);
+  return m;
 }
 
 class VioSmoke : public ::testing::Test {
@@ -110,33 +164,26 @@ TEST_F(VioSmoke, FrontendTracksStayNearTheTruth) {
   EXPECT_LT(bins[2].median_px, 1.2);  // ages 10-19
 }
 
+// Thresholds hold the median of noise seeds 0-2 (the same garage and path, the noise redrawn);
+// the spreads beside them are over seeds 0-4 of this scenario (docs/results.md, "Noise seeds").
 TEST_F(VioSmoke, OmniInitializesAndTracksDrivingCase1) {
-  const SmokeRun r = RunSmoke("omni");
-  ASSERT_GE(r.init_after_s, 0.0) << "never initialized";
-  EXPECT_LT(r.init_after_s, 3.0);
-  EXPECT_LT(r.gravity_err_deg, 1.0);
-  EXPECT_LT(r.scale_err, 0.05);
-  EXPECT_EQ(r.resets, 0);
-  // Measured 0.383 m (1.0 % of 37 m; scale 2.0 %, gravity 0.37 deg) since grid FAST breaks
-  // equal scores in raster order (2026-12-17); 0.340 m before, 0.265 m before that.
-  EXPECT_LT(r.eval.ate_rmse_m, 0.6);
+  const SmokeMedians m = RunSeeds("omni");
+  EXPECT_LT(m.init_after_s, 3.0);
+  EXPECT_LT(m.gravity_err_deg, 1.0);
+  EXPECT_LT(m.scale_err, 0.05);
+  EXPECT_EQ(m.max_resets, 0);
+  EXPECT_LT(m.ate_m, 0.6);
 }
 
 TEST_F(VioSmoke, FrontInitializesAndTracksDrivingCase1) {
-  const SmokeRun r = RunSmoke("front");
-  ASSERT_GE(r.init_after_s, 0.0) << "never initialized";
-  EXPECT_LT(r.init_after_s, 3.0);
-  EXPECT_LT(r.gravity_err_deg, 1.0);
-  // Measured 1.9 % (2.25 s, gravity 0.28 deg) with grid FAST's raster-order ties, 0.4 % before
-  // (2026-12-17); 12.4 % when the first window filled with the first frames (docs/results.md).
-  // Driving on at constant speed does not observe the scale again, so this figure carries
-  // the run's ATE.
-  EXPECT_LT(r.scale_err, 0.05);
-  EXPECT_EQ(r.resets, 0);
-  // Measured 1.216 m (AMD host, 2026-12-17, raster-order ties in grid FAST); 0.374 m just
-  // before; 1.62 and 2.40 m on earlier hosts and builds, before the first window's keyframes
-  // were spaced.
-  EXPECT_LT(r.eval.ate_rmse_m, 3.0);
+  const SmokeMedians m = RunSeeds("front");
+  EXPECT_LT(m.init_after_s, 3.0);
+  EXPECT_LT(m.gravity_err_deg, 1.0);
+  // Driving on at constant speed does not observe the scale again, so the first window's
+  // scale carries the run's ATE.
+  EXPECT_LT(m.scale_err, 0.05);
+  EXPECT_EQ(m.max_resets, 0);
+  EXPECT_LT(m.ate_m, 3.0);
 }
 
 // The pipeline (frontend of frame k + 1 beside the estimator of frame k) is deterministic,
@@ -188,11 +235,10 @@ TEST_F(VioSmoke, PipelineIsDeterministicAndTracksAsSequential) {
 // the central 90 degrees fails during the 5 s of acceleration), so it is measured by `mfvins bench
 // --table 2 --quick` until its initialization is made robust.
 TEST_F(VioSmoke, FrontWithLearnedDepthTracksDrivingCase1) {
-  const SmokeRun r = RunSmoke("front_depth");
-  ASSERT_GE(r.init_after_s, 0.0) << "never initialized";
-  EXPECT_LT(r.init_after_s, 3.0);
-  EXPECT_EQ(r.resets, 0);
-  EXPECT_LT(r.eval.ate_rmse_m, 2.5);  // measured 0.774 m and 1.914 m on two hosts
+  const SmokeMedians m = RunSeeds("front_depth");
+  EXPECT_LT(m.init_after_s, 3.0);
+  EXPECT_EQ(m.max_resets, 0);
+  EXPECT_LT(m.ate_m, 2.5);
 }
 
 }  // namespace
