@@ -663,8 +663,8 @@ void Table2(const BenchOptions& o) {
   // the learned depth rows need none.
   bool sensor_depth = false;
   for (const std::string& c : configs)
-    sensor_depth |= LoadSystemConfig((fs::path(o.root) / "config" / (c + ".yaml")).string())
-                        .NeedsSensorDepth();
+    sensor_depth |=
+        LoadSystemConfig((fs::path(o.root) / "config" / (c + ".yaml")).string()).NeedsSensorDepth();
   Sweep sweep(o);
   for (const std::string& base : scenarios) {
     const std::string scenario = o.quick ? base + "_smoke" : base;
