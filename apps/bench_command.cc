@@ -3,12 +3,14 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <limits>
 #include <sstream>
 #include <thread>
 #include <vector>
@@ -494,8 +496,15 @@ std::string Cell(const std::vector<JobResult>& jobs, const std::string& scenario
   return s;
 }
 
+// ATE of a run for the orderings: a run without one (not initialized, failed) is worse than
+// any run with one.
+double OrderingAte(const JobResult& j) {
+  return !j.failed && j.run.has_ground_truth ? j.run.eval.ate_rmse_m
+                                             : std::numeric_limits<double>::infinity();
+}
+
 // The paper's orderings, as measured: a < b on the medians of every scenario where both ran,
-// and on every (scenario, seed) pair.
+// and on every (scenario, seed) pair; a run that gives no ATE loses, two that give none tie.
 std::string Ordering(const std::vector<JobResult>& jobs, const std::string& a,
                      const std::string& b) {
   int holds = 0, total = 0, pair_holds = 0, pairs = 0;
@@ -504,23 +513,29 @@ std::string Ordering(const std::vector<JobResult>& jobs, const std::string& a,
     if (std::find(scenarios.begin(), scenarios.end(), j.scenario) == scenarios.end())
       scenarios.push_back(j.scenario);
   for (const auto& s : scenarios) {
-    int na = 0, nb = 0;
-    const std::vector<double> va = CellAtes(jobs, s, a, &na), vb = CellAtes(jobs, s, b, &nb);
+    std::vector<double> va, vb;
+    for (const auto& j : jobs) {
+      if (j.scenario != s) continue;
+      if (j.config == a) va.push_back(OrderingAte(j));
+      if (j.config == b) vb.push_back(OrderingAte(j));
+    }
     if (va.empty() || vb.empty()) continue;
+    const double ma = Median(va), mb = Median(vb);
+    if (std::isinf(ma) && std::isinf(mb)) continue;  // neither row gives an ATE here
     ++total;
-    holds += Median(va) < Median(vb);
+    holds += ma < mb;
   }
   for (const auto& ja : jobs) {
-    if (ja.config != a || ja.failed || !ja.run.has_ground_truth) continue;
+    if (ja.config != a) continue;
     for (const auto& jb : jobs) {
-      if (jb.config != b || jb.scenario != ja.scenario || jb.seed != ja.seed || jb.failed ||
-          !jb.run.has_ground_truth)
-        continue;
+      if (jb.config != b || jb.scenario != ja.scenario || jb.seed != ja.seed) continue;
+      const double ea = OrderingAte(ja), eb = OrderingAte(jb);
+      if (std::isinf(ea) && std::isinf(eb)) continue;
       ++pairs;
-      pair_holds += ja.run.eval.ate_rmse_m < jb.run.eval.ate_rmse_m;
+      pair_holds += ea < eb;
     }
   }
-  if (total == 0) return "- " + a + " < " + b + ": no scenario ran both\n";
+  if (total == 0) return "- " + a + " < " + b + ": no scenario where either gives an ATE\n";
   std::string s = "- " + a + " < " + b + ": holds on " + std::to_string(holds) + " of " +
                   std::to_string(total) + " scenarios";
   if (pairs > total)
@@ -685,7 +700,9 @@ void Table2(const BenchOptions& o) {
      << "`. Paper: real garage, Jetson; ours: the simulated "
      << "scenarios"
      << (o.quick ? " (30 s smoke variants, so the paper's column is not comparable in length)" : "")
-     << "." << SeedsLine(o) << "\n\n| config | paper method |";
+     << "." << SeedsLine(o)
+     << " In the orderings a run that gives no ATE (not initialized) loses to one that does."
+     << "\n\n| config | paper method |";
   for (const auto& s : scenarios) md << " " << s << " paper | ours |";
   md << "\n|---|---|";
   for (size_t i = 0; i < scenarios.size(); ++i) md << "---|---|";
@@ -874,6 +891,12 @@ void AddBenchCommand(CLI::App& app) {
       ->check(CLI::Range(1, 256))
       ->capture_default_str();
   cmd->callback([o]() {
+    // Jobs may run anywhere (another node's working directory): every path they get is absolute.
+    o->root = fs::absolute(o->root).lexically_normal().string();
+    o->cache = fs::absolute(o->cache).lexically_normal().string();
+    o->out = fs::absolute(o->out).lexically_normal().string();
+    if (!o->exec.work.empty())
+      o->exec.work = fs::absolute(o->exec.work).lexically_normal().string();
     if (o->table == 3) return Table3(*o);
     if (o->table == 4) return Table4(*o);
     if (o->table == 2) return Table2(*o);

@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <set>
 #include <sstream>
 #include <stdexcept>
 #include <thread>
@@ -260,15 +261,26 @@ std::vector<JobFailure> RunSlurm(const std::vector<BenchJob>& jobs, const Execut
     if (!queued_any) {
       // Nothing left in the queue: what has no status never ran to its end. Statuses are
       // written before a task leaves the queue, so one more look settles a race.
+      std::set<int> failed_stages;
+      for (auto& [s, st] : stages)
+        for (size_t k = 0; k < st.jobs.size(); ++k) {
+          std::ifstream in(st.dir / "status" / (std::to_string(k) + ".rc"));
+          int rc = 0;
+          if (!(in >> rc) || rc != 0) failed_stages.insert(s);
+        }
       for (auto& [s, k] : vanished) {
         const Stage& st = stages[s];
         const fs::path rc = st.dir / "status" / (std::to_string(k) + ".rc");
         if (fs::exists(rc)) continue;
         const fs::path log = st.dir / "logs" / (std::to_string(k) + ".log");
-        std::string why =
-            "ended without an exit status (cancelled, over its time or memory, or "
-            "an earlier stage failed)";
-        if (!fs::exists(log))
+        // Its dependency broke: a job of an earlier stage failed.
+        const bool earlier_failed = !failed_stages.empty() && *failed_stages.begin() < s;
+        std::string why;
+        if (fs::exists(log))
+          why = "ended without an exit status (cancelled, or over its time or memory limit)";
+        else if (earlier_failed)
+          why = "not run: a job of an earlier stage failed (Slurm cancelled the dependent array)";
+        else
           why = "left no log: the work folder " + work.string() +
                 " is probably not shared with the compute nodes";
         failed.push_back({jobs[st.jobs[k]].name, why, log.string()});

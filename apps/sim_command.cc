@@ -51,7 +51,7 @@ void AddSimCommand(CLI::App& app) {
     so.render = !o->no_render;
     so.duration = o->duration;
     so.camera_rate = o->camera_rate;
-    so.lidar_config = o->lidar;
+    if (!o->no_lidar && !o->no_render) so.lidar_config = o->lidar;  // read only when scanned
     sim::Scenario scenario = sim::LoadScenario(o->scenario, o->root);
     sim::ApplyNoiseSeed(&scenario, o->noise_seed);
     sim::Simulation sim(std::move(scenario), so);

@@ -19,6 +19,10 @@ start=$(date +%s)
 bash "$ROOT/ci/slurm_local.sh" start
 trap 'bash "$ROOT/ci/slurm_local.sh" stop' EXIT
 export SLURM_CONF="$SLURM_LOCAL_DIR/slurm.conf"
+# From a folder that is not the checkout, with the root given relative to it: every path a job
+# gets must be absolute, since a task runs in the submitting folder of its own node.
+cd "$WORK"
+ROOT=$(realpath --relative-to="$WORK" "$ROOT")
 
 check() {  # check WHAT COMMAND...: fails the test with WHAT when COMMAND fails
   local what=$1
@@ -28,18 +32,28 @@ check() {  # check WHAT COMMAND...: fails the test with WHAT when COMMAND fails
     exit 1
   fi
 }
+# A bench that fails prints what its log says of the failed jobs.
+run_bench() {  # run_bench LOG ARGS...
+  local log=$1
+  shift
+  if ! "$MFVINS" "$@" > "$log" 2>&1; then
+    grep -E 'failed|error' "$log" >&2 || tail -n 20 "$log" >&2
+    echo "cluster_test: FAILED: mfvins $*" >&2
+    exit 1
+  fi
+}
 
 bench=(bench --table 2 --quick --scenarios driving_case1,occlusion_case1 --configs omni
        --seeds 2 --duration 8 --root "$ROOT")
 
 echo "== 1. the same table from Slurm and from the local executor"
 t0=$(date +%s)
-"$MFVINS" "${bench[@]}" --cache "$WORK/cache" --executor slurm --out "$WORK/slurm" \
-  --time 00:20:00 > "$WORK/slurm.log"
+run_bench "$WORK/slurm.log" "${bench[@]}" --cache "$WORK/cache" --executor slurm \
+  --out "$WORK/slurm" --time 00:20:00
 t1=$(date +%s)
 # The local executor on the same run jobs (the datasets Slurm rendered are read from the cache).
-"$MFVINS" "${bench[@]}" --cache "$WORK/cache" --executor local --jobs 2 --out "$WORK/local" \
-  > "$WORK/local.log"
+run_bench "$WORK/local.log" "${bench[@]}" --cache "$WORK/cache" --executor local --jobs 2 \
+  --out "$WORK/local"
 t2=$(date +%s)
 echo "slurm: $((t1 - t0)) s (4 renders, 4 runs); local: $((t2 - t1)) s (4 runs)"
 cells() { grep '^| omni ' "$1/table2.md"; }
@@ -84,7 +98,7 @@ check "the failed job's log $log is missing" test -s "$log"
 check "the other job's result was lost" test -f "$WORK/partial/table2/occlusion_case1_smoke/seed0/omni/bench_job.yaml"
 # Mend the dataset (it is rendered again) and rerun: occlusion's run is reused, not submitted.
 rm -rf "$broken"
-"$MFVINS" "${one[@]}" --reuse > "$WORK/rerun.log"
+run_bench "$WORK/rerun.log" "${one[@]}" --reuse
 check "the finished run was submitted again" grep -q 'occlusion_case1_smoke omni seed 0: .*(reused: ' "$WORK/rerun.log"
 check "the rerun did not submit the missing render and run" grep -q 'slurm: stage 1, 1 tasks' "$WORK/rerun.log"
 
