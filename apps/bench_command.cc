@@ -264,7 +264,6 @@ class Sweep {
     r.result.scenario = scenario;
     r.result.config = label.empty() ? config : label;
     r.result.seed = seed;
-    r.dataset = dataset;
     r.out = (fs::path(o_.out) / table / scenario / SeedLabel(seed) / r.result.config).string();
     r.argv = {Self(),  "run",      "--dataset",
               dataset, "--config", (fs::path(o_.root) / "config" / (config + ".yaml")).string(),
@@ -369,7 +368,7 @@ class Sweep {
   };
   struct RunPlan {
     JobResult result;
-    std::string dataset, out;
+    std::string out;
     std::vector<std::string> argv;
     int job = -1;  // index into the executed jobs, -1 when reused
   };

@@ -21,7 +21,7 @@ namespace {
 
 std::string FirstLine(const std::string& text) {
   std::istringstream in(text);
-  std::string line, last;
+  std::string line;
   while (std::getline(in, line))
     if (!line.empty()) return line;
   return "(no output)";

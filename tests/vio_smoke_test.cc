@@ -98,7 +98,7 @@ std::vector<uint64_t> SmokeSeeds() {
 
 SmokeMedians RunSeeds(const std::string& config_name) {
   std::vector<double> init, gravity, scale, ate;
-  SmokeMedians m{};
+  int max_resets = 0;
   for (uint64_t seed : SmokeSeeds()) {
     const SmokeRun r = RunSmoke(config_name, seed);
     const bool ok = r.init_after_s >= 0;
@@ -107,9 +107,9 @@ SmokeMedians RunSeeds(const std::string& config_name) {
     gravity.push_back(ok && r.gravity_err_deg >= 0 ? r.gravity_err_deg : inf);
     scale.push_back(ok && r.scale_err >= 0 ? r.scale_err : inf);
     ate.push_back(r.eval.poses > 0 ? r.eval.ate_rmse_m : inf);
-    m.max_resets = std::max(m.max_resets, r.resets);
+    max_resets = std::max(max_resets, r.resets);
   }
-  m = {Median(init), Median(gravity), Median(scale), Median(ate), m.max_resets};
+  const SmokeMedians m = {Median(init), Median(gravity), Median(scale), Median(ate), max_resets};
   std::printf(
       "%s, median of the noise seeds: initialized after %.2f s, gravity %.2f deg, scale %.1f %%, "
       "ATE %.3f m; at most %d resets\n",
