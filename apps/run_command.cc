@@ -34,6 +34,20 @@ void AddRunCommand(CLI::App& app) {
   cmd->add_flag("--quiet", o->quiet, "No progress line");
   cmd->add_flag("--loop-log-all", o->loop_log_all,
                 "result.json lists every verified loop candidate (accepted or not)");
+  cmd->add_option("--track-oracle", o->track_oracle,
+                  "Probe: screen or replace the frontend's tracks with the truth before the "
+                  "estimator (subset: the liftable tracks as tracked; exact: their true pixels "
+                  "plus --track-noise-px; inliers: tracks end beyond --track-max-error-px). "
+                  "Needs ground truth and range images")
+      ->check(CLI::IsMember({"subset", "exact", "inliers"}));
+  cmd->add_option("--track-noise-px", o->track_noise_px,
+                  "--track-oracle exact: white pixel noise added, per axis")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--track-max-error-px", o->track_max_error_px,
+                  "--track-oracle inliers: a track ends at its first pixel this far from the truth")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   auto loop = std::make_shared<std::string>();
   cmd->add_option("--loop", *loop, "Loop closure on or off (default: the configuration's)")
       ->check(CLI::IsMember({"on", "off"}));

@@ -9,6 +9,7 @@
 #include "apps/frontend_run.h"
 #include "mfvins/eval/track_accuracy.h"
 #include "mfvins/io/euroc_dataset.h"
+#include "mfvins/system/system_config.h"
 #include "sim/simulation.h"
 
 namespace mfvins::app {
@@ -22,17 +23,24 @@ struct TrackOptions {
   bool no_prediction = false, no_ransac = false, no_tau = false, sequential = false, video = false,
        against_truth = false;
   int max_features = 150;
+  std::string config;                  // frontend options from a system configuration
+  std::vector<std::string> overrides;  // --set over it
 };
 
-void WriteJson(const std::string& path, const TrackOptions& o, const FrontendMetrics& m,
-               double seconds, const TrackAccuracy* accuracy) {
+void WriteJson(const std::string& path, const TrackOptions& o, const FrontendOptions& fo,
+               const FrontendMetrics& m, double seconds, const TrackAccuracy* accuracy) {
   FILE* f = std::fopen(path.c_str(), "w");
   if (!f) throw std::runtime_error(path + ": cannot write");
-  std::fprintf(f, "{\n  \"input\": \"%s\",\n  \"detector\": \"%s\",\n  \"imu_prediction\": %s,\n",
-               (o.dataset.empty() ? o.scenario : o.dataset).c_str(), o.detector.c_str(),
-               o.no_prediction ? "false" : "true");
+  std::fprintf(f, "{\n  \"input\": \"%s\",\n  \"config\": \"%s\",\n  \"detector\": \"%s\",\n",
+               (o.dataset.empty() ? o.scenario : o.dataset).c_str(), o.config.c_str(),
+               DetectorName(fo.detector.type).c_str());
+  std::fprintf(f, "  \"imu_prediction\": %s,\n  \"max_features\": %d,\n",
+               fo.imu_prediction ? "true" : "false", fo.max_features);
+  std::fprintf(f, "  \"reference_refine\": %s,\n  \"lk_window\": %d,\n",
+               fo.reference_refine ? "true" : "false", fo.lk_window);
   std::fprintf(f, "  \"ransac\": %s,\n  \"tau_filter\": %s,\n  \"tau\": %.3f,\n  \"frames\": %d,\n",
-               o.no_ransac ? "false" : "true", o.no_tau ? "false" : "true", o.tau, m.frames);
+               fo.ransac ? "true" : "false", fo.normalized_plane_filter ? "true" : "false", fo.tau,
+               m.frames);
   std::fprintf(f,
                "  \"duration_s\": %.3f,\n  \"detection_ms_per_camera\": %.4f,\n  "
                "\"detection_ms_by_camera\": [",
@@ -97,6 +105,16 @@ void AddTrackCommand(CLI::App& app) {
   cmd->add_flag("--no-ransac", o->no_ransac, "Skip RANSAC on bearings");
   cmd->add_flag("--no-tau", o->no_tau, "Skip the normalized-plane filter");
   cmd->add_flag("--sequential", o->sequential, "One camera after another (deterministic timing)");
+  auto* config = cmd->add_option("--config", o->config,
+                                 "Take the frontend options from this configuration's frontend "
+                                 "section (config/omni.yaml, ...) instead of the flags above; "
+                                 "every camera of the input is tracked");
+  cmd->add_option("--set", o->overrides,
+                  "With --config: override a key, section.key=value (repeatable)")
+      ->needs(config);
+  for (const char* flag : {"--detector", "--max-features", "--tau", "--lens-fov",
+                           "--no-imu-prediction", "--no-ransac", "--no-tau"})
+    config->excludes(flag);
   cmd->add_flag("--against-truth", o->against_truth,
                 "Dataset input: pixel error of the tracks against the truth, by track age (needs "
                 "the dataset's ground truth and range images, as the simulator writes them)");
@@ -136,14 +154,19 @@ void AddTrackCommand(CLI::App& app) {
       stream = std::make_unique<sim::SimulatedStream>(*simulation);
     }
     FrontendOptions fo;
-    fo.detector.type = ParseDetectorType(o->detector);
-    fo.max_features = o->max_features;
-    fo.imu_prediction = !o->no_prediction;
-    fo.ransac = !o->no_ransac;
-    fo.normalized_plane_filter = !o->no_tau;
-    fo.tau = o->tau;
-    fo.lens_fov_deg = o->lens_fov_deg;
-    fo.parallel = !o->sequential;
+    if (!o->config.empty()) {
+      fo = LoadSystemConfig(o->config, o->overrides).frontend;
+      if (o->sequential) fo.parallel = false;
+    } else {
+      fo.detector.type = ParseDetectorType(o->detector);
+      fo.max_features = o->max_features;
+      fo.imu_prediction = !o->no_prediction;
+      fo.ransac = !o->no_ransac;
+      fo.normalized_plane_filter = !o->no_tau;
+      fo.tau = o->tau;
+      fo.lens_fov_deg = o->lens_fov_deg;
+      fo.parallel = !o->sequential;
+    }
     fs::create_directories(o->out);
     FrontendFrameCallback on_frame;
     if (accuracy)
@@ -152,7 +175,7 @@ void AddTrackCommand(CLI::App& app) {
     const FrontendMetrics& m = run.metrics;
     const double seconds = run.wall_seconds;
     const std::string json = (fs::path(o->out) / "frontend.json").string();
-    WriteJson(json, *o, m, seconds, accuracy.get());
+    WriteJson(json, *o, fo, m, seconds, accuracy.get());
     std::printf(
         "%d frames: detection %.3f ms/camera, %lld detected, %lld untracked (%.2f %%, %.1f per 100 "
         "s), "

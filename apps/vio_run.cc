@@ -11,6 +11,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <sstream>
 
+#include "mfvins/eval/track_oracle.h"
 #include "mfvins/eval/trajectory_plot.h"
 #include "mfvins/frontend/frontend_debug.h"
 #include "mfvins/io/euroc_dataset.h"
@@ -57,6 +58,7 @@ VioRunOutput RunVioJob(const VioRunInput& in) {
   SystemConfig config = LoadSystemConfig(in.config, in.overrides);
   if (in.tweak) in.tweak(config);
   const bool with_depth = config.NeedsSensorDepth();
+  const bool read_range = with_depth || !in.track_oracle.empty();  // the oracle lifts with it
   std::unique_ptr<sim::Simulation> simulation;
   // The stream the system reads, and the ones it wraps (destroyed after it): clean_stream
   // under injected faults, exact_depth_stream under a depth sensor model.
@@ -71,11 +73,15 @@ VioRunOutput RunVioJob(const VioRunInput& in) {
     if (with_depth && ds.depth.empty())
       throw std::runtime_error(in.dataset + ": configuration '" + config.name +
                                "' uses depth but the dataset has no depth{i} folders");
+    if (!in.track_oracle.empty() && (ds.depth.empty() || ds.ground_truth.empty()))
+      throw std::runtime_error(in.dataset +
+                               ": --track-oracle needs ground truth and range images "
+                               "(mav0/state_groundtruth_estimate0, mav0/depth*)");
     gt = FromStates(ds.ground_truth);
     input_name = in.dataset;
     reader_drops = {ds.dropped_imu_out_of_order, ds.dropped_imu_non_finite,
                     ds.dropped_frames_out_of_order};
-    stream = std::make_unique<EurocStream>(std::move(ds), with_depth);
+    stream = std::make_unique<EurocStream>(std::move(ds), read_range);
     noise_seed = SimulatedNoiseSeed(in.dataset);
   } else {
     sim::SimulationOptions so;
@@ -88,7 +94,7 @@ VioRunOutput RunVioJob(const VioRunInput& in) {
       gt.push_back({simulation->ToNs(t) * 1e-9, simulation->trajectory().Pose(t)});
     }
     input_name = in.scenario;
-    stream = std::make_unique<sim::SimulatedStream>(*simulation, with_depth);
+    stream = std::make_unique<sim::SimulatedStream>(*simulation, read_range);
     if (!simulation->scenario().faults.empty()) {
       clean_stream = std::move(stream);
       stream =
@@ -103,6 +109,21 @@ VioRunOutput RunVioJob(const VioRunInput& in) {
   }
   fs::create_directories(in.out);
   VioSystem vio(stream->rig(), stream->imu_calibration(), config);
+  std::unique_ptr<TrackOracle> oracle;
+  if (!in.track_oracle.empty()) {
+    TrackOracleOptions oo;
+    oo.mode = ParseTrackOracleMode(in.track_oracle);
+    oo.noise_px = in.track_noise_px;
+    oo.max_error_px = in.track_max_error_px;
+    oo.seed = sim::NoiseSeedFor(1, noise_seed > 0 ? noise_seed : 0);  // a draw per noise seed
+    if (exact_depth_stream)
+      throw std::runtime_error("--track-oracle lifts with exact ranges: it does not run under "
+                               "depth.sensor_noise " + config.depth.sensor_noise);
+    oracle = std::make_unique<TrackOracle>(vio.rig(), gt, oo);
+    vio.feature_filter = [&oracle](const FrameBundle& f, FeatureFrame* ff) {
+      oracle->Apply(ff, f.depth);
+    };
+  }
   int frame_no = 0;
   if (!in.debug_frames.empty()) {
     fs::create_directories(in.debug_frames);
@@ -288,6 +309,14 @@ VioRunOutput RunVioJob(const VioRunInput& in) {
     j << (i ? ", " : "") << "\"" << JsonEscape(in.overrides[i]) << "\"";
   j << "],\n";
   j << "  \"noise_seed\": " << (noise_seed >= 0 ? std::to_string(noise_seed) : "null") << ",\n";
+  if (oracle) {
+    const TrackOracleStats& st = oracle->stats();
+    j << "  \"track_oracle\": {\"mode\": \"" << TrackOracleModeName(oracle->options().mode)
+      << "\", \"noise_px\": " << oracle->options().noise_px
+      << ", \"max_error_px\": " << oracle->options().max_error_px
+      << ", \"features\": " << st.features << ", \"passed\": " << st.passed
+      << ", \"observations\": " << st.observations << ", \"cut\": " << st.cut << "},\n";
+  }
   j << "  \"cameras\": " << config.cameras.size() << ",\n  \"frames\": " << vt.frames
     << ",\n  \"data_duration_s\": " << out.data_s << ",\n  \"wall_time_s\": " << out.wall_s
     << ",\n  \"processing_time_s\": " << out.processing_s

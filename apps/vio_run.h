@@ -32,6 +32,12 @@ struct VioRunInput {
   bool quiet = false;
   bool loop_log_all = false;  // result.json lists every verified loop candidate, not only accepted
   std::function<void(SystemConfig&)> tweak;  // ablations: changes to the loaded configuration
+  // A probe (mfvins/eval/track_oracle.h): "subset", "exact" or "inliers" screens or replaces
+  // the frontend's tracks with the truth before the estimator (needs ground truth and range
+  // images); empty: none.
+  std::string track_oracle;
+  double track_noise_px = 0.0;      // exact: added white noise [px per axis]
+  double track_max_error_px = 2.0;  // inliers: a track ends beyond this [px]
 };
 
 struct VioRunOutput {

@@ -838,6 +838,7 @@ void Estimator::AdoptAnchorRange(Track& t) const {
 void Estimator::MarginalizeOldest() {
   Frame& f0 = *frames_[0];
   if (initialized_ && on_keyframe_marginalized) on_keyframe_marginalized(KeyframeAt(0));
+  std::set<uint64_t> marginalized;  // tracks whose observations entered the prior
   if (initialized_) {
     std::vector<LinearizableResidual> res;
     std::set<double*> drop = {f0.pose, f0.sb};
@@ -865,6 +866,8 @@ void Estimator::MarginalizeOldest() {
     }
     for (auto& [id, t] : tracks_) {
       if (t.start != 0 || !t.solved || t.obs.size() < 2) continue;
+      if (!options_.marginalize_live_tracks && t.obs.size() >= frames_.size()) continue;
+      marginalized.insert(id);
       const double sigma = options_.sigma_px / rig_.cameras[t.camera].intrinsics[0];
       for (size_t j = 1; j < t.obs.size(); ++j) {
         res.push_back({std::shared_ptr<ceres::CostFunction>(MakeSameCameraReprojectionFactor(
@@ -889,7 +892,9 @@ void Estimator::MarginalizeOldest() {
   for (auto it = tracks_.begin(); it != tracks_.end();) {
     Track& t = it->second;
     if (t.start == 0) {
-      if (!DropAnchor(t)) {
+      // A track in the prior lives on only as VINS-Mono has it (marginalize_live_tracks).
+      const bool in_prior = marginalized.count(it->first) > 0;
+      if ((in_prior && !options_.marginalize_live_tracks) || !DropAnchor(t)) {
         it = tracks_.erase(it);
         continue;
       }

@@ -54,6 +54,12 @@ struct EstimatorOptions {
   int threads = 1;
   double min_depth = 0.1, max_depth = 80.0;  // [m] tracks outside are dropped
   double outlier_px = 4.0;                   // an observation this far off drops its track
+  // When the oldest keyframe is marginalized, which of the tracks anchored in it enter the
+  // prior. true (VINS-Mono): all of them, and those still tracked live on, re-anchored in the
+  // next frame, so their later observations count twice: once in the prior, once as factors.
+  // false: only tracks that have ended (not seen in the newest frame) enter the prior and go;
+  // a live track gives up its observation in the leaving frame and enters no prior.
+  bool marginalize_live_tracks = true;
   bool time_offset_compensation = true;      // px - v * shift
   bool estimate_extrinsics = false;
   // Depth hook.

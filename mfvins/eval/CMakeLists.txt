@@ -1,2 +1,2 @@
-add_library(mfvins_eval trajectory_eval.cc trajectory_plot.cc track_accuracy.cc)
+add_library(mfvins_eval trajectory_eval.cc trajectory_plot.cc track_accuracy.cc track_oracle.cc)
 target_link_libraries(mfvins_eval PUBLIC mfvins_io mfvins_frontend opencv_core PRIVATE opencv_imgproc)

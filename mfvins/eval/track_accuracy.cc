@@ -18,25 +18,59 @@ int BinOf(int age) {
 
 }  // namespace
 
-TrackAccuracy::TrackAccuracy(const CameraRig& rig, std::vector<StampedPose> truth)
-    : rig_(rig), truth_(std::move(truth)) {
-  if (truth_.empty()) throw std::invalid_argument("track accuracy: no ground truth");
-  for (const auto& c : rig_.cameras) models_.push_back(MakeCameraModel(c, "track accuracy"));
-  errors_.assign(models_.size(), std::vector<std::vector<double>>(kBins));
+TrackTruth::TrackTruth(const CameraRig& rig, std::vector<StampedPose> truth,
+                       double max_range_spread)
+    : rig_(rig), truth_(std::move(truth)), max_range_spread_(max_range_spread) {
+  if (truth_.empty()) throw std::invalid_argument("track truth: no ground truth");
+  for (const auto& c : rig_.cameras) models_.push_back(MakeCameraModel(c, "track truth"));
 }
 
-TrackAccuracy::~TrackAccuracy() = default;
+TrackTruth::~TrackTruth() = default;
 
-std::optional<SE3> TrackAccuracy::CameraPose(int camera, int64_t t_ns) const {
+std::optional<SE3> TrackTruth::CameraPose(int camera, int64_t t_ns) const {
   const CameraCalibration& c = rig_.cameras[camera];
   const auto T_w_b = InterpolatePose(truth_, t_ns * 1e-9 + c.timeshift_cam_imu);
   if (!T_w_b) return std::nullopt;
   return *T_w_b * c.T_c_b.Inverse();
 }
 
+std::optional<Vec3> TrackTruth::Lift(int camera, int64_t t_ns, const Vec2& px,
+                                     const cv::Mat& r) const {
+  const int u = static_cast<int>(std::lround(px.x()));
+  const int v = static_cast<int>(std::lround(px.y()));
+  if (r.empty() || r.type() != CV_32F || u < 1 || v < 1 || u + 1 >= r.cols || v + 1 >= r.rows)
+    return std::nullopt;
+  const auto T_w_c = CameraPose(camera, t_ns);
+  if (!T_w_c) return std::nullopt;
+  float lo = r.at<float>(v, u), hi = lo;
+  for (int dv = -1; dv <= 1; ++dv)
+    for (int du = -1; du <= 1; ++du) {
+      lo = std::min(lo, r.at<float>(v + dv, u + du));
+      hi = std::max(hi, r.at<float>(v + dv, u + du));
+    }
+  const auto ray = models_[camera]->Unproject(px);
+  if (!ray || !(lo > 0) || !std::isfinite(hi) || hi > static_cast<float>(1.0 + max_range_spread_) * lo)
+    return std::nullopt;
+  return *T_w_c * (*ray * static_cast<double>(r.at<float>(v, u)));
+}
+
+std::optional<Vec2> TrackTruth::Project(int camera, int64_t t_ns, const Vec3& P_w) const {
+  const auto T_w_c = CameraPose(camera, t_ns);
+  if (!T_w_c) return std::nullopt;
+  return models_[camera]->Project(T_w_c->Inverse() * P_w);
+}
+
+TrackAccuracy::TrackAccuracy(const CameraRig& rig, std::vector<StampedPose> truth)
+    : truth_(rig, std::move(truth)) {
+  errors_.assign(truth_.cameras(), std::vector<std::vector<double>>(kBins));
+}
+
+TrackAccuracy::~TrackAccuracy() = default;
+
 void TrackAccuracy::Add(const FeatureFrame& frame, const std::vector<cv::Mat>& range) {
+  static const cv::Mat kNone;
   for (const FeatureObservation& o : frame.features) {
-    if (o.camera < 0 || o.camera >= static_cast<int>(models_.size())) continue;
+    if (o.camera < 0 || o.camera >= static_cast<int>(truth_.cameras())) continue;
     auto it = features_.find(o.id);
     // A feature met only after its first frame (gone from the map) is not lifted late: its
     // age would no longer count from the lift.
@@ -45,23 +79,10 @@ void TrackAccuracy::Add(const FeatureFrame& frame, const std::vector<cv::Mat>& r
       // A first observation: lift it where the range is smooth around the pixel.
       Feature f;
       f.camera = o.camera;
-      const cv::Mat* r = static_cast<size_t>(o.camera) < range.size() ? &range[o.camera] : nullptr;
-      const int u = static_cast<int>(std::lround(o.px.x()));
-      const int v = static_cast<int>(std::lround(o.px.y()));
-      const auto T_w_c = CameraPose(o.camera, frame.t_ns);
-      if (r && !r->empty() && r->type() == CV_32F && u >= 1 && v >= 1 && u + 1 < r->cols &&
-          v + 1 < r->rows && T_w_c) {
-        float lo = r->at<float>(v, u), hi = lo;
-        for (int dv = -1; dv <= 1; ++dv)
-          for (int du = -1; du <= 1; ++du) {
-            lo = std::min(lo, r->at<float>(v + dv, u + du));
-            hi = std::max(hi, r->at<float>(v + dv, u + du));
-          }
-        const auto ray = models_[o.camera]->Unproject(o.px);
-        if (ray && lo > 0 && std::isfinite(hi) && hi <= 1.02f * lo) {
-          f.P_w = *T_w_c * (*ray * static_cast<double>(r->at<float>(v, u)));
-          f.ok = true;
-        }
+      const cv::Mat& r = static_cast<size_t>(o.camera) < range.size() ? range[o.camera] : kNone;
+      if (const auto P_w = truth_.Lift(o.camera, frame.t_ns, o.px, r)) {
+        f.P_w = *P_w;
+        f.ok = true;
       }
       f.ok ? ++lifted_ : ++skipped_;
       features_[o.id] = f;
@@ -69,9 +90,7 @@ void TrackAccuracy::Add(const FeatureFrame& frame, const std::vector<cv::Mat>& r
     }
     const Feature& f = it->second;
     if (!f.ok || f.camera != o.camera) continue;
-    const auto T_w_c = CameraPose(o.camera, frame.t_ns);
-    if (!T_w_c) continue;
-    const auto px = models_[o.camera]->Project(T_w_c->Inverse() * f.P_w);
+    const auto px = truth_.Project(o.camera, frame.t_ns, f.P_w);
     if (!px) continue;
     errors_[o.camera][BinOf(o.track_length - 1)].push_back((o.px - *px).norm());
   }

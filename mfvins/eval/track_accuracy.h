@@ -14,6 +14,7 @@
 #include <cstdint>
 #include <map>
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include "mfvins/camera/camera_model.h"
@@ -22,6 +23,32 @@
 #include "mfvins/io/kalibr_yaml.h"
 
 namespace mfvins {
+
+// Where a feature's pixel truly is: a first pixel lifted to a world point with the rendered
+// range (refused on a depth edge: a 3x3 neighbourhood spanning more than `max_range_spread`),
+// and that point projected into a later frame through the true pose. Shared by TrackAccuracy
+// (which measures the frontend) and TrackOracle (which replaces or screens its pixels).
+class TrackTruth {
+ public:
+  // `truth`: body poses (seconds, the IMU's clock). Throws std::invalid_argument when empty.
+  TrackTruth(const CameraRig& rig, std::vector<StampedPose> truth,
+             double max_range_spread = 0.02);
+  ~TrackTruth();
+  size_t cameras() const { return models_.size(); }
+  const CameraModel& model(int camera) const { return *models_[camera]; }
+  // T_w_c of `camera`'s image stamped t_ns (its time shift applied); none outside the truth.
+  std::optional<SE3> CameraPose(int camera, int64_t t_ns) const;
+  // The world point seen at `px` (range image CV_32F metres along the ray, 0 = none).
+  std::optional<Vec3> Lift(int camera, int64_t t_ns, const Vec2& px, const cv::Mat& range) const;
+  // Where `P_w` appears in `camera`'s image stamped t_ns.
+  std::optional<Vec2> Project(int camera, int64_t t_ns, const Vec3& P_w) const;
+
+ private:
+  CameraRig rig_;
+  std::vector<std::unique_ptr<CameraModel>> models_;
+  std::vector<StampedPose> truth_;
+  double max_range_spread_;
+};
 
 struct TrackErrorBin {
   int min_age = 0, max_age = 0;  // frames since the feature's first observation
@@ -51,11 +78,8 @@ class TrackAccuracy {
     Vec3 P_w = Vec3::Zero();
     bool ok = false;
   };
-  std::optional<SE3> CameraPose(int camera, int64_t t_ns) const;
 
-  CameraRig rig_;
-  std::vector<std::unique_ptr<CameraModel>> models_;
-  std::vector<StampedPose> truth_;
+  TrackTruth truth_;
   std::map<uint64_t, Feature> features_;
   // errors_[camera][bin]
   std::vector<std::vector<std::vector<double>>> errors_;

@@ -4,6 +4,8 @@
 
 #include <chrono>
 #include <cmath>
+#include <map>
+#include <memory>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/video/tracking.hpp>
 
@@ -11,7 +13,21 @@
 
 namespace mfvins {
 
+// One camera's side of the frontend: its tracks, its last image, and the stages a frame goes
+// through, in the order ProcessImage calls them.
 struct Frontend::CameraState {
+  // A frame's tracks between the stages: where LK put them and which are still in.
+  struct Candidates {
+    std::vector<cv::Point2f> p1;   // tracked position, aligned with the tracks
+    std::vector<Vec2> predicted;   // where the IMU put them
+    std::vector<uint8_t> alive;    // still in after the stage so far
+  };
+  // An image that tracks are refined against: its full-resolution LK level (image and
+  // derivatives, as buildOpticalFlowPyrLK lays them out).
+  using Reference = std::shared_ptr<const std::vector<cv::Mat>>;
+
+  const FrontendOptions* options = nullptr;
+  int index = 0;  // in the rig (RANSAC's seed)
   std::unique_ptr<CameraModel> model;
   SE3 T_b_c;
   double timeshift_s = 0.0;
@@ -28,10 +44,29 @@ struct Frontend::CameraState {
   std::vector<Vec2> px;
   std::vector<int> length;
   std::vector<Vec2> velocity;  // [px/s], aligned with px
+  // reference_refine: each track's reference image, its pixel there and its age in frames.
+  std::vector<Reference> ref;
+  std::vector<Vec2> ref_px;
+  std::vector<int> ref_age;
+  Reference this_reference;  // this frame's, for the tracks born or re-referenced in it
   // Results of the parallel part, merged in camera order.
   std::vector<Vec2> new_corners;
   std::vector<int> finished_lengths;
   CameraFrontendDebug debug;
+
+  // The stages.
+  void ProcessImage(const cv::Mat& raw, int64_t t_ns, const std::vector<ImuSample>& imu,
+                    const Vec3& bg, FeatureDetector& detector);
+  bool CheckHealth(const cv::Mat& raw, const cv::Mat& image, double mean);
+  std::vector<cv::Mat> BuildPyramid(const cv::Mat& image) const;
+  const std::vector<cv::Mat>* PreviousForLk(double mean, std::vector<cv::Mat>* compensated);
+  Candidates FollowTracks(const std::vector<cv::Mat>& prev, const std::vector<cv::Mat>& pyramid,
+                          int64_t t_ns, const std::vector<ImuSample>& imu, const Vec3& bg);
+  void RejectOutliers(Candidates* c, int64_t t_ns);
+  void RefineAgainstReferences(const std::vector<cv::Mat>& pyramid, Candidates* c);
+  void KeepTracks(const Candidates& c, int64_t t_ns);
+  void EndAllTracks();
+  void DetectCorners(const cv::Mat& image, FeatureDetector& detector);
 };
 
 double FrontendMetrics::MeanDetectionMs() const {
@@ -84,6 +119,8 @@ Frontend::Frontend(const CameraRig& rig, const FrontendOptions& options)
       options_.normalized_plane_filter ? std::min(max_theta, std::atan(options_.tau)) : max_theta;
   for (const CameraCalibration& c : rig_.cameras) {
     auto st = std::make_unique<CameraState>();
+    st->options = &options_;
+    st->index = static_cast<int>(cams_.size());
     st->model = MakeCameraModel(c);
     st->T_b_c = c.T_b_c();
     st->timeshift_s = c.timeshift_cam_imu;
@@ -112,6 +149,290 @@ Frontend::~Frontend() = default;
 
 const CameraModel& Frontend::camera(size_t i) const { return *cams_.at(i)->model; }
 
+void Frontend::CameraState::EndAllTracks() {
+  for (int l : length) finished_lengths.push_back(l);
+  ids.clear();
+  px.clear();
+  length.clear();
+  velocity.clear();
+  ref.clear();
+  ref_px.clear();
+  ref_age.clear();
+}
+
+// Missing, dark, frozen or covered: false, and the camera is out of the window until it
+// recovers (its tracks end).
+bool Frontend::CameraState::CheckHealth(const cv::Mat& raw, const cv::Mat& image, double mean) {
+  CameraHealth h = CameraHealth::kOk;
+  cv::Mat thumb;
+  cv::resize(image, thumb, cv::Size(40, 23), 0, 0, cv::INTER_AREA);
+  cv::Scalar m, sd;
+  cv::meanStdDev(thumb, m, sd);
+  if (mean < options->dark_mean) {
+    h = CameraHealth::kDark;
+  } else if (!prev_raw.empty() && prev_raw.size() == raw.size() && prev_raw.type() == raw.type() &&
+             cv::norm(prev_raw, raw, cv::NORM_INF) == 0.0) {
+    h = CameraHealth::kFrozen;
+  } else if (sd[0] < options->covered_contrast) {
+    h = CameraHealth::kCovered;
+  }
+  prev_raw = raw;
+  health = debug.health = h;
+  if (h == CameraHealth::kOk) return true;
+  EndAllTracks();
+  prev_image.release();
+  prev_pyramid.clear();
+  prev_mean = -1.0;
+  return false;
+}
+
+// The image's LK pyramid with its derivatives, built once: forward LK reads it as the target,
+// the backward check as the source, and the next frame as its previous one.
+std::vector<cv::Mat> Frontend::CameraState::BuildPyramid(const cv::Mat& image) const {
+  std::vector<cv::Mat> pyr;
+  cv::buildOpticalFlowPyramid(image, pyr, cv::Size(options->lk_window, options->lk_window),
+                              options->lk_levels, true, cv::BORDER_REFLECT_101,
+                              cv::BORDER_CONSTANT, false);
+  return pyr;
+}
+
+// A sudden exposure change: the previous image brought to this one's brightness for LK.
+const std::vector<cv::Mat>* Frontend::CameraState::PreviousForLk(
+    double mean, std::vector<cv::Mat>* compensated) {
+  const std::vector<cv::Mat>* prev = &prev_pyramid;
+  if (!prev_image.empty() && prev_mean > 0 && mean > 0) {
+    const double r = mean / prev_mean;
+    if (r > options->exposure_jump_ratio || r < 1.0 / options->exposure_jump_ratio) {
+      cv::Mat scaled;
+      prev_image.convertTo(scaled, CV_8U, r);
+      *compensated = BuildPyramid(scaled);
+      prev = compensated;
+      debug.exposure_compensated = true;
+    }
+  }
+  prev_mean = mean;
+  return prev;
+}
+
+// IMU-aided pyramidal LK from the previous frame, with the forward-backward check; tracks
+// that leave the lens are lost.
+Frontend::CameraState::Candidates Frontend::CameraState::FollowTracks(
+    const std::vector<cv::Mat>& prev, const std::vector<cv::Mat>& pyramid, int64_t t_ns,
+    const std::vector<ImuSample>& imu, const Vec3& bg) {
+  const FrontendOptions& o = *options;
+  const cv::Size win(o.lk_window, o.lk_window);
+  const int64_t shift = static_cast<int64_t>(std::llround(timeshift_s * 1e9));
+  const Mat3 R_bk_bk1 = IntegrateGyro(imu, prev_t_ns + shift, t_ns + shift, bg);
+  const Mat3 R_ck_ck1 = CameraRotation(R_bk_bk1, T_b_c);
+  Candidates c;
+  c.predicted = o.imu_prediction ? PredictPixels(*model, px, R_ck_ck1) : px;
+  std::vector<cv::Point2f> p0, back;
+  for (size_t i = 0; i < px.size(); ++i) {
+    p0.emplace_back(px[i].x(), px[i].y());
+    c.p1.emplace_back(c.predicted[i].x(), c.predicted[i].y());
+  }
+  std::vector<uchar> status, status_back;
+  std::vector<float> err;
+  const cv::TermCriteria crit(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 30, 0.01);
+  cv::calcOpticalFlowPyrLK(prev, pyramid, p0, c.p1, status, err, win, o.lk_levels, crit,
+                           cv::OPTFLOW_USE_INITIAL_FLOW);
+  if (o.forward_backward) {
+    back = p0;
+    cv::calcOpticalFlowPyrLK(pyramid, prev, c.p1, back, status_back, err, win, o.lk_levels, crit,
+                             cv::OPTFLOW_USE_INITIAL_FLOW);
+  }
+  c.alive.assign(p0.size(), 0);
+  for (size_t i = 0; i < p0.size(); ++i) {
+    const int u = static_cast<int>(std::lround(c.p1[i].x)),
+              v = static_cast<int>(std::lround(c.p1[i].y));
+    const bool inside =
+        u >= 0 && v >= 0 && u < lens_mask.cols && v < lens_mask.rows && lens_mask.at<uchar>(v, u);
+    if (!status[i] || !inside) {
+      ++debug.lost_klt;
+    } else if (o.forward_backward &&
+               (!status_back[i] || cv::norm(back[i] - p0[i]) > o.fb_threshold_px)) {
+      ++debug.rejected_fb;
+    } else {
+      c.alive[i] = 1;
+    }
+  }
+  return c;
+}
+
+// The normalized-plane filter (||p_n|| <= tau), then RANSAC on the bearings' motion.
+void Frontend::CameraState::RejectOutliers(Candidates* c, int64_t t_ns) {
+  std::vector<size_t> in;
+  std::vector<Vec3> f0, f1;
+  for (size_t i = 0; i < c->p1.size(); ++i) {
+    if (!c->alive[i]) continue;
+    const auto b0 = model->Unproject(px[i]);
+    const auto b1 = model->Unproject(Vec2(c->p1[i].x, c->p1[i].y));
+    if (!b0 || !b1) {
+      ++debug.lost_klt;
+      c->alive[i] = 0;
+      continue;
+    }
+    if (options->normalized_plane_filter && NormalizedPlaneRadius(*b1) > options->tau) {
+      ++debug.rejected_tau;
+      c->alive[i] = 0;
+      continue;
+    }
+    in.push_back(i);
+    f0.push_back(*b0);
+    f1.push_back(*b1);
+  }
+  if (!options->ransac) return;
+  const std::vector<uint8_t> keep = BearingRansac(f0, f1, options->ransac_options, t_ns + index);
+  for (size_t k = 0; k < in.size(); ++k) {
+    if (keep[k]) continue;
+    ++debug.rejected_ransac;
+    c->alive[in[k]] = 0;
+  }
+}
+
+// reference_refine: each surviving track refined against its reference patch (see
+// FrontendOptions), tracks sharing a reference in one LK call.
+void Frontend::CameraState::RefineAgainstReferences(const std::vector<cv::Mat>& pyramid,
+                                                    Candidates* c) {
+  const FrontendOptions& o = *options;
+  std::map<const std::vector<cv::Mat>*, std::vector<size_t>> by_ref;
+  for (size_t i = 0; i < c->p1.size(); ++i) {
+    if (!c->alive[i]) continue;
+    ++ref_age[i];
+    if (!ref[i] || ref_age[i] > o.reference_max_age) {
+      ref[i].reset();  // re-referenced in KeepTracks
+      continue;
+    }
+    by_ref[ref[i].get()].push_back(i);
+  }
+  const cv::Size win(o.lk_window, o.lk_window);
+  const cv::TermCriteria crit(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 30, 0.01);
+  for (const auto& [reference, members] : by_ref) {
+    std::vector<cv::Point2f> from, to;
+    for (size_t i : members) {
+      from.emplace_back(ref_px[i].x(), ref_px[i].y());
+      to.push_back(c->p1[i]);
+    }
+    std::vector<uchar> status;
+    std::vector<float> err;
+    cv::calcOpticalFlowPyrLK(*reference, pyramid, from, to, status, err, win, 0, crit,
+                             cv::OPTFLOW_USE_INITIAL_FLOW);
+    for (size_t k = 0; k < members.size(); ++k) {
+      const size_t i = members[k];
+      const int u = static_cast<int>(std::lround(to[k].x)),
+                v = static_cast<int>(std::lround(to[k].y));
+      const bool inside = u >= 0 && v >= 0 && u < lens_mask.cols && v < lens_mask.rows &&
+                          lens_mask.at<uchar>(v, u);
+      if (status[k] && inside && cv::norm(to[k] - c->p1[i]) <= o.reference_max_shift_px) {
+        c->p1[i] = to[k];
+        ++debug.refined;
+      } else {
+        ref[i].reset();  // no longer like its reference: re-referenced in KeepTracks
+      }
+    }
+  }
+}
+
+// The surviving tracks move to their new pixels; the others end.
+void Frontend::CameraState::KeepTracks(const Candidates& c, int64_t t_ns) {
+  const double dt = (t_ns - prev_t_ns) * 1e-9;
+  std::vector<uint64_t> n_ids;
+  std::vector<Vec2> n_px, n_velocity, n_ref_px;
+  std::vector<int> n_length, n_ref_age;
+  std::vector<Reference> n_ref;
+  for (size_t i = 0; i < px.size(); ++i) {
+    if (!c.alive[i]) {
+      finished_lengths.push_back(length[i]);
+      continue;
+    }
+    const Vec2 q(c.p1[i].x, c.p1[i].y);
+    n_ids.push_back(ids[i]);
+    n_px.push_back(q);
+    n_length.push_back(length[i] + 1);
+    n_velocity.push_back(dt > 0 ? Vec2((q - px[i]) / dt) : Vec2::Zero());
+    debug.tracked.push_back(q);
+    debug.predicted.push_back(c.predicted[i]);
+    if (options->reference_refine) {
+      if (ref[i]) {
+        n_ref.push_back(ref[i]);
+        n_ref_px.push_back(ref_px[i]);
+        n_ref_age.push_back(ref_age[i]);
+      } else {
+        n_ref.push_back(this_reference);
+        n_ref_px.push_back(q);
+        n_ref_age.push_back(0);
+        ++debug.rereferenced;
+      }
+    }
+  }
+  ids = std::move(n_ids);
+  px = std::move(n_px);
+  length = std::move(n_length);
+  velocity = std::move(n_velocity);
+  if (options->reference_refine) {
+    ref = std::move(n_ref);
+    ref_px = std::move(n_ref_px);
+    ref_age = std::move(n_ref_age);
+  }
+}
+
+// New corners where tracks are missing.
+void Frontend::CameraState::DetectCorners(const cv::Mat& image, FeatureDetector& detector) {
+  const int wanted = options->max_features - static_cast<int>(px.size());
+  if (wanted <= 0) return;
+  cv::Mat mask = detect_mask.clone();
+  for (const Vec2& p : px) {
+    cv::circle(mask, cv::Point(static_cast<int>(p.x()), static_cast<int>(p.y())),
+               static_cast<int>(options->mask_radius), cv::Scalar(0), -1);
+  }
+  std::vector<cv::Point2f> corners, existing;
+  for (const Vec2& p : px) existing.emplace_back(p.x(), p.y());
+  const auto t0 = std::chrono::steady_clock::now();
+  detector.Detect(image, mask, existing, options->max_features, &corners);
+  debug.detection_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  for (const auto& p : corners) new_corners.emplace_back(p.x, p.y);
+  debug.detected = new_corners;
+}
+
+// One camera's frame through the stages.
+void Frontend::CameraState::ProcessImage(const cv::Mat& raw, int64_t t_ns,
+                                         const std::vector<ImuSample>& imu, const Vec3& bg,
+                                         FeatureDetector& detector) {
+  new_corners.clear();
+  finished_lengths.clear();
+  debug = CameraFrontendDebug();
+  if (raw.empty()) {  // no image: tracks wait
+    health = debug.health = CameraHealth::kMissing;
+    return;
+  }
+  const cv::Mat image = ToGray8(raw);
+  if (image.cols != lens_mask.cols || image.rows != lens_mask.rows) {
+    health = debug.health = CameraHealth::kMissing;
+    return;
+  }
+  const double mean = cv::mean(image, lens_mask)[0];
+  if (options->health_checks && !CheckHealth(raw, image, mean)) return;
+  std::vector<cv::Mat> pyramid = BuildPyramid(image);
+  if (options->reference_refine)
+    this_reference = std::make_shared<const std::vector<cv::Mat>>(
+        std::vector<cv::Mat>{pyramid[0], pyramid[1]});
+  std::vector<cv::Mat> compensated;
+  const std::vector<cv::Mat>* prev = PreviousForLk(mean, &compensated);
+  if (!prev_image.empty() && !prev_pyramid.empty() && !px.empty()) {
+    Candidates c = FollowTracks(*prev, pyramid, t_ns, imu, bg);
+    RejectOutliers(&c, t_ns);
+    if (options->reference_refine) RefineAgainstReferences(pyramid, &c);
+    KeepTracks(c, t_ns);
+  } else {
+    EndAllTracks();
+  }
+  DetectCorners(image, detector);
+  prev_image = image;
+  prev_pyramid = std::move(pyramid);
+  prev_t_ns = t_ns;
+}
+
 FeatureFrame Frontend::Process(const FrameBundle& frame, const std::vector<ImuSample>& imu,
                                const Vec3& bg) {
   FeatureFrame out;
@@ -119,185 +440,11 @@ FeatureFrame Frontend::Process(const FrameBundle& frame, const std::vector<ImuSa
   out.cameras.resize(cams_.size());
   if (first_t_ns_ < 0) first_t_ns_ = frame.t_ns;
   last_t_ns_ = frame.t_ns;
-
+  static const cv::Mat kNoImage;
   auto process_camera = [&](size_t c) {
-    CameraState& st = *cams_[c];
-    st.new_corners.clear();
-    st.finished_lengths.clear();
-    st.debug = CameraFrontendDebug();
-    if (c >= frame.images.size() || frame.images[c].empty()) {  // no image: tracks wait
-      st.health = st.debug.health = CameraHealth::kMissing;
-      return;
-    }
-    const cv::Mat image = ToGray8(frame.images[c]);
-    if (image.cols != st.lens_mask.cols || image.rows != st.lens_mask.rows) {
-      st.health = st.debug.health = CameraHealth::kMissing;
-      return;
-    }
-    double mean = cv::mean(image, st.lens_mask)[0];
-    if (options_.health_checks) {
-      CameraHealth h = CameraHealth::kOk;
-      cv::Mat thumb;
-      cv::resize(image, thumb, cv::Size(40, 23), 0, 0, cv::INTER_AREA);
-      cv::Scalar m, sd;
-      cv::meanStdDev(thumb, m, sd);
-      if (mean < options_.dark_mean) {
-        h = CameraHealth::kDark;
-      } else if (!st.prev_raw.empty() && st.prev_raw.size() == frame.images[c].size() &&
-                 st.prev_raw.type() == frame.images[c].type() &&
-                 cv::norm(st.prev_raw, frame.images[c], cv::NORM_INF) == 0.0) {
-        h = CameraHealth::kFrozen;
-      } else if (sd[0] < options_.covered_contrast) {
-        h = CameraHealth::kCovered;
-      }
-      st.prev_raw = frame.images[c];
-      st.health = st.debug.health = h;
-      if (h != CameraHealth::kOk) {  // out of the window until it recovers
-        for (int l : st.length) st.finished_lengths.push_back(l);
-        st.ids.clear();
-        st.px.clear();
-        st.length.clear();
-        st.velocity.clear();
-        st.prev_image.release();
-        st.prev_pyramid.clear();
-        st.prev_mean = -1.0;
-        return;
-      }
-    }
-    // The image's LK pyramid with its derivatives, built once: forward LK reads it as the
-    // target, the backward check as the source, and the next frame as its previous one.
-    const cv::Size win(options_.lk_window, options_.lk_window);
-    const auto build_pyramid = [&](const cv::Mat& img, std::vector<cv::Mat>* pyr) {
-      cv::buildOpticalFlowPyramid(img, *pyr, win, options_.lk_levels, true, cv::BORDER_REFLECT_101,
-                                  cv::BORDER_CONSTANT, false);
-    };
-    std::vector<cv::Mat> pyramid;
-    build_pyramid(image, &pyramid);
-    // A sudden exposure change: bring the previous image to this one's brightness for LK.
-    std::vector<cv::Mat> compensated;
-    const std::vector<cv::Mat>* prev_for_lk = &st.prev_pyramid;
-    if (!st.prev_image.empty() && st.prev_mean > 0 && mean > 0) {
-      const double r = mean / st.prev_mean;
-      if (r > options_.exposure_jump_ratio || r < 1.0 / options_.exposure_jump_ratio) {
-        cv::Mat scaled;
-        st.prev_image.convertTo(scaled, CV_8U, r);
-        build_pyramid(scaled, &compensated);
-        prev_for_lk = &compensated;
-        st.debug.exposure_compensated = true;
-      }
-    }
-    st.prev_mean = mean;
-
-    if (!st.prev_image.empty() && !st.prev_pyramid.empty() && !st.px.empty()) {
-      const int64_t shift = static_cast<int64_t>(std::llround(st.timeshift_s * 1e9));
-      const Mat3 R_bk_bk1 = IntegrateGyro(imu, st.prev_t_ns + shift, frame.t_ns + shift, bg);
-      const Mat3 R_ck_ck1 = CameraRotation(R_bk_bk1, st.T_b_c);
-      const std::vector<Vec2> predicted =
-          options_.imu_prediction ? PredictPixels(*st.model, st.px, R_ck_ck1) : st.px;
-      std::vector<cv::Point2f> p0, p1, back;
-      for (size_t i = 0; i < st.px.size(); ++i) {
-        p0.emplace_back(st.px[i].x(), st.px[i].y());
-        p1.emplace_back(predicted[i].x(), predicted[i].y());
-      }
-      std::vector<uchar> status, status_back;
-      std::vector<float> err;
-      const cv::TermCriteria crit(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 30, 0.01);
-      cv::calcOpticalFlowPyrLK(*prev_for_lk, pyramid, p0, p1, status, err, win, options_.lk_levels,
-                               crit, cv::OPTFLOW_USE_INITIAL_FLOW);
-      if (options_.forward_backward) {
-        back = p0;
-        cv::calcOpticalFlowPyrLK(pyramid, *prev_for_lk, p1, back, status_back, err, win,
-                                 options_.lk_levels, crit, cv::OPTFLOW_USE_INITIAL_FLOW);
-      }
-      std::vector<size_t> alive;
-      std::vector<Vec3> f0, f1;
-      for (size_t i = 0; i < p0.size(); ++i) {
-        const Vec2 q(p1[i].x, p1[i].y);
-        const int u = static_cast<int>(std::lround(q.x())),
-                  v = static_cast<int>(std::lround(q.y()));
-        const bool inside =
-            u >= 0 && v >= 0 && u < image.cols && v < image.rows && st.lens_mask.at<uchar>(v, u);
-        if (!status[i] || !inside) {
-          ++st.debug.lost_klt;
-          continue;
-        }
-        if (options_.forward_backward &&
-            (!status_back[i] || cv::norm(back[i] - p0[i]) > options_.fb_threshold_px)) {
-          ++st.debug.rejected_fb;
-          continue;
-        }
-        const auto b0 = st.model->Unproject(st.px[i]);
-        const auto b1 = st.model->Unproject(q);
-        if (!b0 || !b1) {
-          ++st.debug.lost_klt;
-          continue;
-        }
-        if (options_.normalized_plane_filter && NormalizedPlaneRadius(*b1) > options_.tau) {
-          ++st.debug.rejected_tau;
-          continue;
-        }
-        alive.push_back(i);
-        f0.push_back(*b0);
-        f1.push_back(*b1);
-      }
-      std::vector<uint8_t> keep(alive.size(), 1);
-      if (options_.ransac) keep = BearingRansac(f0, f1, options_.ransac_options, frame.t_ns + c);
-      std::vector<uint64_t> ids;
-      std::vector<Vec2> px;
-      std::vector<int> length;
-      std::vector<Vec2> velocity;
-      const double dt = (frame.t_ns - st.prev_t_ns) * 1e-9;
-      std::vector<uint8_t> survived(st.px.size(), 0);
-      for (size_t k = 0; k < alive.size(); ++k) {
-        if (!keep[k]) {
-          ++st.debug.rejected_ransac;
-          continue;
-        }
-        const size_t i = alive[k];
-        survived[i] = 1;
-        ids.push_back(st.ids[i]);
-        px.emplace_back(p1[i].x, p1[i].y);
-        length.push_back(st.length[i] + 1);
-        velocity.push_back(dt > 0 ? Vec2((px.back() - st.px[i]) / dt) : Vec2::Zero());
-        st.debug.tracked.push_back(px.back());
-        st.debug.predicted.push_back(predicted[i]);
-      }
-      for (size_t i = 0; i < st.px.size(); ++i)
-        if (!survived[i]) st.finished_lengths.push_back(st.length[i]);
-      st.ids = std::move(ids);
-      st.px = std::move(px);
-      st.length = std::move(length);
-      st.velocity = std::move(velocity);
-    } else {
-      for (int l : st.length) st.finished_lengths.push_back(l);
-      st.ids.clear();
-      st.px.clear();
-      st.length.clear();
-      st.velocity.clear();
-    }
-
-    // New corners where tracks are missing.
-    const int wanted = options_.max_features - static_cast<int>(st.px.size());
-    if (wanted > 0) {
-      cv::Mat mask = st.detect_mask.clone();
-      for (const Vec2& p : st.px) {
-        cv::circle(mask, cv::Point(static_cast<int>(p.x()), static_cast<int>(p.y())),
-                   static_cast<int>(options_.mask_radius), cv::Scalar(0), -1);
-      }
-      std::vector<cv::Point2f> corners, existing;
-      for (const Vec2& p : st.px) existing.emplace_back(p.x(), p.y());
-      const auto t0 = std::chrono::steady_clock::now();
-      detector_->Detect(image, mask, existing, options_.max_features, &corners);
-      st.debug.detection_ms =
-          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-      for (const auto& p : corners) st.new_corners.emplace_back(p.x, p.y);
-      st.debug.detected = st.new_corners;
-    }
-    st.prev_image = image;
-    st.prev_pyramid = std::move(pyramid);
-    st.prev_t_ns = frame.t_ns;
+    cams_[c]->ProcessImage(c < frame.images.size() ? frame.images[c] : kNoImage, frame.t_ns, imu,
+                           bg, *detector_);
   };
-
   if (options_.parallel) {
     tbb::parallel_for(size_t(0), cams_.size(), process_camera);
   } else {
@@ -331,6 +478,11 @@ FeatureFrame Frontend::Process(const FrameBundle& frame, const std::vector<ImuSa
       st.px.push_back(p);
       st.length.push_back(1);
       st.velocity.push_back(Vec2::Zero());
+      if (options_.reference_refine) {
+        st.ref.push_back(st.this_reference);
+        st.ref_px.push_back(p);
+        st.ref_age.push_back(0);
+      }
       ++metrics_.detected;
     }
     if (st.debug.health != CameraHealth::kOk) {  // nothing from this camera this frame

@@ -33,6 +33,17 @@ struct FrontendOptions {
   int border_px = 8;            // and this far from the image edge
   int lk_window = 21;
   int lk_levels = 3;
+  // Drift: LK from frame to frame adds each frame's error to the track's, a random walk that
+  // bends every long track. With reference_refine each track also keeps the image and pixel of
+  // its reference (the frame it was born in) and, after the frame-to-frame step, is refined
+  // against that reference patch (one LK at full resolution, started at the frame-to-frame
+  // position), so its error no longer accumulates. A refinement that fails, or that moves the
+  // track more than reference_max_shift_px, means the patch no longer looks like its reference
+  // (scale, a turn, an occlusion): the track keeps its frame-to-frame position and takes this
+  // frame as its new reference. So does a reference older than reference_max_age frames.
+  bool reference_refine = false;
+  double reference_max_shift_px = 1.0;
+  int reference_max_age = 40;
   bool parallel = true;
   // Camera health: a camera whose image is missing, dark, frozen (identical to its previous
   // image) or covered (no large-scale contrast: a lens behind something close) gives no
@@ -63,6 +74,7 @@ struct CameraFrontendDebug {
   std::vector<Vec2> predicted;  // where the IMU predicted the tracked ones (green)
   double detection_ms = 0.0;
   int rejected_fb = 0, rejected_tau = 0, rejected_ransac = 0, lost_klt = 0;
+  int refined = 0, rereferenced = 0;  // reference_refine: refined, and given a new reference
   CameraHealth health = CameraHealth::kOk;
   bool exposure_compensated = false;
 };

@@ -106,7 +106,8 @@ SystemConfig LoadSystemConfig(const std::string& path, const std::vector<std::st
                     "outlier_filter", "tau",          "lens_fov_deg",     "forward_backward",
                     "fast_threshold", "fast_kernel",  "grid_rows",        "grid_cols",
                     "mask_radius",    "lk_window",    "lk_levels",        "parallel",
-                    "health_checks",  "dark_mean",    "covered_contrast", "exposure_jump_ratio"});
+                    "health_checks",  "dark_mean",    "covered_contrast", "exposure_jump_ratio",
+                    "reference_refine", "reference_max_shift_px", "reference_max_age"});
   std::string detector = DetectorName(f.detector.type);
   fe.Get("detector", &detector);
   try {
@@ -138,6 +139,13 @@ SystemConfig LoadSystemConfig(const std::string& path, const std::vector<std::st
   fe.Get("lk_window", &f.lk_window);
   fe.Get("lk_levels", &f.lk_levels);
   fe.Get("parallel", &f.parallel);
+  fe.Get("reference_refine", &f.reference_refine);
+  fe.Get("reference_max_shift_px", &f.reference_max_shift_px);
+  fe.Get("reference_max_age", &f.reference_max_age);
+  if (!(f.reference_max_shift_px > 0))
+    throw ConfigError(path, "frontend.reference_max_shift_px", "must be positive");
+  if (f.reference_max_age < 1)
+    throw ConfigError(path, "frontend.reference_max_age", "must be at least 1");
   fe.Get("health_checks", &f.health_checks);
   fe.Get("dark_mean", &f.dark_mean);
   fe.Get("covered_contrast", &f.covered_contrast);
@@ -159,6 +167,7 @@ SystemConfig LoadSystemConfig(const std::string& path, const std::vector<std::st
                     "min_depth",
                     "max_depth",
                     "outlier_px",
+                    "marginalize_live_tracks",
                     "time_offset_compensation",
                     "estimate_extrinsics",
                     "use_depth",
@@ -203,6 +212,7 @@ SystemConfig LoadSystemConfig(const std::string& path, const std::vector<std::st
   es.Get("min_depth", &e.min_depth);
   es.Get("max_depth", &e.max_depth);
   es.Get("outlier_px", &e.outlier_px);
+  es.Get("marginalize_live_tracks", &e.marginalize_live_tracks);
   es.Get("time_offset_compensation", &e.time_offset_compensation);
   es.Get("estimate_extrinsics", &e.estimate_extrinsics);
   es.Get("use_depth", &e.use_depth);

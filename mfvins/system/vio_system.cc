@@ -207,6 +207,7 @@ VioSystem::Tracked VioSystem::Track(const FrameBundle& frame, const Vec3& gyro_b
   auto t0 = std::chrono::steady_clock::now();
   t.features = frontend_->Process(frame, imu_, gyro_bias);
   timings_.frontend_ms += MsSince(t0);
+  if (feature_filter) feature_filter(frame, &t.features);
   if (learned_depth_) {
     t0 = std::chrono::steady_clock::now();
     t.ranges = learned_depth_->Infer(frame.images);

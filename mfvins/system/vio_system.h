@@ -77,6 +77,9 @@ class VioSystem {
   const std::vector<StampedPose>& relocalized_trajectory() const { return relocalized_; }
   // Called after every processed frame with its frontend output (for debug views).
   std::function<void(const FrameBundle&, const FeatureFrame&)> on_frame;
+  // Called with every frame's frontend output before the estimator takes it, and free to
+  // change it (a probe that screens or replaces the tracks: mfvins/eval/track_oracle.h).
+  std::function<void(const FrameBundle&, FeatureFrame*)> feature_filter;
 
  private:
   // A frame through the frontend (and learned depth), waiting for the estimator.

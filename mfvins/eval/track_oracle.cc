@@ -1,0 +1,106 @@
+#include "mfvins/eval/track_oracle.h"
+
+#include <limits>
+#include <set>
+#include <stdexcept>
+
+namespace mfvins {
+
+TrackOracleMode ParseTrackOracleMode(const std::string& name) {
+  if (name == "subset") return TrackOracleMode::kSubset;
+  if (name == "exact") return TrackOracleMode::kExact;
+  if (name == "inliers") return TrackOracleMode::kInliers;
+  throw std::invalid_argument("unknown track oracle mode '" + name +
+                              "' (subset, exact or inliers)");
+}
+
+std::string TrackOracleModeName(TrackOracleMode mode) {
+  switch (mode) {
+    case TrackOracleMode::kSubset:
+      return "subset";
+    case TrackOracleMode::kExact:
+      return "exact";
+    case TrackOracleMode::kInliers:
+      return "inliers";
+  }
+  return "?";
+}
+
+TrackOracle::TrackOracle(const CameraRig& rig, std::vector<StampedPose> truth,
+                         const TrackOracleOptions& options)
+    // Every first pixel with a range is lifted, depth edges included: FAST puts it on a whole
+    // pixel, where the rendered range is exact, and a corner where two surfaces meet is then
+    // held to the motion of the surface under its pixel, which is what a tracker should not
+    // follow.
+    : truth_(rig, std::move(truth), std::numeric_limits<double>::infinity()),
+      options_(options),
+      rng_(options.seed) {
+  if (!(options_.noise_px >= 0.0)) throw std::invalid_argument("track oracle: noise_px < 0");
+  if (!(options_.max_error_px > 0.0))
+    throw std::invalid_argument("track oracle: max_error_px must be > 0");
+}
+
+void TrackOracle::Apply(FeatureFrame* frame, const std::vector<cv::Mat>& range) {
+  static const cv::Mat kNone;
+  std::normal_distribution<double> noise(0.0, 1.0);
+  std::vector<FeatureObservation> kept;
+  kept.reserve(frame->features.size());
+  for (FeatureObservation o : frame->features) {
+    if (o.camera < 0 || o.camera >= static_cast<int>(truth_.cameras())) continue;
+    auto it = features_.find(o.id);
+    if (it == features_.end()) {
+      // First met here. One met only after its first frame is not lifted late (the pixel the
+      // tracker carried there has already drifted).
+      Feature f;
+      ++stats_.features;
+      const cv::Mat& r = static_cast<size_t>(o.camera) < range.size() ? range[o.camera] : kNone;
+      if (o.track_length <= 1) {
+        if (const auto P_w = truth_.Lift(o.camera, frame->t_ns, o.px, r)) {
+          f.ok = true;
+          f.P_w = *P_w;
+          ++stats_.passed;
+        }
+      }
+      it = features_.emplace(o.id, f).first;
+    }
+    Feature& f = it->second;
+    if (!f.ok) continue;
+    const auto truth_px = truth_.Project(o.camera, frame->t_ns, f.P_w);
+    if (!truth_px) continue;  // behind the camera or off the lens: this frame only
+    switch (options_.mode) {
+      case TrackOracleMode::kSubset:
+        break;
+      case TrackOracleMode::kInliers:
+        if ((o.px - *truth_px).norm() > options_.max_error_px) {
+          f.ok = false;
+          ++stats_.cut;
+          continue;
+        }
+        break;
+      case TrackOracleMode::kExact: {
+        const Vec2 px = *truth_px + options_.noise_px * Vec2(noise(rng_), noise(rng_));
+        const double dt = (frame->t_ns - f.last_t_ns) * 1e-9;
+        o.velocity = o.track_length > 1 && dt > 0 ? Vec2((px - f.last_px) / dt) : Vec2::Zero();
+        o.px = px;
+        const auto b = truth_.model(o.camera).Unproject(px);
+        if (!b) continue;
+        o.bearing = *b;
+        break;
+      }
+    }
+    f.last_px = o.px;
+    f.last_t_ns = frame->t_ns;
+    kept.push_back(o);
+  }
+  // Ids never come back once gone from the frontend: forget those not in this frame.
+  if (features_.size() > 20000) {
+    std::set<uint64_t> live;
+    for (const FeatureObservation& o : frame->features) live.insert(o.id);
+    for (auto i = features_.begin(); i != features_.end();)
+      i = live.count(i->first) ? std::next(i) : features_.erase(i);
+  }
+  stats_.observations += static_cast<int64_t>(kept.size());
+  frame->features = std::move(kept);
+}
+
+}  // namespace mfvins

@@ -1,0 +1,64 @@
+#pragma once
+// The frontend's tracks screened or replaced with the truth, between the frontend and the
+// estimator, so that the estimator's share of an error can be told from the tracker's
+// (DESIGN.md section 5b). It needs what TrackAccuracy needs: the dataset's ground truth and a
+// range image per camera and frame. Every mode keeps the tracker's features, their births and
+// their lifetimes; only the features whose first pixel can be lifted (a range there; depth
+// edges are lifted too) pass, so the three modes see the same subset:
+//   subset   the tracker's own pixels (the control for the others);
+//   exact    each pixel replaced by its true one, plus white Gaussian noise of noise_px per axis
+//            (drawn per observation from `seed`), velocity taken from consecutive true pixels;
+//   inliers  the tracker's pixels, but a track ends at its first observation more than
+//            max_error_px from the truth (a feature on a mover ends there as well).
+#include <cstdint>
+#include <map>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "mfvins/eval/track_accuracy.h"
+
+namespace mfvins {
+
+enum class TrackOracleMode { kSubset, kExact, kInliers };
+// "subset", "exact", "inliers"; throws std::invalid_argument on anything else.
+TrackOracleMode ParseTrackOracleMode(const std::string& name);
+std::string TrackOracleModeName(TrackOracleMode mode);
+
+struct TrackOracleOptions {
+  TrackOracleMode mode = TrackOracleMode::kExact;
+  double noise_px = 0.0;      // exact: per-axis sigma of the added noise
+  double max_error_px = 2.0;  // inliers: a track ends beyond this
+  uint64_t seed = 1;          // exact: the noise's draw
+};
+
+struct TrackOracleStats {
+  int64_t features = 0, passed = 0;  // features seen, and those whose first pixel was lifted
+  int64_t observations = 0;          // observations handed on
+  int64_t cut = 0;                   // inliers: tracks ended against the truth
+};
+
+class TrackOracle {
+ public:
+  TrackOracle(const CameraRig& rig, std::vector<StampedPose> truth,
+              const TrackOracleOptions& options);
+  // Rewrites `frame` in place; `range`: one CV_32F range image per camera of the frame.
+  void Apply(FeatureFrame* frame, const std::vector<cv::Mat>& range);
+  const TrackOracleStats& stats() const { return stats_; }
+  const TrackOracleOptions& options() const { return options_; }
+
+ private:
+  struct Feature {
+    bool ok = false;  // lifted, and not cut
+    Vec3 P_w = Vec3::Zero();
+    Vec2 last_px = Vec2::Zero();
+    int64_t last_t_ns = 0;
+  };
+  TrackTruth truth_;
+  TrackOracleOptions options_;
+  std::mt19937_64 rng_;
+  std::map<uint64_t, Feature> features_;
+  TrackOracleStats stats_;
+};
+
+}  // namespace mfvins
