@@ -4,6 +4,8 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <memory>
 #include <opencv2/imgcodecs.hpp>
 
 #include "apps/frontend_run.h"
@@ -23,6 +25,7 @@ struct TrackOptions {
   bool no_prediction = false, no_ransac = false, no_tau = false, sequential = false, video = false,
        against_truth = false;
   int max_features = 150;
+  std::string errors_csv;              // --against-truth: every observation's error
   std::string config;                  // frontend options from a system configuration
   std::vector<std::string> overrides;  // --set over it
 };
@@ -118,6 +121,9 @@ void AddTrackCommand(CLI::App& app) {
   cmd->add_flag("--against-truth", o->against_truth,
                 "Dataset input: pixel error of the tracks against the truth, by track age (needs "
                 "the dataset's ground truth and range images, as the simulator writes them)");
+  cmd->add_option("--errors-csv", o->errors_csv,
+                  "With --against-truth: write every judged observation (t_ns, id, camera, age, "
+                  "pixel, true pixel, error) to this CSV");
   cmd->add_option("--root", o->root, "Folder the scenario's rig paths are relative to")
       ->capture_default_str();
   cmd->callback([o]() {
@@ -145,6 +151,17 @@ void AddTrackCommand(CLI::App& app) {
         std::vector<StampedPose> gt;
         for (const auto& g : ds.ground_truth) gt.push_back({g.t_ns * 1e-9, g.T_w_b});
         accuracy = std::make_unique<TrackAccuracy>(ds.rig, std::move(gt));
+        if (!o->errors_csv.empty()) {
+          auto csv = std::make_shared<std::ofstream>(o->errors_csv);
+          if (!*csv) throw std::runtime_error(o->errors_csv + ": cannot write");
+          *csv << "t_ns,id,camera,age,u,v,u_true,v_true,error_px\n";
+          accuracy->on_error = [csv](int64_t t_ns, const FeatureObservation& ob, const Vec2& tp,
+                                     double e) {
+            *csv << t_ns << ',' << ob.id << ',' << ob.camera << ',' << ob.track_length - 1 << ','
+                 << ob.px.x() << ',' << ob.px.y() << ',' << tp.x() << ',' << tp.y() << ',' << e
+                 << '\n';
+          };
+        }
       }
       stream = std::make_unique<EurocStream>(std::move(ds), o->against_truth);
     } else {

@@ -92,7 +92,9 @@ void TrackAccuracy::Add(const FeatureFrame& frame, const std::vector<cv::Mat>& r
     if (!f.ok || f.camera != o.camera) continue;
     const auto px = truth_.Project(o.camera, frame.t_ns, f.P_w);
     if (!px) continue;
-    errors_[o.camera][BinOf(o.track_length - 1)].push_back((o.px - *px).norm());
+    const double e = (o.px - *px).norm();
+    errors_[o.camera][BinOf(o.track_length - 1)].push_back(e);
+    if (on_error) on_error(frame.t_ns, o, *px, e);
   }
   // Features gone from the frontend are never seen again under their id: drop them.
   if (features_.size() > 20000) {

@@ -12,6 +12,7 @@
 // the frontend uses; where it differs from the lens that rendered the images (the
 // simulator's differs by up to 2 px at 90 deg), that difference shows in e_k.
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <memory>
 #include <optional>
@@ -70,6 +71,9 @@ class TrackAccuracy {
   // Errors by age: 1-4, 5-9, 10-19, 20-39 and 40 or more frames; camera -1 pools all.
   std::vector<TrackErrorBin> Bins(int camera = -1) const;
   int64_t lifted() const { return lifted_; }
+  // Called with every judged observation, its true pixel and its error [px] (a debug dump).
+  std::function<void(int64_t t_ns, const FeatureObservation&, const Vec2& truth_px, double error)>
+      on_error;
   int64_t skipped() const { return skipped_; }  // first pixels on a depth edge or without range
 
  private:

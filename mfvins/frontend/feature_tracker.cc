@@ -10,6 +10,7 @@
 #include <opencv2/video/tracking.hpp>
 
 #include "mfvins/frontend/imu_rotation_predictor.h"
+#include "mfvins/frontend/reference_patch.h"
 
 namespace mfvins {
 
@@ -22,10 +23,6 @@ struct Frontend::CameraState {
     std::vector<Vec2> predicted;   // where the IMU put them
     std::vector<uint8_t> alive;    // still in after the stage so far
   };
-  // An image that tracks are refined against: its full-resolution LK level (image and
-  // derivatives, as buildOpticalFlowPyrLK lays them out).
-  using Reference = std::shared_ptr<const std::vector<cv::Mat>>;
-
   const FrontendOptions* options = nullptr;
   int index = 0;  // in the rig (RANSAC's seed)
   std::unique_ptr<CameraModel> model;
@@ -44,11 +41,12 @@ struct Frontend::CameraState {
   std::vector<Vec2> px;
   std::vector<int> length;
   std::vector<Vec2> velocity;  // [px/s], aligned with px
-  // reference_refine: each track's reference image, its pixel there and its age in frames.
-  std::vector<Reference> ref;
-  std::vector<Vec2> ref_px;
+  // reference_refine: each track's reference patch, its warp into the last image, and the
+  // frames since the patch was cut.
+  std::vector<std::shared_ptr<const ReferencePatch>> ref;
+  std::vector<Mat2> warp;
   std::vector<int> ref_age;
-  Reference this_reference;  // this frame's, for the tracks born or re-referenced in it
+  cv::Mat current;  // this frame's image (8-bit), while its stages run and the merge
   // Results of the parallel part, merged in camera order.
   std::vector<Vec2> new_corners;
   std::vector<int> finished_lengths;
@@ -63,7 +61,8 @@ struct Frontend::CameraState {
   Candidates FollowTracks(const std::vector<cv::Mat>& prev, const std::vector<cv::Mat>& pyramid,
                           int64_t t_ns, const std::vector<ImuSample>& imu, const Vec3& bg);
   void RejectOutliers(Candidates* c, int64_t t_ns);
-  void RefineAgainstReferences(const std::vector<cv::Mat>& pyramid, Candidates* c);
+  void RefineAgainstReferences(Candidates* c);
+  std::shared_ptr<const ReferencePatch> CutPatch(const Vec2& p) const;
   void KeepTracks(const Candidates& c, int64_t t_ns);
   void EndAllTracks();
   void DetectCorners(const cv::Mat& image, FeatureDetector& detector);
@@ -156,7 +155,7 @@ void Frontend::CameraState::EndAllTracks() {
   length.clear();
   velocity.clear();
   ref.clear();
-  ref_px.clear();
+  warp.clear();
   ref_age.clear();
 }
 
@@ -290,45 +289,37 @@ void Frontend::CameraState::RejectOutliers(Candidates* c, int64_t t_ns) {
   }
 }
 
+std::shared_ptr<const ReferencePatch> Frontend::CameraState::CutPatch(const Vec2& p) const {
+  return CutReferencePatch(current, p, options->reference_window / 2);
+}
+
 // reference_refine: each surviving track refined against its reference patch (see
-// FrontendOptions), tracks sharing a reference in one LK call.
-void Frontend::CameraState::RefineAgainstReferences(const std::vector<cv::Mat>& pyramid,
-                                                    Candidates* c) {
+// FrontendOptions); a track whose patch no longer fits is re-referenced in KeepTracks.
+void Frontend::CameraState::RefineAgainstReferences(Candidates* c) {
   const FrontendOptions& o = *options;
-  std::map<const std::vector<cv::Mat>*, std::vector<size_t>> by_ref;
   for (size_t i = 0; i < c->p1.size(); ++i) {
     if (!c->alive[i]) continue;
     ++ref_age[i];
     if (!ref[i] || ref_age[i] > o.reference_max_age) {
-      ref[i].reset();  // re-referenced in KeepTracks
+      ref[i].reset();
       continue;
     }
-    by_ref[ref[i].get()].push_back(i);
-  }
-  const cv::Size win(o.lk_window, o.lk_window);
-  const cv::TermCriteria crit(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 30, 0.01);
-  for (const auto& [reference, members] : by_ref) {
-    std::vector<cv::Point2f> from, to;
-    for (size_t i : members) {
-      from.emplace_back(ref_px[i].x(), ref_px[i].y());
-      to.push_back(c->p1[i]);
-    }
-    std::vector<uchar> status;
-    std::vector<float> err;
-    cv::calcOpticalFlowPyrLK(*reference, pyramid, from, to, status, err, win, 0, crit,
-                             cv::OPTFLOW_USE_INITIAL_FLOW);
-    for (size_t k = 0; k < members.size(); ++k) {
-      const size_t i = members[k];
-      const int u = static_cast<int>(std::lround(to[k].x)),
-                v = static_cast<int>(std::lround(to[k].y));
-      const bool inside = u >= 0 && v >= 0 && u < lens_mask.cols && v < lens_mask.rows &&
-                          lens_mask.at<uchar>(v, u);
-      if (status[k] && inside && cv::norm(to[k] - c->p1[i]) <= o.reference_max_shift_px) {
-        c->p1[i] = to[k];
-        ++debug.refined;
-      } else {
-        ref[i].reset();  // no longer like its reference: re-referenced in KeepTracks
-      }
+    const Vec2 p1(c->p1[i].x, c->p1[i].y);
+    const AffineFit fit = FitAffine(*ref[i], current, p1, warp[i]);
+    const int u = static_cast<int>(std::lround(fit.px.x())),
+              v = static_cast<int>(std::lround(fit.px.y()));
+    const bool inside =
+        u >= 0 && v >= 0 && u < lens_mask.cols && v < lens_mask.rows && lens_mask.at<uchar>(v, u);
+    if (fit.converged && inside && fit.zncc >= o.reference_min_zncc &&
+        (fit.px - p1).norm() <= o.reference_max_shift_px) {
+      c->p1[i] = cv::Point2f(static_cast<float>(fit.px.x()), static_cast<float>(fit.px.y()));
+      warp[i] = fit.A;
+      ++debug.refined;
+    } else if (o.reference_drop) {
+      c->alive[i] = 0;
+      ++debug.rejected_reference;
+    } else {
+      ref[i].reset();
     }
   }
 }
@@ -337,9 +328,10 @@ void Frontend::CameraState::RefineAgainstReferences(const std::vector<cv::Mat>& 
 void Frontend::CameraState::KeepTracks(const Candidates& c, int64_t t_ns) {
   const double dt = (t_ns - prev_t_ns) * 1e-9;
   std::vector<uint64_t> n_ids;
-  std::vector<Vec2> n_px, n_velocity, n_ref_px;
+  std::vector<Vec2> n_px, n_velocity;
   std::vector<int> n_length, n_ref_age;
-  std::vector<Reference> n_ref;
+  std::vector<std::shared_ptr<const ReferencePatch>> n_ref;
+  std::vector<Mat2> n_warp;
   for (size_t i = 0; i < px.size(); ++i) {
     if (!c.alive[i]) {
       finished_lengths.push_back(length[i]);
@@ -355,11 +347,11 @@ void Frontend::CameraState::KeepTracks(const Candidates& c, int64_t t_ns) {
     if (options->reference_refine) {
       if (ref[i]) {
         n_ref.push_back(ref[i]);
-        n_ref_px.push_back(ref_px[i]);
+        n_warp.push_back(warp[i]);
         n_ref_age.push_back(ref_age[i]);
       } else {
-        n_ref.push_back(this_reference);
-        n_ref_px.push_back(q);
+        n_ref.push_back(CutPatch(q));
+        n_warp.push_back(Mat2::Identity());
         n_ref_age.push_back(0);
         ++debug.rereferenced;
       }
@@ -371,7 +363,7 @@ void Frontend::CameraState::KeepTracks(const Candidates& c, int64_t t_ns) {
   velocity = std::move(n_velocity);
   if (options->reference_refine) {
     ref = std::move(n_ref);
-    ref_px = std::move(n_ref_px);
+    warp = std::move(n_warp);
     ref_age = std::move(n_ref_age);
   }
 }
@@ -407,6 +399,7 @@ void Frontend::CameraState::ProcessImage(const cv::Mat& raw, int64_t t_ns,
     return;
   }
   const cv::Mat image = ToGray8(raw);
+  current = image;
   if (image.cols != lens_mask.cols || image.rows != lens_mask.rows) {
     health = debug.health = CameraHealth::kMissing;
     return;
@@ -414,15 +407,12 @@ void Frontend::CameraState::ProcessImage(const cv::Mat& raw, int64_t t_ns,
   const double mean = cv::mean(image, lens_mask)[0];
   if (options->health_checks && !CheckHealth(raw, image, mean)) return;
   std::vector<cv::Mat> pyramid = BuildPyramid(image);
-  if (options->reference_refine)
-    this_reference = std::make_shared<const std::vector<cv::Mat>>(
-        std::vector<cv::Mat>{pyramid[0], pyramid[1]});
   std::vector<cv::Mat> compensated;
   const std::vector<cv::Mat>* prev = PreviousForLk(mean, &compensated);
   if (!prev_image.empty() && !prev_pyramid.empty() && !px.empty()) {
     Candidates c = FollowTracks(*prev, pyramid, t_ns, imu, bg);
     RejectOutliers(&c, t_ns);
-    if (options->reference_refine) RefineAgainstReferences(pyramid, &c);
+    if (options->reference_refine) RefineAgainstReferences(&c);
     KeepTracks(c, t_ns);
   } else {
     EndAllTracks();
@@ -479,8 +469,8 @@ FeatureFrame Frontend::Process(const FrameBundle& frame, const std::vector<ImuSa
       st.length.push_back(1);
       st.velocity.push_back(Vec2::Zero());
       if (options_.reference_refine) {
-        st.ref.push_back(st.this_reference);
-        st.ref_px.push_back(p);
+        st.ref.push_back(st.CutPatch(p));
+        st.warp.push_back(Mat2::Identity());
         st.ref_age.push_back(0);
       }
       ++metrics_.detected;

@@ -34,16 +34,21 @@ struct FrontendOptions {
   int lk_window = 21;
   int lk_levels = 3;
   // Drift: LK from frame to frame adds each frame's error to the track's, a random walk that
-  // bends every long track. With reference_refine each track also keeps the image and pixel of
-  // its reference (the frame it was born in) and, after the frame-to-frame step, is refined
-  // against that reference patch (one LK at full resolution, started at the frame-to-frame
-  // position), so its error no longer accumulates. A refinement that fails, or that moves the
-  // track more than reference_max_shift_px, means the patch no longer looks like its reference
-  // (scale, a turn, an occlusion): the track keeps its frame-to-frame position and takes this
-  // frame as its new reference. So does a reference older than reference_max_age frames.
+  // bends every long track. With reference_refine each track keeps the patch it was born with
+  // (reference_window square, mfvins/frontend/reference_patch.h) and, after the frame-to-frame
+  // step, is refined against it by affine LK started at the frame-to-frame position and the
+  // last warp, so its error no longer accumulates. A fit that fails, ends below
+  // reference_min_zncc or moves the track more than reference_max_shift_px means the patch no
+  // longer looks like its reference (a large change of view, an occlusion, a corner that is
+  // not a surface point): the track keeps its frame-to-frame position and takes a new
+  // reference patch there, or, with reference_drop, ends. A reference older than
+  // reference_max_age frames is renewed either way.
   bool reference_refine = false;
+  bool reference_drop = false;
+  int reference_window = 15;
+  double reference_min_zncc = 0.9;
   double reference_max_shift_px = 1.0;
-  int reference_max_age = 40;
+  int reference_max_age = 1000;
   bool parallel = true;
   // Camera health: a camera whose image is missing, dark, frozen (identical to its previous
   // image) or covered (no large-scale contrast: a lens behind something close) gives no
@@ -75,6 +80,7 @@ struct CameraFrontendDebug {
   double detection_ms = 0.0;
   int rejected_fb = 0, rejected_tau = 0, rejected_ransac = 0, lost_klt = 0;
   int refined = 0, rereferenced = 0;  // reference_refine: refined, and given a new reference
+  int rejected_reference = 0;         // reference_drop: ended, unlike their reference
   CameraHealth health = CameraHealth::kOk;
   bool exposure_compensated = false;
 };

@@ -107,7 +107,8 @@ SystemConfig LoadSystemConfig(const std::string& path, const std::vector<std::st
                     "fast_threshold", "fast_kernel",  "grid_rows",        "grid_cols",
                     "mask_radius",    "lk_window",    "lk_levels",        "parallel",
                     "health_checks",  "dark_mean",    "covered_contrast", "exposure_jump_ratio",
-                    "reference_refine", "reference_max_shift_px", "reference_max_age"});
+                    "reference_refine", "reference_drop", "reference_window", "reference_min_zncc",
+                    "reference_max_shift_px", "reference_max_age"});
   std::string detector = DetectorName(f.detector.type);
   fe.Get("detector", &detector);
   try {
@@ -140,7 +141,12 @@ SystemConfig LoadSystemConfig(const std::string& path, const std::vector<std::st
   fe.Get("lk_levels", &f.lk_levels);
   fe.Get("parallel", &f.parallel);
   fe.Get("reference_refine", &f.reference_refine);
+  fe.Get("reference_drop", &f.reference_drop);
+  fe.Get("reference_window", &f.reference_window);
+  fe.Get("reference_min_zncc", &f.reference_min_zncc);
   fe.Get("reference_max_shift_px", &f.reference_max_shift_px);
+  if (f.reference_window < 5 || f.reference_window % 2 == 0)
+    throw ConfigError(path, "frontend.reference_window", "must be odd and at least 5");
   fe.Get("reference_max_age", &f.reference_max_age);
   if (!(f.reference_max_shift_px > 0))
     throw ConfigError(path, "frontend.reference_max_shift_px", "must be positive");
