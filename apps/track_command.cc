@@ -39,8 +39,8 @@ void WriteJson(const std::string& path, const TrackOptions& o, const FrontendOpt
                DetectorName(fo.detector.type).c_str());
   std::fprintf(f, "  \"imu_prediction\": %s,\n  \"max_features\": %d,\n",
                fo.imu_prediction ? "true" : "false", fo.max_features);
-  std::fprintf(f, "  \"reference_refine\": %s,\n  \"lk_window\": %d,\n",
-               fo.reference_refine ? "true" : "false", fo.lk_window);
+  std::fprintf(f, "  \"reference_refine\": \"%s\",\n  \"lk_window\": %d,\n",
+               ReferenceRefineName(fo.reference_refine).c_str(), fo.lk_window);
   std::fprintf(f, "  \"ransac\": %s,\n  \"tau_filter\": %s,\n  \"tau\": %.3f,\n  \"frames\": %d,\n",
                fo.ransac ? "true" : "false", fo.normalized_plane_filter ? "true" : "false", fo.tau,
                m.frames);

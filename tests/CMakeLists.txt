@@ -67,11 +67,12 @@ add_test(NAME sim_smoke_dataset
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(sim_smoke_dataset PROPERTIES LABELS accuracy FIXTURES_SETUP smoke_dataset)
 # The same 30 s with the noise redrawn (noise seeds 1 and 2: IMU, image noise, vibration,
-# walkers' and light phases), images only: the accuracy tests judge the median of seeds 0-2.
+# walkers' and light phases), with range images (the exact-tracks test lifts with them): the
+# accuracy tests judge the median of seeds 0-2.
 foreach(seed 1 2)
   add_test(NAME sim_smoke_dataset_noise${seed}
            COMMAND mfvins sim --scenario scenarios/driving_case1_smoke.yaml --noise-seed ${seed}
-                   --out ${MFVINS_SMOKE_DATASET}_noise${seed} --atomic --no-depth --no-lidar --quiet
+                   --out ${MFVINS_SMOKE_DATASET}_noise${seed} --atomic --no-lidar --quiet
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_tests_properties(sim_smoke_dataset_noise${seed} PROPERTIES LABELS accuracy COST 400
                        FIXTURES_SETUP smoke_seeds FIXTURES_REQUIRED smoke_dataset)

@@ -11,6 +11,7 @@
 #include <string>
 
 #include "mfvins/eval/track_accuracy.h"
+#include "mfvins/eval/track_oracle.h"
 #include "mfvins/io/euroc_dataset.h"
 #include "mfvins/system/vio_system.h"
 #include "support/run_until.h"
@@ -226,6 +227,48 @@ TEST_F(VioSmoke, PipelineIsDeterministicAndTracksAsSequential) {
   EXPECT_EQ(a.size(), seq.size());
   EXPECT_LT(ea.ate_rmse_m, 0.3);
   EXPECT_LT(es.ate_rmse_m, 0.3);
+}
+
+// The estimator alone (DESIGN.md 5b): omni's tracks replaced by their true pixels plus 0.5 px of
+// white noise (TrackOracle, exact), so that no tracker error reaches the window. A correct
+// estimator does better, not worse, with more measurements of the same quality; with the
+// tracker's own pixels 150 features per camera did worse than 60 (docs/results.md, "Why more
+// features made the estimate worse").
+double ExactTracksAte(int max_features, uint64_t noise_seed) {
+  const EurocDataset ds = LoadEurocDataset(SmokeDir(noise_seed));
+  std::vector<StampedPose> gt;
+  for (const auto& s : ds.ground_truth) gt.push_back({s.t_ns * 1e-9, s.T_w_b});
+  SystemConfig config = LoadSystemConfig(test::SourceDir() + "/config/omni.yaml");
+  config.frontend.max_features = max_features;
+  EurocStream stream(ds, /*with_depth=*/true);
+  VioSystem vio(stream.rig(), stream.imu_calibration(), config);
+  TrackOracleOptions oo;
+  oo.mode = TrackOracleMode::kExact;
+  oo.noise_px = 0.5;
+  oo.seed = 1 + noise_seed;
+  TrackOracle oracle(vio.rig(), gt, oo);
+  vio.feature_filter = [&](const FrameBundle& f, FeatureFrame* ff) { oracle.Apply(ff, f.depth); };
+  RunVio(stream, vio);
+  const double ate = vio.trajectory().size() > 10
+                         ? EvaluateTrajectory(vio.trajectory(), gt, AlignMode::kPosYaw).ate_rmse_m
+                         : std::numeric_limits<double>::infinity();
+  std::printf("exact tracks + 0.5 px, %d features per camera, noise seed %llu: ATE %.3f m\n",
+              max_features, static_cast<unsigned long long>(noise_seed), ate);
+  return ate;
+}
+
+TEST_F(VioSmoke, EstimatorOnExactTracksGetsNoWorseWithMoreFeatures) {
+  std::vector<double> a60, a150;
+  for (uint64_t seed : SmokeSeeds()) {
+    a60.push_back(ExactTracksAte(60, seed));
+    a150.push_back(ExactTracksAte(150, seed));
+  }
+  const double m60 = Median(a60), m150 = Median(a150);
+  std::printf("exact tracks, median ATE: 60 features %.3f m, 150 features %.3f m\n", m60, m150);
+  // Measured (Intel host, 2026-12-17, `mfvins run --track-oracle exact --track-noise-px 0.5`):
+  // 60: 0.071, 0.090, 0.023 m (median 0.071 m); 150: 0.142, 0.026, 0.020 m (median 0.026 m).
+  EXPECT_LE(m150, m60);
+  EXPECT_LT(m60, 0.2);  // against 0.412 m on the tracker's own pixels
 }
 
 // MFVINS(D) on the front camera alone: the learned depth (models/fisheye_depth.pt, trained on

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <map>
 #include <memory>
+#include <stdexcept>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/video/tracking.hpp>
 
@@ -41,9 +42,14 @@ struct Frontend::CameraState {
   std::vector<Vec2> px;
   std::vector<int> length;
   std::vector<Vec2> velocity;  // [px/s], aligned with px
-  // reference_refine: each track's reference patch, its warp into the last image, and the
-  // frames since the patch was cut.
+  // reference_refine: each track's reference (affine: its patch and its warp into the last
+  // image; translation: the reference image's full-resolution LK level and the pixel there),
+  // and the frames since it was taken. A null reference is renewed in KeepTracks.
+  using ReferenceImage = std::shared_ptr<const std::vector<cv::Mat>>;
   std::vector<std::shared_ptr<const ReferencePatch>> ref;
+  std::vector<ReferenceImage> ref_image;
+  std::vector<Vec2> ref_px;
+  ReferenceImage this_image;  // translation: this frame's, for the tracks referenced in it
   std::vector<Mat2> warp;
   std::vector<int> ref_age;
   cv::Mat current;  // this frame's image (8-bit), while its stages run and the merge
@@ -61,12 +67,40 @@ struct Frontend::CameraState {
   Candidates FollowTracks(const std::vector<cv::Mat>& prev, const std::vector<cv::Mat>& pyramid,
                           int64_t t_ns, const std::vector<ImuSample>& imu, const Vec3& bg);
   void RejectOutliers(Candidates* c, int64_t t_ns);
-  void RefineAgainstReferences(Candidates* c);
-  std::shared_ptr<const ReferencePatch> CutPatch(const Vec2& p) const;
+  void RefineAgainstReferences(const std::vector<cv::Mat>& pyramid, Candidates* c);
+  void RefineTranslation(const std::vector<cv::Mat>& pyramid, Candidates* c);
+  void RefineAffine(Candidates* c);
+  void Accept(Candidates* c, size_t i, const Vec2& refined, bool ok);
+  // A new reference for track i (the one being kept or born) at pixel p of this frame.
+  void PushReference(const Vec2& p);
+  void DropReference(size_t i) {
+    ref[i].reset();
+    ref_image[i].reset();
+  }
   void KeepTracks(const Candidates& c, int64_t t_ns);
   void EndAllTracks();
   void DetectCorners(const cv::Mat& image, FeatureDetector& detector);
 };
+
+ReferenceRefine ParseReferenceRefine(const std::string& name) {
+  if (name == "off") return ReferenceRefine::kOff;
+  if (name == "translation") return ReferenceRefine::kTranslation;
+  if (name == "affine") return ReferenceRefine::kAffine;
+  throw std::invalid_argument("unknown reference_refine '" + name +
+                              "' (off, translation or affine)");
+}
+
+std::string ReferenceRefineName(ReferenceRefine r) {
+  switch (r) {
+    case ReferenceRefine::kOff:
+      return "off";
+    case ReferenceRefine::kTranslation:
+      return "translation";
+    case ReferenceRefine::kAffine:
+      return "affine";
+  }
+  return "?";
+}
 
 double FrontendMetrics::MeanDetectionMs() const {
   double ms = 0;
@@ -155,6 +189,8 @@ void Frontend::CameraState::EndAllTracks() {
   length.clear();
   velocity.clear();
   ref.clear();
+  ref_image.clear();
+  ref_px.clear();
   warp.clear();
   ref_age.clear();
 }
@@ -289,49 +325,99 @@ void Frontend::CameraState::RejectOutliers(Candidates* c, int64_t t_ns) {
   }
 }
 
-std::shared_ptr<const ReferencePatch> Frontend::CameraState::CutPatch(const Vec2& p) const {
-  return CutReferencePatch(current, p, options->reference_window / 2);
+void Frontend::CameraState::PushReference(const Vec2& p) {
+  const bool affine = options->reference_refine == ReferenceRefine::kAffine;
+  ref.push_back(affine ? CutReferencePatch(current, p, options->reference_window / 2) : nullptr);
+  ref_image.push_back(affine ? nullptr : this_image);
+  ref_px.push_back(p);
+  warp.push_back(Mat2::Identity());
+  ref_age.push_back(0);
 }
 
-// reference_refine: each surviving track refined against its reference patch (see
-// FrontendOptions); a track whose patch no longer fits is re-referenced in KeepTracks.
-void Frontend::CameraState::RefineAgainstReferences(Candidates* c) {
-  const FrontendOptions& o = *options;
+// reference_refine: each surviving track refined against its reference (see FrontendOptions).
+void Frontend::CameraState::RefineAgainstReferences(const std::vector<cv::Mat>& pyramid,
+                                                    Candidates* c) {
   for (size_t i = 0; i < c->p1.size(); ++i) {
     if (!c->alive[i]) continue;
-    ++ref_age[i];
-    if (!ref[i] || ref_age[i] > o.reference_max_age) {
-      ref[i].reset();
-      continue;
+    if (++ref_age[i] > options->reference_max_age) DropReference(i);
+  }
+  if (options->reference_refine == ReferenceRefine::kAffine) {
+    RefineAffine(c);
+  } else {
+    RefineTranslation(pyramid, c);
+  }
+}
+
+// The outcome of one track's refinement: its refined pixel, or a renewed reference (or its
+// end, with reference_drop) when the refinement failed, left the lens or moved it too far.
+void Frontend::CameraState::Accept(Candidates* c, size_t i, const Vec2& refined, bool ok) {
+  const int u = static_cast<int>(std::lround(refined.x())),
+            v = static_cast<int>(std::lround(refined.y()));
+  const bool inside =
+      u >= 0 && v >= 0 && u < lens_mask.cols && v < lens_mask.rows && lens_mask.at<uchar>(v, u);
+  const Vec2 p1(c->p1[i].x, c->p1[i].y);
+  if (ok && inside && (refined - p1).norm() <= options->reference_max_shift_px) {
+    c->p1[i] = cv::Point2f(static_cast<float>(refined.x()), static_cast<float>(refined.y()));
+    ++debug.refined;
+  } else if (options->reference_drop) {
+    c->alive[i] = 0;
+    ++debug.rejected_reference;
+  } else {
+    DropReference(i);
+  }
+}
+
+// Tracks sharing a reference image in one LK call, from their reference pixels.
+void Frontend::CameraState::RefineTranslation(const std::vector<cv::Mat>& pyramid,
+                                              Candidates* c) {
+  std::map<const std::vector<cv::Mat>*, std::vector<size_t>> by_image;
+  for (size_t i = 0; i < c->p1.size(); ++i)
+    if (c->alive[i] && ref_image[i]) by_image[ref_image[i].get()].push_back(i);
+  const cv::Size win(options->lk_window, options->lk_window);
+  const cv::TermCriteria crit(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 30, 0.01);
+  for (const auto& [image, members] : by_image) {
+    std::vector<cv::Point2f> from, to;
+    for (size_t i : members) {
+      from.emplace_back(ref_px[i].x(), ref_px[i].y());
+      to.push_back(c->p1[i]);
     }
-    const Vec2 p1(c->p1[i].x, c->p1[i].y);
-    const AffineFit fit = FitAffine(*ref[i], current, p1, warp[i]);
-    const int u = static_cast<int>(std::lround(fit.px.x())),
-              v = static_cast<int>(std::lround(fit.px.y()));
-    const bool inside =
-        u >= 0 && v >= 0 && u < lens_mask.cols && v < lens_mask.rows && lens_mask.at<uchar>(v, u);
-    if (fit.converged && inside && fit.zncc >= o.reference_min_zncc &&
-        (fit.px - p1).norm() <= o.reference_max_shift_px) {
-      c->p1[i] = cv::Point2f(static_cast<float>(fit.px.x()), static_cast<float>(fit.px.y()));
-      warp[i] = fit.A;
-      ++debug.refined;
-    } else if (o.reference_drop) {
-      c->alive[i] = 0;
-      ++debug.rejected_reference;
-    } else {
-      ref[i].reset();
-    }
+    std::vector<uchar> status;
+    std::vector<float> err;
+    cv::calcOpticalFlowPyrLK(*image, pyramid, from, to, status, err, win, 0, crit,
+                             cv::OPTFLOW_USE_INITIAL_FLOW);
+    for (size_t k = 0; k < members.size(); ++k)
+      Accept(c, members[k], Vec2(to[k].x, to[k].y), status[k] != 0);
+  }
+}
+
+void Frontend::CameraState::RefineAffine(Candidates* c) {
+  for (size_t i = 0; i < c->p1.size(); ++i) {
+    if (!c->alive[i] || !ref[i]) continue;
+    const AffineFit fit = FitAffine(*ref[i], current, Vec2(c->p1[i].x, c->p1[i].y), warp[i]);
+    const bool ok = fit.converged && fit.zncc >= options->reference_min_zncc;
+    if (ok) warp[i] = fit.A;
+    Accept(c, i, fit.px, ok);
   }
 }
 
 // The surviving tracks move to their new pixels; the others end.
 void Frontend::CameraState::KeepTracks(const Candidates& c, int64_t t_ns) {
   const double dt = (t_ns - prev_t_ns) * 1e-9;
+  const bool refine = options->reference_refine != ReferenceRefine::kOff;
   std::vector<uint64_t> n_ids;
   std::vector<Vec2> n_px, n_velocity;
-  std::vector<int> n_length, n_ref_age;
-  std::vector<std::shared_ptr<const ReferencePatch>> n_ref;
-  std::vector<Mat2> n_warp;
+  std::vector<int> n_length;
+  // The references of the kept tracks: moved aside, and the kept or renewed ones pushed back.
+  auto o_ref = std::move(ref);
+  auto o_ref_image = std::move(ref_image);
+  auto o_ref_px = std::move(ref_px);
+  auto o_warp = std::move(warp);
+  auto o_ref_age = std::move(ref_age);
+  ref.clear();
+  ref_image.clear();
+  ref_px.clear();
+  warp.clear();
+  ref_age.clear();
   for (size_t i = 0; i < px.size(); ++i) {
     if (!c.alive[i]) {
       finished_lengths.push_back(length[i]);
@@ -344,28 +430,22 @@ void Frontend::CameraState::KeepTracks(const Candidates& c, int64_t t_ns) {
     n_velocity.push_back(dt > 0 ? Vec2((q - px[i]) / dt) : Vec2::Zero());
     debug.tracked.push_back(q);
     debug.predicted.push_back(c.predicted[i]);
-    if (options->reference_refine) {
-      if (ref[i]) {
-        n_ref.push_back(ref[i]);
-        n_warp.push_back(warp[i]);
-        n_ref_age.push_back(ref_age[i]);
-      } else {
-        n_ref.push_back(CutPatch(q));
-        n_warp.push_back(Mat2::Identity());
-        n_ref_age.push_back(0);
-        ++debug.rereferenced;
-      }
+    if (!refine) continue;
+    if (o_ref[i] || o_ref_image[i]) {
+      ref.push_back(o_ref[i]);
+      ref_image.push_back(o_ref_image[i]);
+      ref_px.push_back(o_ref_px[i]);
+      warp.push_back(o_warp[i]);
+      ref_age.push_back(o_ref_age[i]);
+    } else {
+      PushReference(q);
+      ++debug.rereferenced;
     }
   }
   ids = std::move(n_ids);
   px = std::move(n_px);
   length = std::move(n_length);
   velocity = std::move(n_velocity);
-  if (options->reference_refine) {
-    ref = std::move(n_ref);
-    warp = std::move(n_warp);
-    ref_age = std::move(n_ref_age);
-  }
 }
 
 // New corners where tracks are missing.
@@ -407,12 +487,15 @@ void Frontend::CameraState::ProcessImage(const cv::Mat& raw, int64_t t_ns,
   const double mean = cv::mean(image, lens_mask)[0];
   if (options->health_checks && !CheckHealth(raw, image, mean)) return;
   std::vector<cv::Mat> pyramid = BuildPyramid(image);
+  if (options->reference_refine == ReferenceRefine::kTranslation)
+    this_image = std::make_shared<const std::vector<cv::Mat>>(
+        std::vector<cv::Mat>{pyramid[0], pyramid[1]});  // level 0 and its derivatives
   std::vector<cv::Mat> compensated;
   const std::vector<cv::Mat>* prev = PreviousForLk(mean, &compensated);
   if (!prev_image.empty() && !prev_pyramid.empty() && !px.empty()) {
     Candidates c = FollowTracks(*prev, pyramid, t_ns, imu, bg);
     RejectOutliers(&c, t_ns);
-    if (options->reference_refine) RefineAgainstReferences(&c);
+    if (options->reference_refine != ReferenceRefine::kOff) RefineAgainstReferences(pyramid, &c);
     KeepTracks(c, t_ns);
   } else {
     EndAllTracks();
@@ -468,11 +551,7 @@ FeatureFrame Frontend::Process(const FrameBundle& frame, const std::vector<ImuSa
       st.px.push_back(p);
       st.length.push_back(1);
       st.velocity.push_back(Vec2::Zero());
-      if (options_.reference_refine) {
-        st.ref.push_back(st.CutPatch(p));
-        st.warp.push_back(Mat2::Identity());
-        st.ref_age.push_back(0);
-      }
+      if (options_.reference_refine != ReferenceRefine::kOff) st.PushReference(p);
       ++metrics_.detected;
     }
     if (st.debug.health != CameraHealth::kOk) {  // nothing from this camera this frame

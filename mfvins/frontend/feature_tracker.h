@@ -18,6 +18,11 @@
 
 namespace mfvins {
 
+enum class ReferenceRefine { kOff, kTranslation, kAffine };
+// "off", "translation", "affine"; throws std::invalid_argument on anything else.
+ReferenceRefine ParseReferenceRefine(const std::string& name);
+std::string ReferenceRefineName(ReferenceRefine r);
+
 struct FrontendOptions {
   DetectorOptions detector;
   int max_features = 150;      // per camera
@@ -34,21 +39,25 @@ struct FrontendOptions {
   int lk_window = 21;
   int lk_levels = 3;
   // Drift: LK from frame to frame adds each frame's error to the track's, a random walk that
-  // bends every long track. With reference_refine each track keeps the patch it was born with
-  // (reference_window square, mfvins/frontend/reference_patch.h) and, after the frame-to-frame
-  // step, is refined against it by affine LK started at the frame-to-frame position and the
-  // last warp, so its error no longer accumulates. A fit that fails, ends below
-  // reference_min_zncc or moves the track more than reference_max_shift_px means the patch no
-  // longer looks like its reference (a large change of view, an occlusion, a corner that is
-  // not a surface point): the track keeps its frame-to-frame position and takes a new
-  // reference patch there, or, with reference_drop, ends. A reference older than
-  // reference_max_age frames is renewed either way.
-  bool reference_refine = false;
+  // bends every long track. With reference_refine each track also keeps its reference, the
+  // image and pixel where it was born, and after the frame-to-frame step it is refined against
+  // it, so its error no longer accumulates:
+  //   translation  one more LK at full resolution (lk_window), from the reference image to
+  //                this one, started at the frame-to-frame position;
+  //   affine       affine LK on a reference_window patch cut at birth
+  //                (mfvins/frontend/reference_patch.h), started at the frame-to-frame position
+  //                and the last warp; it must end with a ZNCC of reference_min_zncc.
+  // A refinement that fails or moves the track more than reference_max_shift_px means the
+  // patch no longer looks like its reference (a large change of view, an occlusion, a corner
+  // that is not a surface point): the track keeps its frame-to-frame position and takes this
+  // frame as its new reference, or, with reference_drop, ends. A reference older than
+  // reference_max_age frames is renewed.
+  ReferenceRefine reference_refine = ReferenceRefine::kOff;
   bool reference_drop = false;
   int reference_window = 15;
   double reference_min_zncc = 0.9;
   double reference_max_shift_px = 1.0;
-  int reference_max_age = 1000;
+  int reference_max_age = 40;
   bool parallel = true;
   // Camera health: a camera whose image is missing, dark, frozen (identical to its previous
   // image) or covered (no large-scale contrast: a lens behind something close) gives no

@@ -36,7 +36,7 @@ std::shared_ptr<const ReferencePatch> CutReferencePatch(const cv::Mat& image, co
   p->value.resize(n * n);
   p->weight.resize(n * n);
   p->steepest.resize(n * n);
-  const double s = half;
+  const double s = 0.5 * half;
   double wsum = 0, m = 0;
   for (int j = -half, k = 0; j <= half; ++j)
     for (int i = -half; i <= half; ++i, ++k) {
@@ -112,7 +112,7 @@ AffineFit FitAffine(const ReferencePatch& ref, const cv::Mat& image, const Vec2&
     fit.px -= step;
     const Eigen::JacobiSVD<Mat2> svd(fit.A);
     if (!(svd.singularValues()(0) <= 2.0) || !(svd.singularValues()(1) >= 0.5)) return fit;
-    if (step.norm() < 0.03) {
+    if (step.norm() < 0.01) {
       fit.converged = true;
       break;
     }

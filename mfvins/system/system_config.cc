@@ -140,7 +140,13 @@ SystemConfig LoadSystemConfig(const std::string& path, const std::vector<std::st
   fe.Get("lk_window", &f.lk_window);
   fe.Get("lk_levels", &f.lk_levels);
   fe.Get("parallel", &f.parallel);
-  fe.Get("reference_refine", &f.reference_refine);
+  std::string refine = ReferenceRefineName(f.reference_refine);
+  fe.Get("reference_refine", &refine);
+  try {
+    f.reference_refine = ParseReferenceRefine(refine);
+  } catch (const std::exception&) {
+    throw ConfigError(path, "frontend.reference_refine", "expected off, translation or affine");
+  }
   fe.Get("reference_drop", &f.reference_drop);
   fe.Get("reference_window", &f.reference_window);
   fe.Get("reference_min_zncc", &f.reference_min_zncc);
