@@ -48,6 +48,10 @@ void AddRunCommand(CLI::App& app) {
                   "--track-oracle inliers: a track ends at its first pixel this far from the truth")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
+  cmd->add_option("--track-max-range-spread", o->track_max_range_spread,
+                  "--track-oracle: lift (and pass) only features whose first pixel's 3x3 range "
+                  "spans at most this, relative (0.02: none on depth edges; default: no limit)")
+      ->check(CLI::NonNegativeNumber);
   auto loop = std::make_shared<std::string>();
   cmd->add_option("--loop", *loop, "Loop closure on or off (default: the configuration's)")
       ->check(CLI::IsMember({"on", "off"}));

@@ -4,6 +4,7 @@
 
 #include <array>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -115,6 +116,7 @@ VioRunOutput RunVioJob(const VioRunInput& in) {
     oo.mode = ParseTrackOracleMode(in.track_oracle);
     oo.noise_px = in.track_noise_px;
     oo.max_error_px = in.track_max_error_px;
+    oo.max_range_spread = in.track_max_range_spread;
     oo.seed = sim::NoiseSeedFor(1, noise_seed > 0 ? noise_seed : 0);  // a draw per noise seed
     if (exact_depth_stream)
       throw std::runtime_error("--track-oracle lifts with exact ranges: it does not run under "
@@ -314,6 +316,10 @@ VioRunOutput RunVioJob(const VioRunInput& in) {
     j << "  \"track_oracle\": {\"mode\": \"" << TrackOracleModeName(oracle->options().mode)
       << "\", \"noise_px\": " << oracle->options().noise_px
       << ", \"max_error_px\": " << oracle->options().max_error_px
+      << ", \"max_range_spread\": "
+      << (std::isfinite(oracle->options().max_range_spread)
+              ? std::to_string(oracle->options().max_range_spread)
+              : std::string("null"))
       << ", \"features\": " << st.features << ", \"passed\": " << st.passed
       << ", \"observations\": " << st.observations << ", \"cut\": " << st.cut << "},\n";
   }

@@ -11,6 +11,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -38,6 +39,7 @@ struct VioRunInput {
   std::string track_oracle;
   double track_noise_px = 0.0;      // exact: added white noise [px per axis]
   double track_max_error_px = 2.0;  // inliers: a track ends beyond this [px]
+  double track_max_range_spread = std::numeric_limits<double>::infinity();  // see TrackOracle
 };
 
 struct VioRunOutput {

@@ -8,6 +8,10 @@ frontend:
   ransac: true
   outlier_filter: true  # the normalized-plane filter, ||p_n|| > tau removed
   tau: 6.0
+  # Each track refined against the image it was born in, so its error does not accumulate
+  # (docs/results.md, "Why more features made the estimate worse"): the ATE median over noise
+  # seeds 0-2 falls on each of the five DRIVING smoke scenarios.
+  reference_refine: translation
 estimator:
   window: 10
   sfm_cameras: [0, 2, 1, 3]

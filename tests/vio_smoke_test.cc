@@ -158,25 +158,27 @@ TEST_F(VioSmoke, FrontendTracksStayNearTheTruth) {
                 static_cast<long long>(b.observations), b.median_px, b.p90_px);
   ASSERT_GT(accuracy.lifted(), 1000);
   ASSERT_GT(bins[0].observations, 2000);
-  // Measured 0.224, 0.305 and 0.401 px (2026-12-16, Intel host); 20-39 frames 0.81 px, 40 or
-  // more 3.5 px, not held.
-  EXPECT_LT(bins[0].median_px, 0.5);  // ages 1-4
-  EXPECT_LT(bins[1].median_px, 0.8);  // ages 5-9
-  EXPECT_LT(bins[2].median_px, 1.2);  // ages 10-19
+  // With each track refined against the image it was born in (omni's reference_refine:
+  // translation), measured 0.210, 0.259, 0.314 and 0.642 px (2026-12-17, Intel host; without it
+  // 0.224, 0.305, 0.401 and 0.81 px). 40 or more frames: median 3.2 px, 90th percentile 13.1 px
+  // (the accuracy issue asks for 5 px there: not held, not reached).
+  EXPECT_LT(bins[0].median_px, 0.4);  // ages 1-4
+  EXPECT_LT(bins[1].median_px, 0.5);  // ages 5-9
+  EXPECT_LT(bins[2].median_px, 0.6);  // ages 10-19
+  EXPECT_LT(bins[3].median_px, 1.0);  // ages 20-39: the accuracy issue's goal
 }
 
 // Thresholds hold the median of noise seeds 0-2 (the same garage and path, the noise redrawn).
-// Beside each: the spread over seeds 0-4 (Intel host, 2026-12-17, docs/results.md "Noise
-// seeds"), and the median of seeds 0-2 then.
+// Beside each: the spread over seeds 0-2 (Intel host, 2026-12-17, omni with reference_refine:
+// translation; docs/results.md "Why more features made the estimate worse"), and in brackets
+// the median before tracks were refined against their reference.
 TEST_F(VioSmoke, OmniInitializesAndTracksDrivingCase1) {
   const SmokeMedians m = RunSeeds("omni");
-  EXPECT_LT(m.init_after_s, 3.0);  // 2.25-2.30 s; median 2.25 s
-  // 0.28-1.63 deg; median 1.50 deg. The estimator issue's 1 deg held on seed 0, its one draw,
-  // and holds on two of five seeds: the first window's tilt is the weakest of these figures.
-  EXPECT_LT(m.gravity_err_deg, 2.0);
-  EXPECT_LT(m.scale_err, 0.05);  // 1.7-6.8 %; median 3.5 %
-  EXPECT_EQ(m.max_resets, 0);    // none on any seed
-  EXPECT_LT(m.ate_m, 0.6);       // 0.241-0.416 m; median 0.412 m (seed 0: 0.383 m)
+  EXPECT_LT(m.init_after_s, 3.0);     // 2.25 s on every seed (2.25 s)
+  EXPECT_LT(m.gravity_err_deg, 1.2);  // 0.43-0.91 deg; median 0.80 deg (1.50 deg)
+  EXPECT_LT(m.scale_err, 0.05);       // 1.5-2.9 %; median 1.7 % (3.5 %)
+  EXPECT_EQ(m.max_resets, 0);         // none on any seed
+  EXPECT_LT(m.ate_m, 0.4);            // 0.092-0.271 m; median 0.189 m (0.412 m)
 }
 
 TEST_F(VioSmoke, FrontInitializesAndTracksDrivingCase1) {
@@ -265,10 +267,12 @@ TEST_F(VioSmoke, EstimatorOnExactTracksGetsNoWorseWithMoreFeatures) {
   }
   const double m60 = Median(a60), m150 = Median(a150);
   std::printf("exact tracks, median ATE: 60 features %.3f m, 150 features %.3f m\n", m60, m150);
-  // Measured (Intel host, 2026-12-17, `mfvins run --track-oracle exact --track-noise-px 0.5`):
-  // 60: 0.071, 0.090, 0.023 m (median 0.071 m); 150: 0.142, 0.026, 0.020 m (median 0.026 m).
+  // Measured here (Intel host, 2026-12-17, omni with reference_refine: translation): 60 features
+  // 0.084, 0.080, 0.022 m (median 0.080 m); 150: 0.139, 0.017, 0.053 m (median 0.053 m). Without
+  // the refinement, by `mfvins run --track-oracle exact --track-noise-px 0.5` (another noise
+  // draw): medians 0.071 and 0.026 m. Per seed the order flips; the median holds.
   EXPECT_LE(m150, m60);
-  EXPECT_LT(m60, 0.2);  // against 0.412 m on the tracker's own pixels
+  EXPECT_LT(m60, 0.2);  // against 0.189 m on the tracker's own pixels (0.412 m unrefined)
 }
 
 // MFVINS(D) on the front camera alone: the learned depth (models/fisheye_depth.pt, trained on

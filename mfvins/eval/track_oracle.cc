@@ -28,11 +28,10 @@ std::string TrackOracleModeName(TrackOracleMode mode) {
 
 TrackOracle::TrackOracle(const CameraRig& rig, std::vector<StampedPose> truth,
                          const TrackOracleOptions& options)
-    // Every first pixel with a range is lifted, depth edges included: FAST puts it on a whole
-    // pixel, where the rendered range is exact, and a corner where two surfaces meet is then
-    // held to the motion of the surface under its pixel, which is what a tracker should not
-    // follow.
-    : truth_(rig, std::move(truth), std::numeric_limits<double>::infinity()),
+    // By default every first pixel with a range is lifted, depth edges included: FAST puts it
+    // on a whole pixel, where the rendered range is exact, and a corner where two surfaces
+    // meet is then held to the motion of the surface under its pixel.
+    : truth_(rig, std::move(truth), options.max_range_spread),
       options_(options),
       rng_(options.seed) {
   if (!(options_.noise_px >= 0.0)) throw std::invalid_argument("track oracle: noise_px < 0");

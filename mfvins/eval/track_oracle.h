@@ -4,13 +4,15 @@
 // (DESIGN.md section 5b). It needs what TrackAccuracy needs: the dataset's ground truth and a
 // range image per camera and frame. Every mode keeps the tracker's features, their births and
 // their lifetimes; only the features whose first pixel can be lifted (a range there; depth
-// edges are lifted too) pass, so the three modes see the same subset:
+// edges are lifted too unless max_range_spread says otherwise) pass, so the three modes see
+// the same subset:
 //   subset   the tracker's own pixels (the control for the others);
 //   exact    each pixel replaced by its true one, plus white Gaussian noise of noise_px per axis
 //            (drawn per observation from `seed`), velocity taken from consecutive true pixels;
 //   inliers  the tracker's pixels, but a track ends at its first observation more than
 //            max_error_px from the truth (a feature on a mover ends there as well).
 #include <cstdint>
+#include <limits>
 #include <map>
 #include <random>
 #include <string>
@@ -30,6 +32,9 @@ struct TrackOracleOptions {
   double noise_px = 0.0;      // exact: per-axis sigma of the added noise
   double max_error_px = 2.0;  // inliers: a track ends beyond this
   uint64_t seed = 1;          // exact: the noise's draw
+  // A first pixel is lifted only where its 3x3 range neighbourhood spans at most this (relative);
+  // 0.02 keeps the corners on smooth surfaces and drops those on depth edges (T-junctions).
+  double max_range_spread = std::numeric_limits<double>::infinity();
 };
 
 struct TrackOracleStats {
