@@ -119,8 +119,10 @@ VioRunOutput RunVioJob(const VioRunInput& in) {
     oo.max_range_spread = in.track_max_range_spread;
     oo.seed = sim::NoiseSeedFor(1, noise_seed > 0 ? noise_seed : 0);  // a draw per noise seed
     if (exact_depth_stream)
-      throw std::runtime_error("--track-oracle lifts with exact ranges: it does not run under "
-                               "depth.sensor_noise " + config.depth.sensor_noise);
+      throw std::runtime_error(
+          "--track-oracle lifts with exact ranges: it does not run under "
+          "depth.sensor_noise " +
+          config.depth.sensor_noise);
     oracle = std::make_unique<TrackOracle>(vio.rig(), gt, oo);
     vio.feature_filter = [&oracle](const FrameBundle& f, FeatureFrame* ff) {
       oracle->Apply(ff, f.depth);
@@ -315,8 +317,7 @@ VioRunOutput RunVioJob(const VioRunInput& in) {
     const TrackOracleStats& st = oracle->stats();
     j << "  \"track_oracle\": {\"mode\": \"" << TrackOracleModeName(oracle->options().mode)
       << "\", \"noise_px\": " << oracle->options().noise_px
-      << ", \"max_error_px\": " << oracle->options().max_error_px
-      << ", \"max_range_spread\": "
+      << ", \"max_error_px\": " << oracle->options().max_error_px << ", \"max_range_spread\": "
       << (std::isfinite(oracle->options().max_range_spread)
               ? std::to_string(oracle->options().max_range_spread)
               : std::string("null"))

@@ -62,10 +62,10 @@ TEST(ReferencePatch, AffineFitFindsAWarpedPatchWhereTranslationLkDoesNot) {
                                              static_cast<float>(start.y()))};
   std::vector<uchar> status;
   std::vector<float> err;
-  cv::calcOpticalFlowPyrLK(ref8, img, from, to, status, err, cv::Size(15, 15), 0,
-                           cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 30,
-                                            0.01),
-                           cv::OPTFLOW_USE_INITIAL_FLOW);
+  cv::calcOpticalFlowPyrLK(
+      ref8, img, from, to, status, err, cv::Size(15, 15), 0,
+      cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 30, 0.01),
+      cv::OPTFLOW_USE_INITIAL_FLOW);
   const double lk_error = (Vec2(to[0].x, to[0].y) - c).norm();
   EXPECT_GT(lk_error, 3 * (fit.px - c).norm()) << "LK " << lk_error;
 }

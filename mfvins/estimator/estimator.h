@@ -60,7 +60,7 @@ struct EstimatorOptions {
   // false: only tracks that have ended (not seen in the newest frame) enter the prior and go;
   // a live track gives up its observation in the leaving frame and enters no prior.
   bool marginalize_live_tracks = true;
-  bool time_offset_compensation = true;      // px - v * shift
+  bool time_offset_compensation = true;  // px - v * shift
   bool estimate_extrinsics = false;
   // Depth hook.
   bool use_depth = false;

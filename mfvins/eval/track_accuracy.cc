@@ -49,7 +49,8 @@ std::optional<Vec3> TrackTruth::Lift(int camera, int64_t t_ns, const Vec2& px,
       hi = std::max(hi, r.at<float>(v + dv, u + du));
     }
   const auto ray = models_[camera]->Unproject(px);
-  if (!ray || !(lo > 0) || !std::isfinite(hi) || hi > static_cast<float>(1.0 + max_range_spread_) * lo)
+  if (!ray || !(lo > 0) || !std::isfinite(hi) ||
+      hi > static_cast<float>(1.0 + max_range_spread_) * lo)
     return std::nullopt;
   return *T_w_c * (*ray * static_cast<double>(r.at<float>(v, u)));
 }

@@ -32,8 +32,7 @@ namespace mfvins {
 class TrackTruth {
  public:
   // `truth`: body poses (seconds, the IMU's clock). Throws std::invalid_argument when empty.
-  TrackTruth(const CameraRig& rig, std::vector<StampedPose> truth,
-             double max_range_spread = 0.02);
+  TrackTruth(const CameraRig& rig, std::vector<StampedPose> truth, double max_range_spread = 0.02);
   ~TrackTruth();
   size_t cameras() const { return models_.size(); }
   const CameraModel& model(int camera) const { return *models_[camera]; }

@@ -6,9 +6,9 @@
 #include <cmath>
 #include <map>
 #include <memory>
-#include <stdexcept>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/video/tracking.hpp>
+#include <stdexcept>
 
 #include "mfvins/frontend/imu_rotation_predictor.h"
 #include "mfvins/frontend/reference_patch.h"
@@ -20,9 +20,9 @@ namespace mfvins {
 struct Frontend::CameraState {
   // A frame's tracks between the stages: where LK put them and which are still in.
   struct Candidates {
-    std::vector<cv::Point2f> p1;   // tracked position, aligned with the tracks
-    std::vector<Vec2> predicted;   // where the IMU put them
-    std::vector<uint8_t> alive;    // still in after the stage so far
+    std::vector<cv::Point2f> p1;  // tracked position, aligned with the tracks
+    std::vector<Vec2> predicted;  // where the IMU put them
+    std::vector<uint8_t> alive;   // still in after the stage so far
   };
   const FrontendOptions* options = nullptr;
   int index = 0;  // in the rig (RANSAC's seed)
@@ -226,8 +226,8 @@ bool Frontend::CameraState::CheckHealth(const cv::Mat& raw, const cv::Mat& image
 std::vector<cv::Mat> Frontend::CameraState::BuildPyramid(const cv::Mat& image) const {
   std::vector<cv::Mat> pyr;
   cv::buildOpticalFlowPyramid(image, pyr, cv::Size(options->lk_window, options->lk_window),
-                              options->lk_levels, true, cv::BORDER_REFLECT_101,
-                              cv::BORDER_CONSTANT, false);
+                              options->lk_levels, true, cv::BORDER_REFLECT_101, cv::BORDER_CONSTANT,
+                              false);
   return pyr;
 }
 
@@ -368,8 +368,7 @@ void Frontend::CameraState::Accept(Candidates* c, size_t i, const Vec2& refined,
 }
 
 // Tracks sharing a reference image in one LK call, from their reference pixels.
-void Frontend::CameraState::RefineTranslation(const std::vector<cv::Mat>& pyramid,
-                                              Candidates* c) {
+void Frontend::CameraState::RefineTranslation(const std::vector<cv::Mat>& pyramid, Candidates* c) {
   std::map<const std::vector<cv::Mat>*, std::vector<size_t>> by_image;
   for (size_t i = 0; i < c->p1.size(); ++i)
     if (c->alive[i] && ref_image[i]) by_image[ref_image[i].get()].push_back(i);

@@ -47,7 +47,8 @@ std::shared_ptr<const ReferencePatch> CutReferencePatch(const cv::Mat& image, co
     }
   p->mean = m / wsum;
   double var = 0;
-  for (int k = 0; k < n * n; ++k) var += p->weight[k] * (p->value[k] - p->mean) * (p->value[k] - p->mean);
+  for (int k = 0; k < n * n; ++k)
+    var += p->weight[k] * (p->value[k] - p->mean) * (p->value[k] - p->mean);
   p->contrast = std::sqrt(var / wsum);
   Eigen::Matrix<double, 6, 6> H = Eigen::Matrix<double, 6, 6>::Zero();
   for (int j = -half, k = 0; j <= half; ++j)
@@ -63,14 +64,13 @@ std::shared_ptr<const ReferencePatch> CutReferencePatch(const cv::Mat& image, co
     }
   // Too little texture for six parameters: the fit would wander along an edge.
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> eig(H);
-  if (!(eig.eigenvalues()(0) > 1e-6 * eig.eigenvalues()(5)) || !(p->contrast > 1.0))
-    return nullptr;
+  if (!(eig.eigenvalues()(0) > 1e-6 * eig.eigenvalues()(5)) || !(p->contrast > 1.0)) return nullptr;
   p->H_inv = H.inverse();
   return p;
 }
 
-AffineFit FitAffine(const ReferencePatch& ref, const cv::Mat& image, const Vec2& c0,
-                    const Mat2& A0, int max_iterations) {
+AffineFit FitAffine(const ReferencePatch& ref, const cv::Mat& image, const Vec2& c0, const Mat2& A0,
+                    int max_iterations) {
   AffineFit fit;
   fit.px = c0;
   fit.A = A0;

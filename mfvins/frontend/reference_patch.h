@@ -10,11 +10,10 @@
 // iteration the new image's samples are brought to the patch's mean and contrast (the light's
 // flicker and the auto exposure change both), and pixels are weighted by a Gaussian of half
 // the patch's radius, so the corner itself counts most and a background edge at the rim least.
-#include <memory>
-#include <vector>
-
 #include <Eigen/Core>
+#include <memory>
 #include <opencv2/core.hpp>
+#include <vector>
 
 #include "mfvins/geometry/so3.h"
 
@@ -25,10 +24,10 @@ using Mat2 = Eigen::Matrix2d;
 struct ReferencePatch {
   Vec2 px = Vec2::Zero();  // where it was cut
   int half = 7;
-  std::vector<float> value, weight;     // (2h+1)^2, row-major
+  std::vector<float> value, weight;                   // (2h+1)^2, row-major
   std::vector<Eigen::Matrix<double, 6, 1>> steepest;  // weighted steepest-descent rows
   Eigen::Matrix<double, 6, 6> H_inv;
-  double mean = 0.0, contrast = 0.0;    // weighted mean and standard deviation of `value`
+  double mean = 0.0, contrast = 0.0;  // weighted mean and standard deviation of `value`
 };
 
 // Cuts the patch around `px` of an 8-bit image. Null when it does not fit inside the image
@@ -47,7 +46,7 @@ struct AffineFit {
 // Gauss-Newton from c0, A0 (the frame-to-frame position and the last warp). Stops when a step
 // moves c by less than 0.01 px, after max_iterations, or when the warp leaves the image or
 // degenerates (a singular value of A outside [0.5, 2]); converged is false for the last two.
-AffineFit FitAffine(const ReferencePatch& ref, const cv::Mat& image, const Vec2& c0,
-                    const Mat2& A0, int max_iterations = 10);
+AffineFit FitAffine(const ReferencePatch& ref, const cv::Mat& image, const Vec2& c0, const Mat2& A0,
+                    int max_iterations = 10);
 
 }  // namespace mfvins

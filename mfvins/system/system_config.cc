@@ -102,13 +102,32 @@ SystemConfig LoadSystemConfig(const std::string& path, const std::vector<std::st
 
   FrontendOptions& f = c.frontend;
   const Section fe(top.Child("frontend"), path, "frontend.",
-                   {"detector",       "max_features", "imu_prediction",   "ransac",
-                    "outlier_filter", "tau",          "lens_fov_deg",     "forward_backward",
-                    "fast_threshold", "fast_kernel",  "grid_rows",        "grid_cols",
-                    "mask_radius",    "lk_window",    "lk_levels",        "parallel",
-                    "health_checks",  "dark_mean",    "covered_contrast", "exposure_jump_ratio",
-                    "reference_refine", "reference_drop", "reference_window", "reference_min_zncc",
-                    "reference_max_shift_px", "reference_max_age"});
+                   {"detector",
+                    "max_features",
+                    "imu_prediction",
+                    "ransac",
+                    "outlier_filter",
+                    "tau",
+                    "lens_fov_deg",
+                    "forward_backward",
+                    "fast_threshold",
+                    "fast_kernel",
+                    "grid_rows",
+                    "grid_cols",
+                    "mask_radius",
+                    "lk_window",
+                    "lk_levels",
+                    "parallel",
+                    "health_checks",
+                    "dark_mean",
+                    "covered_contrast",
+                    "exposure_jump_ratio",
+                    "reference_refine",
+                    "reference_drop",
+                    "reference_window",
+                    "reference_min_zncc",
+                    "reference_max_shift_px",
+                    "reference_max_age"});
   std::string detector = DetectorName(f.detector.type);
   fe.Get("detector", &detector);
   try {
