@@ -45,6 +45,7 @@ std::shared_ptr<const ReferencePatch> CutReferencePatch(const cv::Mat& image, co
       wsum += p->weight[k];
       m += p->weight[k] * p->value[k];
     }
+  p->weight_sum = wsum;
   p->mean = m / wsum;
   double var = 0;
   for (int k = 0; k < n * n; ++k)
@@ -69,32 +70,45 @@ std::shared_ptr<const ReferencePatch> CutReferencePatch(const cv::Mat& image, co
   return p;
 }
 
+// The image under the patch warped by (c, A), with its weighted mean and variance (the sum of
+// weight times squared deviation). False when the warped patch leaves the image.
+bool SampleWarped(const ReferencePatch& ref, const cv::Mat& image, const Vec2& c, const Mat2& A,
+                  std::vector<double>* warped, double* mean, double* var) {
+  const int h = ref.half;
+  double m = 0;
+  for (int j = -h, k = 0; j <= h; ++j)
+    for (int i = -h; i <= h; ++i, ++k) {
+      const Vec2 q = c + A * Vec2(i, j);
+      if (!Inside(image, q.x(), q.y(), 0)) return false;
+      (*warped)[k] = Sample(image, q.x(), q.y());
+      m += ref.weight[k] * (*warped)[k];
+    }
+  m /= ref.weight_sum;
+  double v = 0;
+  for (size_t k = 0; k < warped->size(); ++k)
+    v += ref.weight[k] * ((*warped)[k] - m) * ((*warped)[k] - m);
+  *mean = m;
+  *var = v;
+  return true;
+}
+
 AffineFit FitAffine(const ReferencePatch& ref, const cv::Mat& image, const Vec2& c0, const Mat2& A0,
                     int max_iterations) {
   AffineFit fit;
   fit.px = c0;
   fit.A = A0;
-  const int h = ref.half, n = 2 * h + 1;
+  const int n = 2 * ref.half + 1;
   std::vector<double> warped(n * n);
+  double m = 0, var = 0;
   for (int it = 0; it < max_iterations; ++it) {
     fit.iterations = it + 1;
-    // The patch's corners must stay inside the image.
-    const double reach = (fit.A.cwiseAbs() * Vec2(h, h)).maxCoeff() + 1.0;
+    // The patch's corners must stay inside the image, with a pixel to spare.
+    const double reach = (fit.A.cwiseAbs() * Vec2(ref.half, ref.half)).maxCoeff() + 1.0;
     if (!Inside(image, fit.px.x() - reach, fit.px.y() - reach, 0) ||
-        !Inside(image, fit.px.x() + reach, fit.px.y() + reach, 0))
+        !Inside(image, fit.px.x() + reach, fit.px.y() + reach, 0) ||
+        !SampleWarped(ref, image, fit.px, fit.A, &warped, &m, &var))
       return fit;
-    double wsum = 0, m = 0;
-    for (int j = -h, k = 0; j <= h; ++j)
-      for (int i = -h; i <= h; ++i, ++k) {
-        const Vec2 q = fit.px + fit.A * Vec2(i, j);
-        warped[k] = Sample(image, q.x(), q.y());
-        wsum += ref.weight[k];
-        m += ref.weight[k] * warped[k];
-      }
-    m /= wsum;
-    double var = 0;
-    for (int k = 0; k < n * n; ++k) var += ref.weight[k] * (warped[k] - m) * (warped[k] - m);
-    const double contrast = std::sqrt(var / wsum);
+    const double contrast = std::sqrt(var / ref.weight_sum);
     if (!(contrast > 1e-6)) return fit;
     // Photometrically normalized residual against the patch, then the inverse-compositional
     // step (on the patch's side) and its inverse composed into the warp.
@@ -119,25 +133,14 @@ AffineFit FitAffine(const ReferencePatch& ref, const cv::Mat& image, const Vec2&
   }
   if (!fit.converged) return fit;
   // The ZNCC at the final warp.
-  double wsum = 0, m = 0;
-  for (int j = -h, k = 0; j <= h; ++j)
-    for (int i = -h; i <= h; ++i, ++k) {
-      const Vec2 q = fit.px + fit.A * Vec2(i, j);
-      if (!Inside(image, q.x(), q.y(), 0)) {
-        fit.converged = false;
-        return fit;
-      }
-      warped[k] = Sample(image, q.x(), q.y());
-      wsum += ref.weight[k];
-      m += ref.weight[k] * warped[k];
-    }
-  m /= wsum;
-  double var = 0, cov = 0;
-  for (int k = 0; k < n * n; ++k) {
-    var += ref.weight[k] * (warped[k] - m) * (warped[k] - m);
-    cov += ref.weight[k] * (warped[k] - m) * (ref.value[k] - ref.mean);
+  if (!SampleWarped(ref, image, fit.px, fit.A, &warped, &m, &var)) {
+    fit.converged = false;
+    return fit;
   }
-  fit.zncc = var > 0 ? cov / std::sqrt(var * wsum) / ref.contrast : 0.0;
+  double cov = 0;
+  for (int k = 0; k < n * n; ++k)
+    cov += ref.weight[k] * (warped[k] - m) * (ref.value[k] - ref.mean);
+  fit.zncc = var > 0 ? cov / std::sqrt(var * ref.weight_sum) / ref.contrast : 0.0;
   return fit;
 }
 
