@@ -59,6 +59,20 @@ void WriteJson(const std::string& path, const TrackOptions& o, const FrontendOpt
                m.UntrackedPer100s(), static_cast<long long>(m.tracked_features));
   std::fprintf(f, "  \"average_tracked_frames\": %.4f,\n  \"wall_time_s\": %.3f",
                m.AverageTrackedFrames(), seconds);
+  if (!m.cross_pairs.empty()) {
+    std::fprintf(f, ",\n  \"cross_camera\": [");
+    bool first = true;
+    for (const auto& [key, counts] : m.cross_pairs) {
+      std::fprintf(f,
+                   "%s\n    {\"a\": %d, \"b\": %d, \"tried\": %lld, \"matched\": %lld, "
+                   "\"matched_per_frame\": %.3f}",
+                   first ? "" : ",", key.first, key.second, static_cast<long long>(counts.first),
+                   static_cast<long long>(counts.second),
+                   m.frames ? static_cast<double>(counts.second) / m.frames : 0.0);
+      first = false;
+    }
+    std::fprintf(f, "\n  ]");
+  }
   if (accuracy) {
     std::fprintf(f, ",\n  \"track_error\": {\"lifted\": %lld, \"skipped\": %lld, \"cameras\": [",
                  static_cast<long long>(accuracy->lifted()),
@@ -213,6 +227,18 @@ void AddTrackCommand(CLI::App& app) {
         std::printf(
             "  age %-6s frames: %8lld observations, median %.3f px, 90 %% %.3f px, RMS %.3f px\n",
             ages, static_cast<long long>(b.observations), b.median_px, b.p90_px, b.rms_px);
+      }
+      const auto pairs = accuracy->CrossPairs();
+      if (!pairs.empty()) {
+        std::printf("cross-camera matches against the truth (camera a -> b):\n");
+        const double frames = std::max<int64_t>(accuracy->frames(), 1);
+        for (const CrossPairAccuracy& p : pairs)
+          std::printf(
+              "  %d -> %d: %6.1f per frame, pixel in b median %.3f px, 90 %% %.3f px; range "
+              "error median %.2f %% within 5 m (%lld), %.2f %% within 10 m (%lld), bias %+.2f %%\n",
+              p.a, p.b, p.matched / frames, p.median_px, p.p90_px, 100.0 * p.range_rel_median_5m,
+              static_cast<long long>(p.within_5m), 100.0 * p.range_rel_median_10m,
+              static_cast<long long>(p.within_10m), 100.0 * p.range_bias_10m);
       }
     }
     if (o->video && !o->debug_frames.empty()) {

@@ -38,7 +38,9 @@ void Get(const YAML::Node& node, const std::string& key, T* out, const std::stri
 }
 
 void ReadSensor(const YAML::Node& node, const std::string& path, SensorSettings* sensor) {
-  CheckKnown(node, {"noise_std_dn", "vignetting", "exposure"}, path, "sensor/");
+  CheckKnown(node, {"noise_std_dn", "vignetting", "exposure", "lens_unmodelled_px"}, path,
+             "sensor/");
+  Get(node, "lens_unmodelled_px", &sensor->lens_unmodelled_px, path, "sensor/");
   Get(node, "noise_std_dn", &sensor->noise_std_dn, path, "sensor/");
   Get(node, "vignetting", &sensor->vignetting, path, "sensor/");
   Get(node, "exposure", &sensor->exposure, path, "sensor/");

@@ -50,6 +50,9 @@ struct SensorSettings {
   float noise_std_dn = 1.5f;
   float vignetting = 0.2f;
   std::vector<float> exposure;
+  // The renderer's lens against the calibrated one: its unmodelled radial term at 90 deg [px]
+  // (renderer/true_lens.h). 0: the images are rendered through exactly the calibrated model.
+  double lens_unmodelled_px = 2.0;
 };
 
 struct OccluderOptions {

@@ -94,8 +94,10 @@ Simulation::Simulation(Scenario scenario, SimulationOptions options)
     sensor.vignetting = scenario_.sensor.vignetting;
     sensor.exposure = scenario_.sensor.exposure;
     sensor.noise_seed = noise;
-    renderer_ =
-        render::MakeRenderer(options_.backend, *scene_, render::MakeRenderRig(rig_), sensor);
+    render::TrueLensOptions lens;
+    lens.unmodelled_px_at_90deg = scenario_.sensor.lens_unmodelled_px;
+    renderer_ = render::MakeRenderer(options_.backend, *scene_, render::MakeRenderRig(rig_, lens),
+                                     sensor);
   }
 }
 

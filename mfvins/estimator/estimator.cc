@@ -149,6 +149,13 @@ struct Estimator::Observation {
   Vec2 px = Vec2::Zero();  // as measured
   Vec3 bearing = Vec3::UnitZ();
   double range = 0.0;  // from a depth source, 0 = none
+  // The same landmark seen by other cameras of this frame (cross-camera matches).
+  struct CrossView {
+    int camera = 0;
+    Vec2 px = Vec2::Zero();
+    Vec3 bearing = Vec3::UnitZ();
+  };
+  std::vector<CrossView> cross;
 };
 
 struct Estimator::Track {
@@ -158,6 +165,12 @@ struct Estimator::Track {
   double inv_depth = 0.1;
   bool solved = false;
   bool from_depth = false;
+  // Rays on the landmark: its own camera's and every cross-camera view.
+  int Views() const {
+    int n = static_cast<int>(obs.size());
+    for (const Observation& o : obs) n += static_cast<int>(o.cross.size());
+    return n;
+  }
 };
 
 struct Estimator::Frame {
@@ -326,6 +339,25 @@ void Estimator::AddFrame(const FeatureFrame& ff, const std::vector<cv::Mat>& dep
       it = tracks_.emplace(o.id, std::move(t)).first;
     }
     it->second.obs.push_back(ob);
+  }
+  // Cross-camera matches join the observation their track has in this frame.
+  if (options_.use_cross_camera) {
+    for (const CrossObservation& x : ff.cross) {
+      if (x.camera < 0 || x.camera >= static_cast<int>(models_.size())) continue;
+      auto it = tracks_.find(x.id);
+      if (it == tracks_.end() || it->second.camera == x.camera ||
+          it->second.start + static_cast<int>(it->second.obs.size()) - 1 != idx)
+        continue;
+      Observation::CrossView v;
+      v.camera = x.camera;
+      v.px = x.px;
+      v.bearing = x.bearing;  // the frontend has moved it to the bundle's time
+      if (!options_.time_offset_compensation) {
+        if (auto f = models_[x.camera]->Unproject(x.px)) v.bearing = *f;
+      }
+      if (!v.bearing.allFinite()) continue;
+      it->second.obs.back().cross.push_back(v);
+    }
   }
   if (idx > 0) frames_.back()->stationary = Stationary(idx);
 
@@ -581,12 +613,16 @@ void Estimator::TriangulateTracks() {
     if (t.solved) continue;
     AdoptAnchorRange(t);
     if (t.solved) continue;
-    if (t.obs.size() < 2) continue;
+    if (t.Views() < 2) continue;
     std::vector<SE3> T_w_c;
     std::vector<Vec3> f;
     for (size_t j = 0; j < t.obs.size(); ++j) {
       T_w_c.push_back(CameraPose(t.start + j, t.camera));
       f.push_back(t.obs[j].bearing);
+      for (const Observation::CrossView& v : t.obs[j].cross) {
+        T_w_c.push_back(CameraPose(t.start + j, v.camera));
+        f.push_back(v.bearing);
+      }
     }
     const auto P = TriangulateBearings(T_w_c, f, 1.0 * M_PI / 180.0);
     if (!P) continue;
@@ -649,7 +685,7 @@ void Estimator::Optimize(int iterations) {
                              frames_[k - 1]->sb, frames_[k]->pose, frames_[k]->sb);
   }
   for (auto& [id, t] : tracks_) {
-    if (!t.solved || t.obs.size() < 2) continue;
+    if (!t.solved || t.Views() < 2) continue;
     const double sigma = options_.sigma_px / rig_.cameras[t.camera].intrinsics[0];
     for (size_t j = 1; j < t.obs.size(); ++j) {
       problem.AddResidualBlock(
@@ -657,6 +693,7 @@ void Estimator::Optimize(int iterations) {
           frames_[t.start]->pose, frames_[t.start + j]->pose, extrinsics_[t.camera].data(),
           &t.inv_depth);
     }
+    for (CrossFactor& x : CrossFactors(t)) problem.AddResidualBlock(x.cost, loss_.get(), x.blocks);
     if (options_.depth_sigma_rel > 0 && t.from_depth) {
       problem.AddResidualBlock(new ceres::AutoDiffCostFunction<DepthResidual, 1, 1>(
                                    new DepthResidual(t.obs[0].range, options_.depth_sigma_rel)),
@@ -690,6 +727,32 @@ void Estimator::Optimize(int iterations) {
   timings_.iterations += static_cast<int>(summary.iterations.size());
   timings_.solve_ms += MsSince(t0);
   if (initialized_) UpdateImuConsistency();
+}
+
+std::vector<Estimator::CrossFactor> Estimator::CrossFactors(Track& t) {
+  std::vector<CrossFactor> out;
+  for (size_t j = 0; j < t.obs.size(); ++j) {
+    for (const Observation::CrossView& v : t.obs[j].cross) {
+      const double sigma = options_.sigma_px / rig_.cameras[v.camera].intrinsics[0];
+      double* ex_a = extrinsics_[t.camera].data();
+      double* ex_b = extrinsics_[v.camera].data();
+      if (j == 0 && !options_.estimate_extrinsics) {
+        const SE3 T_cb_ca = BlockToSE3(ex_b).Inverse() * BlockToSE3(ex_a);
+        out.push_back({MakeFixedRigDepthFactor(t.obs[0].bearing, v.bearing, T_cb_ca, sigma),
+                       {&t.inv_depth}});
+      } else if (j == 0) {
+        out.push_back({MakeSameFrameReprojectionFactor(t.obs[0].bearing, v.bearing, sigma),
+                       {ex_a, ex_b, &t.inv_depth}});
+      } else {
+        out.push_back({MakeReprojectionFactor(t.obs[0].bearing, v.bearing, sigma),
+                       {frames_[t.start]->pose, frames_[t.start + j]->pose, ex_a, ex_b,
+                        &t.inv_depth}});
+      }
+    }
+    // first: the earliest frame of the window with cross-camera views, alone.
+    if (!out.empty() && !options_.cross_camera_all_views) break;
+  }
+  return out;
 }
 
 void Estimator::UpdateImuConsistency() {
@@ -730,6 +793,20 @@ void Estimator::RejectOutliers() {
           const Vec3& f = t.obs[j].bearing;
           const double ang = std::atan2(P_c.cross(f).norm(), P_c.dot(f));
           if (ang * fx > options_.outlier_px) bad = true;
+        }
+        // A cross-camera view that disagrees goes alone: the track's own camera may be right.
+        for (size_t j = 0; j < t.obs.size() && !bad; ++j) {
+          auto& cross = t.obs[j].cross;
+          cross.erase(std::remove_if(cross.begin(), cross.end(),
+                                     [&](const Observation::CrossView& v) {
+                                       const Vec3 P_c =
+                                           CameraPose(t.start + j, v.camera).Inverse() * P_w;
+                                       const double ang = std::atan2(P_c.cross(v.bearing).norm(),
+                                                                     P_c.dot(v.bearing));
+                                       return !(ang * rig_.cameras[v.camera].intrinsics[0] <=
+                                                options_.outlier_px);
+                                     }),
+                      cross.end());
         }
       }
     }
@@ -865,7 +942,7 @@ void Estimator::MarginalizeOldest() {
                      {f0.pose, f0.sb, frames_[1]->pose, frames_[1]->sb}});
     }
     for (auto& [id, t] : tracks_) {
-      if (t.start != 0 || !t.solved || t.obs.size() < 2) continue;
+      if (t.start != 0 || !t.solved || t.Views() < 2) continue;
       if (!options_.marginalize_live_tracks && t.obs.size() >= frames_.size()) continue;
       marginalized.insert(id);
       const double sigma = options_.sigma_px / rig_.cameras[t.camera].intrinsics[0];
@@ -875,6 +952,8 @@ void Estimator::MarginalizeOldest() {
                        loss,
                        {f0.pose, frames_[j]->pose, extrinsics_[t.camera].data(), &t.inv_depth}});
       }
+      for (CrossFactor& x : CrossFactors(t))
+        res.push_back({std::shared_ptr<ceres::CostFunction>(x.cost), loss, x.blocks});
       if (options_.depth_sigma_rel > 0 && t.from_depth) {
         res.push_back({std::shared_ptr<ceres::CostFunction>(
                            new ceres::AutoDiffCostFunction<DepthResidual, 1, 1>(
@@ -998,7 +1077,7 @@ Vec3 Estimator::gyro_bias() const {
 
 int Estimator::SolvedTracks() const {
   int n = 0;
-  for (const auto& [id, t] : tracks_) n += t.solved && t.obs.size() >= 2;
+  for (const auto& [id, t] : tracks_) n += t.solved && t.Views() >= 2;
   return n;
 }
 

@@ -5,8 +5,11 @@
 // and a speed-bias block [v, b_a, b_g]; consecutive frames are tied by an IMU factor on the
 // preintegration between them. Every camera's features are tracks anchored in their first
 // frame of the window by an inverse depth along the anchor bearing (a feature belongs to one
-// camera: the frontend does not match across cameras), with one reprojection factor on the
-// unit sphere's tangent plane per further observation. After each solve the window slides:
+// camera), with one reprojection factor on the unit sphere's tangent plane per further
+// observation. A cross-camera match (the frontend's cross_camera stage) adds the other
+// camera's ray to the track's observation in that frame: in the anchor frame a factor on the
+// two extrinsics and the inverse depth alone (the baseline gives metric depth), in a later
+// frame the general two-camera factor. After each solve the window slides:
 // when the second-newest frame was a keyframe (enough parallax, or too few tracks) the oldest
 // frame is marginalized into the prior (Schur complement), otherwise the second-newest frame's
 // visual measurements are dropped and its IMU interval merged into the next one.
@@ -61,6 +64,13 @@ struct EstimatorOptions {
   // a live track gives up its observation in the leaving frame and enters no prior.
   bool marginalize_live_tracks = true;
   bool time_offset_compensation = true;  // px - v * shift
+  // Cross-camera matches (FeatureFrame::cross) as further rays on their track's landmark: one
+  // in the track's own frame constrains its depth through the extrinsic baseline alone.
+  bool use_cross_camera = true;
+  // Which of a track's cross-camera views enter the window: false, those of the earliest
+  // frame that has any (in the anchor frame a factor on the inverse depth alone); true, every
+  // frame's (each later one a factor on two poses, two extrinsics and the depth).
+  bool cross_camera_all_views = false;
   bool estimate_extrinsics = false;
   // Depth hook.
   bool use_depth = false;
@@ -219,6 +229,12 @@ class Estimator {
   // Mean accelerometer and gyro readings of the samples in [t0, t1]; returns their number.
   int MeanImu(int64_t t0_ns, int64_t t1_ns, Vec3* accel, Vec3* gyro) const;
   void TriangulateTracks();
+  struct CrossFactor {
+    ceres::CostFunction* cost;
+    std::vector<double*> blocks;
+  };
+  // The factors of a track's cross-camera views (see cross_camera_all_views); caller owns.
+  std::vector<CrossFactor> CrossFactors(Track& track);
   void Optimize(int iterations = 0);
   void UpdateImuConsistency();  // after a solve of an initialized window
   void RejectOutliers();

@@ -53,6 +53,50 @@ struct SameCameraResidual {
   ReprojectionResidual r_;
 };
 
+// Two cameras of one frame (a cross-camera match): the body pose cancels, blocks T_b_ca,
+// T_b_cb and lambda.
+struct SameFrameResidual {
+  SameFrameResidual(const Vec3& f_i, const Vec3& f_j, double sigma) : r_(f_i, f_j, sigma) {}
+  template <typename T>
+  bool operator()(const T* ex_a, const T* ex_b, const T* lambda, T* residual) const {
+    const T identity[7] = {T(0), T(0), T(0), T(0), T(0), T(0), T(1)};
+    return r_(identity, identity, ex_a, ex_b, lambda, residual);
+  }
+  ReprojectionResidual r_;
+};
+
+// SameFrameResidual with the extrinsics held: the inverse depth alone, analytic.
+//   u = R_b_a f_a / lambda + t_b_a,  r = B (u / |u| - f_b),
+//   dr/dlambda = B (I - n n^T) / |u| (-R_b_a f_a / lambda^2),  n = u / |u|.
+class FixedRigDepthFactor final : public ceres::SizedCostFunction<2, 1> {
+ public:
+  FixedRigDepthFactor(const Vec3& f_a, const Vec3& f_b, const SE3& T_cb_ca, double sigma)
+      : Rf_(T_cb_ca.rotation() * f_a.normalized()),
+        t_(T_cb_ca.translation()),
+        f_b_(f_b.normalized()),
+        B_(TangentBasis(f_b) / sigma) {}
+  bool Evaluate(double const* const* x, double* residuals, double** jac) const override {
+    const double lambda = x[0][0];
+    if (!(std::abs(lambda) > 1e-12)) return false;
+    const Vec3 u = Rf_ / lambda + t_;
+    const double norm = u.norm();
+    if (!(norm > 1e-12)) return false;
+    const Vec3 n = u / norm;
+    Eigen::Map<Vec2> r(residuals);
+    r = B_ * (n - f_b_);
+    if (jac && jac[0]) {
+      const Vec3 du = -Rf_ / (lambda * lambda);
+      Eigen::Map<Vec2> J(jac[0]);
+      J = B_ * ((du - n * n.dot(du)) / norm);
+    }
+    return true;
+  }
+
+ private:
+  Vec3 Rf_, t_, f_b_;
+  Eigen::Matrix<double, 2, 3> B_;
+};
+
 // Ambient (x, y, z, w) Jacobian of a quaternion block from the Jacobian J_theta w.r.t. a
 // left rotation perturbation R <- Exp(theta) R. EigenQuaternionManifold's Plus is
 // q <- [cos|d|, sin|d| d/|d|] q, i.e. theta = 2 d, with PlusJacobian P (4 x 3, orthonormal
@@ -137,6 +181,17 @@ ceres::CostFunction* MakeSameCameraReprojectionFactorAutoDiff(const Vec3& f_i, c
 ceres::CostFunction* MakeReprojectionFactor(const Vec3& f_i, const Vec3& f_j, double sigma_rad) {
   return new ceres::AutoDiffCostFunction<ReprojectionResidual, 2, 7, 7, 7, 7, 1>(
       new ReprojectionResidual(f_i, f_j, sigma_rad));
+}
+
+ceres::CostFunction* MakeSameFrameReprojectionFactor(const Vec3& f_a, const Vec3& f_b,
+                                                     double sigma_rad) {
+  return new ceres::AutoDiffCostFunction<SameFrameResidual, 2, 7, 7, 1>(
+      new SameFrameResidual(f_a, f_b, sigma_rad));
+}
+
+ceres::CostFunction* MakeFixedRigDepthFactor(const Vec3& f_a, const Vec3& f_b, const SE3& T_cb_ca,
+                                             double sigma_rad) {
+  return new FixedRigDepthFactor(f_a, f_b, T_cb_ca, sigma_rad);
 }
 
 Vec2 ReprojectionResidualAt(const Vec3& f_i, const Vec3& f_j, double sigma_rad,

@@ -13,6 +13,7 @@
 
 #include <ceres/ceres.h>
 
+#include "mfvins/geometry/se3.h"
 #include "mfvins/geometry/so3.h"
 
 namespace mfvins {
@@ -28,6 +29,17 @@ ceres::CostFunction* MakeSameCameraReprojectionFactor(const Vec3& f_i, const Vec
                                                       double sigma_rad);
 ceres::CostFunction* MakeSameCameraReprojectionFactorAutoDiff(const Vec3& f_i, const Vec3& f_j,
                                                               double sigma_rad);
+
+// Camera a and camera b != a in the same frame (a cross-camera match, bearing f_a anchoring
+// the track and f_b its sighting by b): the body pose cancels; blocks T_b_ca, T_b_cb, lambda.
+// With the extrinsics held it constrains the inverse depth alone: metric depth at once.
+ceres::CostFunction* MakeSameFrameReprojectionFactor(const Vec3& f_a, const Vec3& f_b,
+                                                     double sigma_rad);
+
+// The same with the extrinsics held (T_cb_ca = T_b_cb^-1 T_b_ca): one block, lambda, with an
+// analytic Jacobian (checked against MakeSameFrameReprojectionFactor in the tests).
+ceres::CostFunction* MakeFixedRigDepthFactor(const Vec3& f_a, const Vec3& f_b, const SE3& T_cb_ca,
+                                             double sigma_rad);
 
 // The whitened residual at given states (tests, consistency checks).
 Vec2 ReprojectionResidualAt(const Vec3& f_i, const Vec3& f_j, double sigma_rad,

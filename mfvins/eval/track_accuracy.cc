@@ -97,6 +97,34 @@ void TrackAccuracy::Add(const FeatureFrame& frame, const std::vector<cv::Mat>& r
     errors_[o.camera][BinOf(o.track_length - 1)].push_back(e);
     if (on_error) on_error(frame.t_ns, o, *px, e);
   }
+  ++frames_;
+  if (!frame.cross.empty()) {
+    std::map<uint64_t, const FeatureObservation*> by_id;
+    for (const FeatureObservation& o : frame.features) by_id[o.id] = &o;
+    for (const CrossObservation& x : frame.cross) {
+      const auto it = by_id.find(x.id);
+      if (it == by_id.end()) continue;
+      const FeatureObservation& o = *it->second;
+      CrossErrors& ce = cross_[{o.camera, x.camera}];
+      ++ce.matched;
+      if (o.camera < 0 || static_cast<size_t>(o.camera) >= range.size() ||
+          x.camera >= static_cast<int>(truth_.cameras()))
+        continue;
+      const auto P_w = truth_.Lift(o.camera, frame.t_ns, o.px, range[o.camera]);
+      const auto T_w_ca = truth_.CameraPose(o.camera, frame.t_ns);
+      if (!P_w || !T_w_ca) continue;
+      const auto px_b = truth_.Project(x.camera, frame.t_ns, *P_w);
+      if (!px_b) continue;
+      ce.px.push_back((x.px - *px_b).norm());
+      const double r_true = (T_w_ca->Inverse() * *P_w).norm();
+      const double rel = std::abs(x.range - r_true) / r_true;
+      if (r_true <= 5.0) ce.rel_5m.push_back(rel);
+      if (r_true <= 10.0) {
+        ce.rel_10m.push_back(rel);
+        ce.signed_10m.push_back((x.range - r_true) / r_true);
+      }
+    }
+  }
   // Features gone from the frontend are never seen again under their id: drop them.
   if (features_.size() > 20000) {
     std::map<uint64_t, Feature> live;
@@ -106,6 +134,35 @@ void TrackAccuracy::Add(const FeatureFrame& frame, const std::vector<cv::Mat>& r
     }
     features_.swap(live);
   }
+}
+
+namespace {
+double Quantile(std::vector<double> v, double q) {
+  if (v.empty()) return 0.0;
+  const size_t k = std::min(v.size() - 1, static_cast<size_t>(q * v.size()));
+  std::nth_element(v.begin(), v.begin() + k, v.end());
+  return v[k];
+}
+}  // namespace
+
+std::vector<CrossPairAccuracy> TrackAccuracy::CrossPairs() const {
+  std::vector<CrossPairAccuracy> out;
+  for (const auto& [key, ce] : cross_) {
+    CrossPairAccuracy p;
+    p.a = key.first;
+    p.b = key.second;
+    p.matched = ce.matched;
+    p.judged = static_cast<int64_t>(ce.px.size());
+    p.median_px = Quantile(ce.px, 0.5);
+    p.p90_px = Quantile(ce.px, 0.9);
+    p.within_5m = static_cast<int64_t>(ce.rel_5m.size());
+    p.within_10m = static_cast<int64_t>(ce.rel_10m.size());
+    p.range_rel_median_5m = Quantile(ce.rel_5m, 0.5);
+    p.range_rel_median_10m = Quantile(ce.rel_10m, 0.5);
+    p.range_bias_10m = Quantile(ce.signed_10m, 0.5);
+    out.push_back(p);
+  }
+  return out;
 }
 
 std::vector<TrackErrorBin> TrackAccuracy::Bins(int camera) const {

@@ -36,6 +36,7 @@ class TrackTruth {
   ~TrackTruth();
   size_t cameras() const { return models_.size(); }
   const CameraModel& model(int camera) const { return *models_[camera]; }
+  double timeshift(int camera) const { return rig_.cameras[camera].timeshift_cam_imu; }
   // T_w_c of `camera`'s image stamped t_ns (its time shift applied); none outside the truth.
   std::optional<SE3> CameraPose(int camera, int64_t t_ns) const;
   // The world point seen at `px` (range image CV_32F metres along the ray, 0 = none).
@@ -56,6 +57,18 @@ struct TrackErrorBin {
   double median_px = 0.0, p90_px = 0.0, rms_px = 0.0;
 };
 
+// Cross-camera matches of one ordered camera pair against the truth: each match's pixel in
+// camera b against the true one (the feature's pixel in a lifted with a's rendered range and
+// projected into b), and its triangulated range against the rendered one.
+struct CrossPairAccuracy {
+  int a = 0, b = 0;
+  int64_t matched = 0, judged = 0;
+  double median_px = 0.0, p90_px = 0.0;
+  int64_t within_5m = 0, within_10m = 0;  // judged matches whose true range is within
+  double range_rel_median_5m = 0.0, range_rel_median_10m = 0.0;  // |r - r_true| / r_true
+  double range_bias_10m = 0.0;  // median of (r - r_true) / r_true within 10 m: a scale bias
+};
+
 class TrackAccuracy {
  public:
   // `truth`: body poses (seconds, the IMU's clock). Throws std::invalid_argument when it is
@@ -69,6 +82,9 @@ class TrackAccuracy {
 
   // Errors by age: 1-4, 5-9, 10-19, 20-39 and 40 or more frames; camera -1 pools all.
   std::vector<TrackErrorBin> Bins(int camera = -1) const;
+  // Cross-camera matches by ordered pair (those seen at least once), and the frames added.
+  std::vector<CrossPairAccuracy> CrossPairs() const;
+  int64_t frames() const { return frames_; }
   int64_t lifted() const { return lifted_; }
   // Called with every judged observation, its true pixel and its error [px] (a debug dump).
   std::function<void(int64_t t_ns, const FeatureObservation&, const Vec2& truth_px, double error)>
@@ -86,7 +102,12 @@ class TrackAccuracy {
   std::map<uint64_t, Feature> features_;
   // errors_[camera][bin]
   std::vector<std::vector<std::vector<double>>> errors_;
-  int64_t lifted_ = 0, skipped_ = 0;
+  int64_t lifted_ = 0, skipped_ = 0, frames_ = 0;
+  struct CrossErrors {
+    int64_t matched = 0;
+    std::vector<double> px, rel_5m, rel_10m, signed_10m;
+  };
+  std::map<std::pair<int, int>, CrossErrors> cross_;
 };
 
 }  // namespace mfvins

@@ -91,6 +91,29 @@ void TrackOracle::Apply(FeatureFrame* frame, const std::vector<cv::Mat>& range) 
     f.last_t_ns = frame->t_ns;
     kept.push_back(o);
   }
+  // Cross-camera matches of the kept features: judged (or replaced) like their own camera's
+  // pixel, with the feature's world point projected into the other camera.
+  std::set<uint64_t> kept_ids;
+  for (const FeatureObservation& o : kept) kept_ids.insert(o.id);
+  std::vector<CrossObservation> cross;
+  for (CrossObservation x : frame->cross) {
+    if (!kept_ids.count(x.id) || x.camera < 0 || x.camera >= static_cast<int>(truth_.cameras()))
+      continue;
+    const Feature& f = features_.at(x.id);
+    const auto truth_px = truth_.Project(x.camera, frame->t_ns, f.P_w);
+    if (!truth_px) continue;
+    if (options_.mode == TrackOracleMode::kInliers &&
+        (x.px - *truth_px).norm() > options_.max_error_px)
+      continue;
+    if (options_.mode == TrackOracleMode::kExact) {
+      x.px = *truth_px + options_.noise_px * Vec2(noise(rng_), noise(rng_));
+      const auto b = truth_.model(x.camera).Unproject(x.px - x.velocity * truth_.timeshift(x.camera));
+      if (!b) continue;
+      x.bearing = *b;
+    }
+    cross.push_back(x);
+  }
+  frame->cross = std::move(cross);
   // Ids never come back once gone from the frontend: forget those not in this frame.
   if (features_.size() > 20000) {
     std::set<uint64_t> live;

@@ -171,6 +171,8 @@ Frontend::Frontend(const CameraRig& rig, const FrontendOptions& options)
       }
     cams_.push_back(std::move(st));
   }
+  if (options_.cross_camera.enabled)
+    pairs_ = FindCameraPairs(rig_, options_.lens_fov_deg, options_.cross_camera.margin_deg);
   metrics_.detection_ms_total.assign(cams_.size(), 0.0);
   metrics_.detection_calls.assign(cams_.size(), 0);
   metrics_.camera_faults.assign(cams_.size(), {});
@@ -570,7 +572,73 @@ FeatureFrame Frontend::Process(const FrameBundle& frame, const std::vector<ImuSa
     }
     out.cameras[c] = st.debug;
   }
+  if (!pairs_.empty()) MatchAcrossCameras(&out);
   return out;
+}
+
+void Frontend::MatchAcrossCameras(FeatureFrame* out) {
+  // Half-resolution images for the epipolar search, once per camera.
+  std::vector<cv::Mat> half(cams_.size());
+  auto halve = [&](size_t c) {
+    if (cams_[c]->debug.health == CameraHealth::kOk) cv::pyrDown(cams_[c]->current, half[c]);
+  };
+  if (options_.parallel) {
+    tbb::parallel_for(size_t(0), cams_.size(), halve);
+  } else {
+    for (size_t c = 0; c < cams_.size(); ++c) halve(c);
+  }
+  std::vector<std::vector<CrossObservation>> found(pairs_.size());
+  out->pairs.assign(pairs_.size(), {});
+  auto match_pair = [&](size_t k) {
+    const CameraPair& pair = pairs_[k];
+    CrossPairDebug& dbg = out->pairs[k];
+    dbg.a = pair.a;
+    dbg.b = pair.b;
+    const CameraState& a = *cams_[pair.a];
+    const CameraState& b = *cams_[pair.b];
+    if (a.debug.health != CameraHealth::kOk || b.debug.health != CameraHealth::kOk) return;
+    // Longest tracks first: their landmarks live longest in the window.
+    std::vector<size_t> order(a.px.size());
+    for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+    std::stable_sort(order.begin(), order.end(),
+                     [&](size_t i, size_t j) { return a.length[i] > a.length[j]; });
+    const int cap = options_.cross_camera.max_per_pair;
+    const int every = std::max(1, options_.cross_camera.every_frames);
+    for (size_t i : order) {
+      if (cap > 0 && dbg.matched >= cap) break;
+      if ((a.length[i] - 1) % every != 0) continue;
+      const CrossMatch m =
+          MatchAcross(pair, *a.model, *b.model, a.current, b.current, a.px[i], a.velocity[i],
+                      a.timeshift_s, b.timeshift_s, options_.cross_camera, half[pair.a],
+                      half[pair.b]);
+      if (m.why == "outside") continue;
+      ++dbg.tried;
+      if (!m.ok) {
+        ++dbg.rejected[m.why];
+        continue;
+      }
+      ++dbg.matched;
+      CrossObservation o;
+      o.id = a.ids[i];
+      o.camera = pair.b;
+      o.px = m.px_b;
+      o.bearing = m.bearing_b;
+      o.velocity = m.velocity_b;
+      o.range = m.range_a;
+      found[k].push_back(o);
+    }
+  };
+  if (options_.parallel) {
+    tbb::parallel_for(size_t(0), pairs_.size(), match_pair);
+  } else {
+    for (size_t k = 0; k < pairs_.size(); ++k) match_pair(k);
+  }
+  for (size_t k = 0; k < pairs_.size(); ++k) {
+    out->cross.insert(out->cross.end(), found[k].begin(), found[k].end());
+    auto& counts = metrics_.cross_pairs[{pairs_[k].a, pairs_[k].b}];
+    counts.first += out->pairs[k].tried;
+    counts.second += out->pairs[k].matched;
+  }
 }
 
 FrontendMetrics Frontend::Metrics() const {

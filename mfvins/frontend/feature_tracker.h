@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "mfvins/camera/camera_model.h"
+#include "mfvins/frontend/cross_camera.h"
 #include "mfvins/frontend/feature_detector.h"
 #include "mfvins/frontend/outlier_filter.h"
 #include "mfvins/io/sensor_stream.h"
@@ -58,6 +59,9 @@ struct FrontendOptions {
   double reference_min_zncc = 0.9;
   double reference_max_shift_px = 1.0;
   int reference_max_age = 40;
+  // Cross-camera matching (cross_camera.h): each feature also searched for in every camera
+  // whose lens overlaps its own, in the same bundle (off in the paper's rows).
+  CrossCameraOptions cross_camera;
   bool parallel = true;
   // Camera health: a camera whose image is missing, dark, frozen (identical to its previous
   // image) or covered (no large-scale contrast: a lens behind something close) gives no
@@ -94,10 +98,29 @@ struct CameraFrontendDebug {
   bool exposure_compensated = false;
 };
 
+// Feature `id` (of its own camera) found by cross-camera matching in another camera.
+struct CrossObservation {
+  uint64_t id = 0;
+  int camera = 0;  // the other camera
+  Vec2 px = Vec2::Zero();
+  Vec3 bearing = Vec3::UnitZ();  // at the bundle's time (the other camera's offset removed)
+  Vec2 velocity = Vec2::Zero();  // [px/s]
+  double range = 0.0;            // triangulated along the feature's own ray [m]
+};
+
+// One ordered pair's cross-camera matching on one frame: features tried, and matched.
+struct CrossPairDebug {
+  int a = 0, b = 0;
+  int tried = 0, matched = 0;
+  std::map<std::string, int> rejected;  // by reason (cross_camera.h)
+};
+
 struct FeatureFrame {
   int64_t t_ns = 0;
   std::vector<FeatureObservation> features;
   std::vector<CameraFrontendDebug> cameras;
+  std::vector<CrossObservation> cross;  // empty unless cross_camera is enabled
+  std::vector<CrossPairDebug> pairs;
 };
 
 // The paper's metrics (Table 3): detection time per camera, features detected but never
@@ -115,6 +138,8 @@ struct FrontendMetrics {
   // after a usable frame), and exposure jumps compensated.
   std::vector<std::map<std::string, int>> camera_faults;
   std::vector<int> camera_exclusions, exposure_compensations;
+  // Cross-camera matching, per ordered pair (a, b): features tried and matched.
+  std::map<std::pair<int, int>, std::pair<int64_t, int64_t>> cross_pairs;
   double MeanDetectionMs() const;
   double UntrackedPercent() const { return detected ? 100.0 * untracked / detected : 0.0; }
   double UntrackedPer100s() const { return duration_s > 0 ? untracked * 100.0 / duration_s : 0.0; }
@@ -137,9 +162,13 @@ class Frontend {
   FrontendMetrics Metrics() const;
   const FrontendOptions& options() const { return options_; }
   const CameraModel& camera(size_t i) const;
+  // The ordered camera pairs cross-camera matching uses (empty when it is off).
+  const std::vector<CameraPair>& camera_pairs() const { return pairs_; }
 
  private:
   struct CameraState;
+  void MatchAcrossCameras(FeatureFrame* out);
+  std::vector<CameraPair> pairs_;
   FrontendOptions options_;
   CameraRig rig_;
   std::vector<std::unique_ptr<CameraState>> cams_;

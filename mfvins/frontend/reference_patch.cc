@@ -23,7 +23,7 @@ inline bool Inside(const cv::Mat& img, double x, double y, double margin) {
 }  // namespace
 
 std::shared_ptr<const ReferencePatch> CutReferencePatch(const cv::Mat& image, const Vec2& px,
-                                                        int half) {
+                                                        int half, bool for_fit) {
   if (image.type() != CV_8U || half < 1) return nullptr;
   const double reach = half + 1.0;
   if (!Inside(image, px.x() - reach, px.y() - reach, 0) ||
@@ -37,11 +37,13 @@ std::shared_ptr<const ReferencePatch> CutReferencePatch(const cv::Mat& image, co
   p->weight.resize(n * n);
   p->steepest.resize(n * n);
   const double s = 0.5 * half;
+  std::vector<double> g(n);  // the Gaussian is separable: (2h+1) exponentials, not (2h+1)^2
+  for (int i = -half; i <= half; ++i) g[i + half] = std::exp(-(i * i) / (2 * s * s));
   double wsum = 0, m = 0;
   for (int j = -half, k = 0; j <= half; ++j)
     for (int i = -half; i <= half; ++i, ++k) {
       p->value[k] = static_cast<float>(Sample(image, px.x() + i, px.y() + j));
-      p->weight[k] = static_cast<float>(std::exp(-(i * i + j * j) / (2 * s * s)));
+      p->weight[k] = static_cast<float>(g[i + half] * g[j + half]);
       wsum += p->weight[k];
       m += p->weight[k] * p->value[k];
     }
@@ -51,6 +53,7 @@ std::shared_ptr<const ReferencePatch> CutReferencePatch(const cv::Mat& image, co
   for (int k = 0; k < n * n; ++k)
     var += p->weight[k] * (p->value[k] - p->mean) * (p->value[k] - p->mean);
   p->contrast = std::sqrt(var / wsum);
+  if (!for_fit) return p->contrast > 1.0 ? p : nullptr;
   Eigen::Matrix<double, 6, 6> H = Eigen::Matrix<double, 6, 6>::Zero();
   for (int j = -half, k = 0; j <= half; ++j)
     for (int i = -half; i <= half; ++i, ++k) {
@@ -133,15 +136,20 @@ AffineFit FitAffine(const ReferencePatch& ref, const cv::Mat& image, const Vec2&
   }
   if (!fit.converged) return fit;
   // The ZNCC at the final warp.
-  if (!SampleWarped(ref, image, fit.px, fit.A, &warped, &m, &var)) {
-    fit.converged = false;
-    return fit;
-  }
+  fit.zncc = WarpedZncc(ref, image, fit.px, fit.A);
+  if (fit.zncc < -0.999) fit.converged = false;
+  return fit;
+}
+
+double WarpedZncc(const ReferencePatch& ref, const cv::Mat& image, const Vec2& c, const Mat2& A) {
+  const int n = 2 * ref.half + 1;
+  std::vector<double> warped(n * n);
+  double m = 0, var = 0;
+  if (!SampleWarped(ref, image, c, A, &warped, &m, &var) || !(var > 0)) return -1.0;
   double cov = 0;
   for (int k = 0; k < n * n; ++k)
     cov += ref.weight[k] * (warped[k] - m) * (ref.value[k] - ref.mean);
-  fit.zncc = var > 0 ? cov / std::sqrt(var * ref.weight_sum) / ref.contrast : 0.0;
-  return fit;
+  return cov / std::sqrt(var * ref.weight_sum) / ref.contrast;
 }
 
 }  // namespace mfvins

@@ -33,8 +33,9 @@ struct ReferencePatch {
 
 // Cuts the patch around `px` of an 8-bit image. Null when it does not fit inside the image
 // (with a pixel to spare for the gradients) or has too little texture for the affine fit.
+// for_fit false: values and weights only, for WarpedZncc (no gradients, no FitAffine).
 std::shared_ptr<const ReferencePatch> CutReferencePatch(const cv::Mat& image, const Vec2& px,
-                                                        int half);
+                                                        int half, bool for_fit = true);
 
 struct AffineFit {
   bool converged = false;
@@ -49,5 +50,9 @@ struct AffineFit {
 // degenerates (a singular value of A outside [0.5, 2]); converged is false for the last two.
 AffineFit FitAffine(const ReferencePatch& ref, const cv::Mat& image, const Vec2& c0, const Mat2& A0,
                     int max_iterations = 10);
+
+// The weighted ZNCC between the patch and the image warped by (c, A); -1 when the warped patch
+// leaves the image (or has no contrast).
+double WarpedZncc(const ReferencePatch& ref, const cv::Mat& image, const Vec2& c, const Mat2& A);
 
 }  // namespace mfvins

@@ -127,7 +127,8 @@ SystemConfig LoadSystemConfig(const std::string& path, const std::vector<std::st
                     "reference_window",
                     "reference_min_zncc",
                     "reference_max_shift_px",
-                    "reference_max_age"});
+                    "reference_max_age",
+                    "cross_camera"});
   std::string detector = DetectorName(f.detector.type);
   fe.Get("detector", &detector);
   try {
@@ -183,6 +184,28 @@ SystemConfig LoadSystemConfig(const std::string& path, const std::vector<std::st
   fe.Get("exposure_jump_ratio", &f.exposure_jump_ratio);
   if (f.detector.fast_threshold < 0 || f.detector.fast_threshold > 255)
     throw ConfigError(path, "frontend.fast_threshold", "must be within [0, 255]");
+  CrossCameraOptions& x = f.cross_camera;
+  const Section xc(fe.Child("cross_camera"), path, "frontend.cross_camera.",
+                   {"enabled", "margin_deg", "max_incidence_deg", "min_depth_m", "max_epipolar_px",
+                    "min_zncc", "min_peak_ratio", "backward_px", "patch_half", "max_per_pair",
+                    "every_frames"});
+  xc.Get("enabled", &x.enabled);
+  xc.Get("margin_deg", &x.margin_deg);
+  xc.Get("max_incidence_deg", &x.max_incidence_deg);
+  xc.Get("min_depth_m", &x.min_depth_m);
+  xc.Get("max_epipolar_px", &x.max_epipolar_px);
+  xc.Get("min_zncc", &x.min_zncc);
+  xc.Get("min_peak_ratio", &x.min_peak_ratio);
+  xc.Get("backward_px", &x.backward_px);
+  xc.Get("patch_half", &x.patch_half);
+  xc.Get("max_per_pair", &x.max_per_pair);
+  xc.Get("every_frames", &x.every_frames);
+  if (!(x.min_depth_m > 0))
+    throw ConfigError(path, "frontend.cross_camera.min_depth_m", "must be positive");
+  if (x.patch_half < 2 || x.patch_half > 15)
+    throw ConfigError(path, "frontend.cross_camera.patch_half", "must be within [2, 15]");
+  if (!(x.max_epipolar_px > 0))
+    throw ConfigError(path, "frontend.cross_camera.max_epipolar_px", "must be positive");
 
   EstimatorOptions& e = c.estimator;
   const Section es(top.Child("estimator"), path, "estimator.",
@@ -200,6 +223,8 @@ SystemConfig LoadSystemConfig(const std::string& path, const std::vector<std::st
                     "outlier_px",
                     "marginalize_live_tracks",
                     "time_offset_compensation",
+                    "use_cross_camera",
+                    "cross_camera_all_views",
                     "estimate_extrinsics",
                     "use_depth",
                     "depth_delta",
@@ -245,6 +270,8 @@ SystemConfig LoadSystemConfig(const std::string& path, const std::vector<std::st
   es.Get("outlier_px", &e.outlier_px);
   es.Get("marginalize_live_tracks", &e.marginalize_live_tracks);
   es.Get("time_offset_compensation", &e.time_offset_compensation);
+  es.Get("use_cross_camera", &e.use_cross_camera);
+  es.Get("cross_camera_all_views", &e.cross_camera_all_views);
   es.Get("estimate_extrinsics", &e.estimate_extrinsics);
   es.Get("use_depth", &e.use_depth);
   es.Get("depth_delta", &e.depth_delta);
