@@ -110,6 +110,9 @@ VioRunOutput RunVioJob(const VioRunInput& in) {
   }
   fs::create_directories(in.out);
   VioSystem vio(stream->rig(), stream->imu_calibration(), config);
+  if (config.frontend.cross_camera.enabled)
+    std::fprintf(stderr, "cross-camera matching on camera pairs: %s\n",
+                 DescribeCameraPairs(vio.frontend().camera_pairs()).c_str());
   std::unique_ptr<TrackOracle> oracle;
   if (!in.track_oracle.empty()) {
     TrackOracleOptions oo;
@@ -347,6 +350,19 @@ VioRunOutput RunVioJob(const VioRunInput& in) {
   j << "  \"features\": {\"detection_ms_per_camera\": " << m.MeanDetectionMs()
     << ", \"detected\": " << m.detected << ", \"untracked_pct\": " << m.UntrackedPercent()
     << ", \"average_tracked_frames\": " << m.AverageTrackedFrames() << "},\n";
+  if (!m.cross_pairs.empty()) {
+    // Cross-camera matching per ordered pair (a's features found in b).
+    j << "  \"cross_camera\": [";
+    bool first = true;
+    for (const auto& [key, counts] : m.cross_pairs) {
+      j << (first ? "" : ", ") << "{\"a\": " << key.first << ", \"b\": " << key.second
+        << ", \"tried\": " << counts.first << ", \"matched\": " << counts.second
+        << ", \"matched_per_frame\": "
+        << (m.frames ? static_cast<double>(counts.second) / m.frames : 0.0) << "}";
+      first = false;
+    }
+    j << "],\n";
+  }
   {
     const EstimatorState st = vio.estimator().State();
     auto v3 = [](const Vec3& v) {

@@ -35,6 +35,8 @@ mfvins_test(frontend_test LABEL integration SOURCES frontend_test.cc
             LIBS mfvins_frontend mfvins_sim opencv_imgcodecs opencv_features2d)
 mfvins_test(reference_patch_test LABEL unit SOURCES reference_patch_test.cc
   LIBS mfvins_frontend opencv_imgproc opencv_video)
+mfvins_test(cross_camera_test LABEL unit SOURCES cross_camera_test.cc
+  LIBS mfvins_frontend opencv_imgproc)
 mfvins_test(fast9_test LABEL unit SOURCES fast9_test.cc
             LIBS mfvins_frontend opencv_features2d opencv_imgcodecs opencv_imgproc)
 mfvins_test(eval_test LABEL unit SOURCES eval_test.cc LIBS mfvins_eval)

@@ -209,5 +209,38 @@ TEST(ReprojectionFactor, AnalyticJacobiansMatchAutomaticDifferentiation) {
               worst_j);
 }
 
+TEST(ReprojectionFactor, FixedRigDepthFactorMatchesTheTwoCameraSameFrameFactor) {
+  // The analytic depth-only factor of a cross-camera match against the automatic one on the
+  // two extrinsics and the depth: same residual, same derivative in lambda.
+  std::mt19937 rng(9);
+  std::normal_distribution<double> n;
+  double worst_r = 0.0, worst_j = 0.0;
+  for (int trial = 0; trial < 200; ++trial) {
+    double ex_a[7], ex_b[7];
+    ToBlock(SE3(ExpQuat(Vec3(n(rng), n(rng), n(rng))), Vec3(n(rng), n(rng), n(rng)) * 0.2), ex_a);
+    ToBlock(SE3(ExpQuat(Vec3(n(rng), n(rng), n(rng))), Vec3(n(rng), n(rng), n(rng)) * 0.2), ex_b);
+    const Vec3 f_a = Vec3(n(rng), n(rng), n(rng)).normalized();
+    const Vec3 f_b = Vec3(n(rng), n(rng), n(rng)).normalized();
+    double lambda = 0.05 + 0.5 * std::abs(n(rng));
+    const SE3 T_b_ca(Quat(ex_a + 3), Vec3(ex_a)), T_b_cb(Quat(ex_b + 3), Vec3(ex_b));
+    std::unique_ptr<ceres::CostFunction> fixed(
+        MakeFixedRigDepthFactor(f_a, f_b, T_b_cb.Inverse() * T_b_ca, 0.005));
+    std::unique_ptr<ceres::CostFunction> full(MakeSameFrameReprojectionFactor(f_a, f_b, 0.005));
+    Vec2 r1, r2, j1;
+    Eigen::Matrix<double, 2, 7, Eigen::RowMajor> Ja, Jb;
+    Vec2 j2;
+    const double* p1[1] = {&lambda};
+    const double* p2[3] = {ex_a, ex_b, &lambda};
+    double* jac1[1] = {j1.data()};
+    double* jac2[3] = {Ja.data(), Jb.data(), j2.data()};
+    ASSERT_TRUE(fixed->Evaluate(p1, r1.data(), jac1));
+    ASSERT_TRUE(full->Evaluate(p2, r2.data(), jac2));
+    worst_r = std::max(worst_r, (r1 - r2).norm());
+    worst_j = std::max(worst_j, (j1 - j2).norm() / std::max(1.0, j2.norm()));
+  }
+  EXPECT_LT(worst_r, 1e-9);
+  EXPECT_LT(worst_j, 1e-9);
+}
+
 }  // namespace
 }  // namespace mfvins

@@ -18,7 +18,8 @@ struct Window {
   std::vector<Vec3> true_velocities_b;
 };
 
-Window Align(const sim::Trajectory& traj, double t0, double t1, double true_scale) {
+Window Align(const sim::Trajectory& traj, double t0, double t1, double true_scale,
+             double known_scale = 0.0) {
   const CameraRig rig = LoadCamchain(test::SourceDir() + "/config/camchain-imucam.yaml");
   const SE3 T_b_c = rig.cameras[0].T_b_c();
   sim::ImuSimOptions o;
@@ -34,6 +35,7 @@ Window Align(const sim::Trajectory& traj, double t0, double t1, double true_scal
   w.true_gravity_c0 = T_c0_w.R() * Vec3(0, 0, -9.81);
   AlignmentInput in;
   in.T_b_c = T_b_c;
+  in.known_scale = known_scale;
   std::vector<std::unique_ptr<ImuPreintegration>> store;
   const double dt = 0.1;
   for (double t = t0; t <= t1 + 1e-9; t += dt) {
@@ -92,6 +94,20 @@ TEST(VisualInertialAlignment, RecoversScaleGravityBiasAndVelocities) {
     }
   }
   ExpectRecovered(Align(traj, t_turn - 1.5, t_turn + 1.5, 0.4), "turn", 0.05);
+}
+
+TEST(VisualInertialAlignment, AKnownScaleIsHeldAndGravityFollowsOnAShortWindow) {
+  // A metric scale from two-camera landmarks: the alignment keeps it and solves gravity and
+  // the velocities from one second of the ramp out of rest.
+  const auto sc =
+      sim::LoadScenario(test::SourceDir() + "/scenarios/driving_case1.yaml", test::SourceDir());
+  const sim::Trajectory traj(sc.trajectory);
+  const Window w = Align(traj, 0.3, 1.3, 2.7, 2.7);
+  ExpectRecovered(w, "start, 1 s, scale known", 1e-6);
+  // A scale 2 % off stays 2 % off: the prior holds it, gravity still within a degree.
+  const Window off = Align(traj, 0.3, 1.3, 2.7, 2.7 * 1.02);
+  ASSERT_TRUE(off.result.ok);
+  EXPECT_NEAR(off.result.scale / 2.7, 1.02, 1e-6);
 }
 
 }  // namespace

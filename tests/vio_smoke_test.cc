@@ -181,6 +181,18 @@ TEST_F(VioSmoke, OmniInitializesAndTracksDrivingCase1) {
   EXPECT_LT(m.ate_m, 0.4);            // 0.092-0.271 m; median 0.189 m (0.412 m)
 }
 
+// This project's row: omni with the overlaps (config/omni_overlap.yaml). Landmarks two cameras
+// see at once have metric depth from the 0.19 m baselines, so the scale no longer rests on the
+// accelerations alone.
+TEST_F(VioSmoke, OmniOverlapInitializesAndTracksDrivingCase1) {
+  const SmokeMedians m = RunSeeds("omni_overlap");
+  EXPECT_LT(m.init_after_s, 3.0);  // OVERLAP_INIT
+  EXPECT_LT(m.gravity_err_deg, 1.2);  // OVERLAP_GRAVITY
+  EXPECT_LT(m.scale_err, 0.05);       // OVERLAP_SCALE
+  EXPECT_EQ(m.max_resets, 0);
+  EXPECT_LT(m.ate_m, 0.4);  // OVERLAP_ATE
+}
+
 TEST_F(VioSmoke, FrontInitializesAndTracksDrivingCase1) {
   const SmokeMedians m = RunSeeds("front");
   EXPECT_LT(m.init_after_s, 3.0);     // 2.25 s on every seed

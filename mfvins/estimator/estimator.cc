@@ -7,6 +7,7 @@
 
 #include "mfvins/estimator/reprojection_factor.h"
 #include "mfvins/estimator/structure_from_motion.h"
+#include "mfvins/frontend/cross_camera.h"
 #include "mfvins/estimator/visual_inertial_alignment.h"
 #include "mfvins/imu/imu_factor.h"
 
@@ -543,6 +544,8 @@ bool Estimator::TryInitialize() {
   AlignmentInput in;
   in.T_c0_c = sfm.T_c0_c;
   in.T_b_c = BlockToSE3(extrinsics_[sfm_cam].data());
+  int metric_landmarks = 0;
+  in.known_scale = CrossCameraScale(sfm, sfm_cam, &metric_landmarks);
   for (size_t k = 1; k < frames_.size(); ++k) in.pre.push_back(frames_[k]->pre.get());
   const AlignmentResult al = AlignVisualInertial(in, options_.gravity);
   if (!al.ok) return wait("visual-inertial alignment: " + al.why);
@@ -598,14 +601,71 @@ bool Estimator::TryInitialize() {
   bias_prior_sb_ = frames_[0]->sb;
   char msg[256];
   std::snprintf(msg, sizeof(msg),
-                "initialized on camera %d: scale %.4f, gyro bias [%.4f %.4f %.4f], rotations "
+                "initialized on camera %d: scale %.4f%s, gyro bias [%.4f %.4f %.4f], rotations "
                 "within %.2f deg of the gyroscope, accel spread %.3f m/s^2, travel %.2f m over "
                 "the window's %.2f s, %d tracks",
-                sfm_cam, al.scale, al.gyro_bias.x(), al.gyro_bias.y(), al.gyro_bias.z(), worst_deg,
+                sfm_cam, al.scale,
+                in.known_scale > 0
+                    ? (" (from " + std::to_string(metric_landmarks) + " two-camera landmarks)").c_str()
+                    : "",
+                al.gyro_bias.x(), al.gyro_bias.y(), al.gyro_bias.z(), worst_deg,
                 accel_std, travel, (frames_.back()->t_ns - frames_.front()->t_ns) * 1e-9,
                 SolvedTracks());
   Event(msg);
   return true;
+}
+
+double Estimator::CrossCameraScale(const SfmResult& sfm, int camera, int* used) const {
+  *used = 0;
+  if (!options_.use_cross_camera || options_.init_min_cross_landmarks <= 0) return 0.0;
+  // Per landmark of the SfM camera seen by a second camera in some frame k: its metric
+  // inverse depth there (two rays, the extrinsic baseline) against SfM's (up to scale).
+  // The scale s maps SfM lengths to metres, rho_sfm = s rho_metric. The metric inverse depth
+  // (two rays 0.2 m apart) is the noisy one, with noise about even in inverse depth; SfM's,
+  // from the whole window, is far better.
+  std::vector<std::pair<double, double>> rho;  // (metric, sfm)
+  for (const auto& [id, t] : tracks_) {
+    if (t.camera != camera) continue;
+    const auto p = sfm.points.find(id);
+    if (p == sfm.points.end()) continue;
+    for (size_t j = 0; j < t.obs.size(); ++j) {
+      if (t.obs[j].cross.empty()) continue;
+      const size_t k = t.start + j;
+      if (k >= sfm.T_c0_c.size()) break;
+      const double r_sfm = (sfm.T_c0_c[k].Inverse() * p->second).norm();
+      std::vector<double> r_metric;
+      for (const Observation::CrossView& v : t.obs[j].cross) {
+        const SE3 T_cb_ca = BlockToSE3(extrinsics_[v.camera].data()).Inverse() *
+                            BlockToSE3(extrinsics_[camera].data());
+        CameraPair pair;
+        pair.R_b_a = T_cb_ca.rotation().toRotationMatrix();
+        pair.t_b_a = T_cb_ca.translation();
+        if (const auto r = TriangulatePairRange(pair, t.obs[j].bearing, v.bearing))
+          r_metric.push_back(*r);
+      }
+      if (r_metric.empty() || !(r_sfm > 0)) continue;
+      const double r = r_metric[0];
+      if (r < options_.min_depth || r > options_.max_depth) continue;
+      rho.push_back({1.0 / r, 1.0 / r_sfm});
+      break;  // one frame per landmark
+    }
+  }
+  if (static_cast<int>(rho.size()) < options_.init_min_cross_landmarks) return 0.0;
+  std::vector<double> ratio;
+  for (const auto& [m, f] : rho) ratio.push_back(f / m);
+  std::nth_element(ratio.begin(), ratio.begin() + ratio.size() / 2, ratio.end());
+  const double s0 = ratio[ratio.size() / 2];
+  // Least squares of the noisy metric inverse depths on SfM's, rho_metric = rho_sfm / s, over
+  // the landmarks within 30 % of the median: s = sum rho_sfm^2 / sum rho_sfm rho_metric.
+  double num = 0, den = 0;
+  for (const auto& [m, f] : rho) {
+    if (std::abs(f / m / s0 - 1.0) > 0.3) continue;
+    num += f * f;
+    den += f * m;
+    ++*used;
+  }
+  if (*used < options_.init_min_cross_landmarks || !(den > 0)) return 0.0;
+  return num / den;  // metres = s * SfM lengths, as the alignment's scale
 }
 
 void Estimator::TriangulateTracks() {

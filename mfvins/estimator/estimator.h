@@ -45,6 +45,8 @@
 
 namespace mfvins {
 
+struct SfmResult;
+
 struct EstimatorOptions {
   int window = 10;                     // keyframes (the window holds window + 1 frames)
   std::vector<int> sfm_cameras = {0};  // tried in order for initialization
@@ -71,6 +73,9 @@ struct EstimatorOptions {
   // frame that has any (in the anchor frame a factor on the inverse depth alone); true, every
   // frame's (each later one a factor on two poses, two extrinsics and the depth).
   bool cross_camera_all_views = false;
+  // Initialization takes its scale from landmarks the structure-from-motion camera shares
+  // with another camera in one frame, when at least this many agree (0: from the IMU alone).
+  int init_min_cross_landmarks = 20;
   bool estimate_extrinsics = false;
   // Depth hook.
   bool use_depth = false;
@@ -224,6 +229,9 @@ class Estimator {
   std::unique_ptr<ImuPreintegration> Preintegrate(double t0, double t1) const;
   bool IsKeyframe() const;
   bool TryInitialize();
+  // The metric scale of structure from motion on `camera` from its two-camera landmarks
+  // (0: too few); *used gets their number.
+  double CrossCameraScale(const SfmResult& sfm, int camera, int* used) const;
   bool TryStaticInitialize();
   bool Stationary(size_t k) const;  // the interval from window frame k-1 to k
   // Mean accelerometer and gyro readings of the samples in [t0, t1]; returns their number.

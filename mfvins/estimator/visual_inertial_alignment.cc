@@ -100,6 +100,13 @@ AlignmentResult AlignVisualInertial(AlignmentInput& in, double gravity) {
         for (int c = 0; c < Ak.cols(); ++c) H(idx[r], idx[c]) += AtA(r, c);
       }
     }
+    if (in.known_scale > 0) {
+      // The scale held by a prior far stiffer than the IMU rows.
+      const int is = dim - 1;
+      const double w = 1e8 * (1.0 + H(is, is));
+      H(is, is) += w;
+      rhs[is] += w * in.known_scale;
+    }
     return H.ldlt().solve(rhs);
   };
 

@@ -24,6 +24,9 @@ struct AlignmentInput {
   std::vector<SE3> T_c0_c;              // camera poses from SfM, up to scale
   std::vector<ImuPreintegration*> pre;  // pre[k]: frame k -> k+1 (size n - 1)
   SE3 T_b_c;                            // extrinsic of the SfM camera
+  // > 0: the metric scale is known (from landmarks two cameras saw at once) and held there;
+  // the accelerations then only have to give velocities and gravity.
+  double known_scale = 0.0;
 };
 
 struct AlignmentResult {

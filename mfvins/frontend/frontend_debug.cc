@@ -1,5 +1,6 @@
 #include "mfvins/frontend/frontend_debug.h"
 
+#include <map>
 #include <opencv2/imgproc.hpp>
 
 namespace mfvins {
@@ -43,6 +44,34 @@ cv::Mat DrawFrontendMosaic(const std::vector<cv::Mat>& images, const FeatureFram
                     d.rejected_tau, d.rejected_ransac);
       cv::putText(tile, text, cv::Point(6, 18), cv::FONT_HERSHEY_SIMPLEX, 0.45,
                   cv::Scalar(0, 255, 255), 1, cv::LINE_AA);
+    }
+  }
+  // Cross-camera matches in magenta: a marker on the match in the other camera and a thin
+  // line from the feature in its own camera, across the tiles.
+  const cv::Scalar magenta(255, 0, 255);
+  std::map<uint64_t, std::pair<int, Vec2>> own;  // feature id -> camera, pixel
+  for (const FeatureObservation& o : frame.features) own[o.id] = {o.camera, o.px};
+  auto origin = [&](int c) { return Vec2((c % 2) * w, (c / 2) * h); };
+  std::vector<int> matched_in(images.size(), 0);
+  for (const CrossObservation& x : frame.cross) {
+    if (x.camera < 0 || x.camera >= static_cast<int>(images.size())) continue;
+    const Vec2 q = origin(x.camera) + x.px;
+    const cv::Point pq(static_cast<int>(std::lround(q.x())), static_cast<int>(std::lround(q.y())));
+    cv::drawMarker(mosaic, pq, magenta, cv::MARKER_DIAMOND, 7, 1, cv::LINE_AA);
+    ++matched_in[x.camera];
+    const auto it = own.find(x.id);
+    if (it == own.end() || it->second.first >= static_cast<int>(images.size())) continue;
+    const Vec2 p = origin(it->second.first) + it->second.second;
+    cv::line(mosaic,
+             cv::Point(static_cast<int>(std::lround(p.x())), static_cast<int>(std::lround(p.y()))),
+             pq, magenta, 1, cv::LINE_AA);
+  }
+  if (!frame.cross.empty()) {
+    for (size_t c = 0; c < images.size(); ++c) {
+      const Vec2 o = origin(static_cast<int>(c));
+      cv::putText(mosaic, "cross-camera matches here: " + std::to_string(matched_in[c]),
+                  cv::Point(static_cast<int>(o.x()) + 6, static_cast<int>(o.y()) + 36),
+                  cv::FONT_HERSHEY_SIMPLEX, 0.45, magenta, 1, cv::LINE_AA);
     }
   }
   return mosaic;

@@ -225,6 +225,7 @@ SystemConfig LoadSystemConfig(const std::string& path, const std::vector<std::st
                     "time_offset_compensation",
                     "use_cross_camera",
                     "cross_camera_all_views",
+                    "init_min_cross_landmarks",
                     "estimate_extrinsics",
                     "use_depth",
                     "depth_delta",
@@ -272,6 +273,7 @@ SystemConfig LoadSystemConfig(const std::string& path, const std::vector<std::st
   es.Get("time_offset_compensation", &e.time_offset_compensation);
   es.Get("use_cross_camera", &e.use_cross_camera);
   es.Get("cross_camera_all_views", &e.cross_camera_all_views);
+  es.Get("init_min_cross_landmarks", &e.init_min_cross_landmarks);
   es.Get("estimate_extrinsics", &e.estimate_extrinsics);
   es.Get("use_depth", &e.use_depth);
   es.Get("depth_delta", &e.depth_delta);
