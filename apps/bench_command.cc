@@ -668,9 +668,10 @@ void Table2(const BenchOptions& o) {
                                         "occlusion_case2"};
   if (o.quick) scenarios = {"driving_case1", "occlusion_case1"};
   // The paper's six rows, then the RGB-D pinhole baseline (VINS-RGBD-like, not in the paper).
+  // This project's row, omni with the overlaps (not in the paper), comes last.
   std::vector<std::string> configs = {
-      "front_pinhole",    "front",      "front_rear",         "omni",
-      "front_rear_depth", "omni_depth", "front_pinhole_depth"};
+      "front_pinhole",    "front",      "front_rear",          "omni",
+      "front_rear_depth", "omni_depth", "front_pinhole_depth", "omni_overlap"};
   Keep(o.scenarios, &scenarios);
   Keep(o.configs, &configs);
   // Range images are rendered only where a row reads the sensor's depth (the RGB-D baseline);
@@ -717,6 +718,8 @@ void Table2(const BenchOptions& o) {
       }
     }
     if (c == "front_pinhole_depth") method = "RGB-D baseline (not in the paper)";
+    if (c == "omni_overlap")
+      method = "this project's: omni + cross-camera landmarks (not in the paper)";
     md << "| " << c << " | " << method << " |";
     for (const auto& s : scenarios) {
       const auto col = std::find(cols.begin(), cols.end(), s) - cols.begin();
@@ -728,7 +731,8 @@ void Table2(const BenchOptions& o) {
   md << "\n### The paper's orderings, as measured here\n\n"
      << Ordering(jobs, "omni", "front_rear") << Ordering(jobs, "front_rear", "front")
      << Ordering(jobs, "omni_depth", "omni") << Ordering(jobs, "front_rear_depth", "front_rear")
-     << Ordering(jobs, "front_pinhole_depth", "front_pinhole");
+     << Ordering(jobs, "front_pinhole_depth", "front_pinhole")
+     << Ordering(jobs, "omni_overlap", "omni");
   md << TimingTable(jobs) << Failures(sweep);
   fs::create_directories(o.out);
   std::ofstream(fs::path(o.out) / "table2.md") << md.str();

@@ -5,6 +5,9 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 OUT=${OUT:-results/main}
 SCENARIO=${SCENARIO:-scenarios/driving_case1_smoke.yaml}
+# This project's row (the four cameras and their overlaps); CONFIG=config/omni.yaml runs the
+# paper's.
+CONFIG=${CONFIG:-config/omni_overlap.yaml}
 bash ci/install_deps.sh
 bash ci/build.sh
 mkdir -p "$OUT"
@@ -38,13 +41,13 @@ echo "[main] simulating $SCENARIO"
   echo "![four cameras and their range at t = 10 s](frame_t10.png)"
 } >> "$report"
 
-echo "[main] running MFVINS (config/omni.yaml)"
-"$MFVINS" run --dataset "$OUT/dataset" --config config/omni.yaml --out "$OUT/run" | tee "$OUT/run.txt"
+echo "[main] running MFVINS ($CONFIG)"
+"$MFVINS" run --dataset "$OUT/dataset" --config "$CONFIG" --out "$OUT/run" | tee "$OUT/run.txt"
 "$MFVINS" eval --gt "$OUT/dataset/mav0/state_groundtruth_estimate0/data.csv" \
   --est "$OUT/run/trajectory.tum" --out "$OUT/eval.json" | tee "$OUT/eval.txt"
 {
   echo
-  echo "## Estimation (config/omni.yaml)"
+  echo "## Estimation ($CONFIG)"
   echo '```'
   cat "$OUT/run.txt" "$OUT/eval.txt"
   echo '```'

@@ -14,6 +14,10 @@ frontend:
   reference_refine: translation
   cross_camera:
     enabled: true
+    # Matched only where both rays are within 75 deg of their lens axis: a calibration is
+    # least sure at the rim, and a 0.19 m baseline turns a 0.1 px bearing error into 1.3 % of
+    # range at 5 m (docs/results.md, "Metric scale from the overlaps").
+    max_incidence_deg: 75
 estimator:
   window: 10
   sfm_cameras: [0, 2, 1, 3]
@@ -21,3 +25,10 @@ estimator:
   max_iterations: 5
   use_depth: false
   use_cross_camera: true
+  # The first window takes its scale from the two-camera landmarks, not from the accelerations
+  # alone, so it no longer needs 2.25 s of driving to tell scale from accelerometer bias
+  # (omni's keyframe every 0.25 s): a keyframe every 0.12 s and 0.2 m of travel initialize
+  # about 1.35 s after the start (docs/results.md, "Metric scale from the overlaps").
+  init_min_keyframe_gap_s: 0.12
+  init_keyframe_interval_s: 0.12
+  init_min_travel_m: 0.2

@@ -96,8 +96,8 @@ Simulation::Simulation(Scenario scenario, SimulationOptions options)
     sensor.noise_seed = noise;
     render::TrueLensOptions lens;
     lens.unmodelled_px_at_90deg = scenario_.sensor.lens_unmodelled_px;
-    renderer_ = render::MakeRenderer(options_.backend, *scene_, render::MakeRenderRig(rig_, lens),
-                                     sensor);
+    renderer_ =
+        render::MakeRenderer(options_.backend, *scene_, render::MakeRenderRig(rig_, lens), sensor);
   }
 }
 

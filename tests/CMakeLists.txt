@@ -90,7 +90,7 @@ add_test(NAME bench_table2_quick
                  --cache ${CMAKE_BINARY_DIR}/bench_cache --root ${PROJECT_SOURCE_DIR})
 set_tests_properties(bench_table2_quick PROPERTIES LABELS integration COST 1500
   FIXTURES_REQUIRED smoke_dataset
-  PASS_REGULAR_EXPRESSION "\\| front_pinhole[^\n]*\n\\| front [^\n]*\n\\| front_rear [^\n]*\n\\| omni [^\n]*\n\\| front_rear_depth[^\n]*\n\\| omni_depth")
+  PASS_REGULAR_EXPRESSION "\\| front_pinhole[^\n]*\n\\| front [^\n]*\n\\| front_rear [^\n]*\n\\| omni [^\n]*\n\\| front_rear_depth[^\n]*\n\\| omni_depth[^\n]*\n\\| front_pinhole_depth[^\n]*\n\\| omni_overlap")
 # A second quick bench into the same folder reads the omni run back instead of running it.
 add_test(NAME bench_table2_reuse
          COMMAND mfvins bench --table 2 --quick --reuse --scenarios driving_case1 --configs omni

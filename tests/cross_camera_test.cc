@@ -105,16 +105,14 @@ TEST(CrossGeometry, TrueMatchesLieOnTheEpipolarCurveAndTriangulateExactly) {
   }
   // b's ray toward a point 5 m behind camera a on a's ray: the rays meet behind a, no range.
   const Vec3 f_a = Vec3(-0.7, 0, 0.7).normalized();
-  EXPECT_FALSE(
-      TriangulatePairRange(pair, f_a, (pair.t_b_a - 5.0 * pair.R_b_a * f_a).normalized()));
+  EXPECT_FALSE(TriangulatePairRange(pair, f_a, (pair.t_b_a - 5.0 * pair.R_b_a * f_a).normalized()));
 }
 
 TEST(CrossGeometry, TriangulationWithHalfAPixelOfNoiseIsUnbiased) {
   const CameraRig rig = DefaultRig();
   const auto pairs = FindCameraPairs(rig, 183.0, 10.0);
-  const CameraPair& pair = *std::find_if(pairs.begin(), pairs.end(), [](const CameraPair& p) {
-    return p.a == 0 && p.b == 2;
-  });
+  const CameraPair& pair = *std::find_if(pairs.begin(), pairs.end(),
+                                         [](const CameraPair& p) { return p.a == 0 && p.b == 2; });
   const auto cam_a = MakeCameraModel(rig.cameras[0]), cam_b = MakeCameraModel(rig.cameras[2]);
   std::mt19937 rng(11);
   std::normal_distribution<double> px_noise(0.0, 0.5);
@@ -218,9 +216,8 @@ struct WallMatches {
 WallMatches MatchOnWall(const CameraRig& rig, const Plane& plane, const Wall& wall_a,
                         const Wall& wall_b, const CrossCameraOptions& options) {
   const auto pairs = FindCameraPairs(rig, 183.0, 10.0);
-  const CameraPair& pair = *std::find_if(pairs.begin(), pairs.end(), [](const CameraPair& p) {
-    return p.a == 0 && p.b == 2;
-  });
+  const CameraPair& pair = *std::find_if(pairs.begin(), pairs.end(),
+                                         [](const CameraPair& p) { return p.a == 0 && p.b == 2; });
   const auto cam_a = MakeCameraModel(rig.cameras[0]), cam_b = MakeCameraModel(rig.cameras[2]);
   const cv::Mat img_a = RenderWall(rig, 0, plane, wall_a);
   const cv::Mat img_b = RenderWall(rig, 2, plane, wall_b);
@@ -266,10 +263,10 @@ TEST(CrossMatch, FindsCornersOfAWallInTheNeighbouringFisheye) {
     ASSERT_GT(m.tried, 100) << distance;
     ASSERT_FALSE(m.px_error.empty());
     const double worst = *std::max_element(m.px_error.begin(), m.px_error.end());
-    std::printf("wall at %.0f m: %d tried, %d matched, pixel error median %.3f px, max %.3f px, "
-                "range error median %.2f %%\n",
-                distance, m.tried, m.matched, Median(m.px_error), worst,
-                100 * Median(m.range_rel));
+    std::printf(
+        "wall at %.0f m: %d tried, %d matched, pixel error median %.3f px, max %.3f px, "
+        "range error median %.2f %%\n",
+        distance, m.tried, m.matched, Median(m.px_error), worst, 100 * Median(m.range_rel));
     EXPECT_GT(m.matched, 0.6 * m.tried) << distance;
     EXPECT_LT(Median(m.px_error), 0.2) << distance;
     EXPECT_LT(worst, 1.5) << distance;

@@ -22,7 +22,7 @@ std::string Write(const std::string& name, const std::string& text) {
 
 TEST(SystemConfig, ShippedConfigurationsLoad) {
   for (const char* name : {"front_pinhole", "front", "front_rear", "omni", "front_rear_depth",
-                           "omni_depth", "euroc_stereo"}) {
+                           "omni_depth", "euroc_stereo", "omni_overlap"}) {
     const SystemConfig c = LoadSystemConfig(test::SourceDir() + "/config/" + name + ".yaml");
     EXPECT_EQ(c.name, name);
     EXPECT_FALSE(c.cameras.empty());
@@ -37,6 +37,19 @@ TEST(SystemConfig, ShippedConfigurationsLoad) {
   const SystemConfig cv =
       LoadSystemConfig(Write("mfvins_opencv.yaml", "frontend: {fast_kernel: opencv}\n"));
   EXPECT_EQ(cv.frontend.detector.fast_kernel, Fast9Kernel::kOpenCv);
+  // Only this project's row matches across cameras; the paper's rows do not.
+  EXPECT_FALSE(omni.frontend.cross_camera.enabled);
+  const SystemConfig overlap = LoadSystemConfig(test::SourceDir() + "/config/omni_overlap.yaml");
+  EXPECT_TRUE(overlap.frontend.cross_camera.enabled);
+  EXPECT_TRUE(overlap.estimator.use_cross_camera);
+  EXPECT_EQ(overlap.cameras, omni.cameras);
+  try {
+    LoadSystemConfig(Write("mfvins_cross.yaml", "frontend: {cross_camera: {min_zcc: 0.8}}\n"));
+    ADD_FAILURE() << "a mistyped cross_camera key loaded";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("frontend.cross_camera.min_zcc"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("did you mean 'min_zncc'"), std::string::npos);
+  }
 }
 
 // The rows name their cameras by where they look: front_rear is the front and the rear lens

@@ -186,7 +186,7 @@ TEST_F(VioSmoke, OmniInitializesAndTracksDrivingCase1) {
 // accelerations alone.
 TEST_F(VioSmoke, OmniOverlapInitializesAndTracksDrivingCase1) {
   const SmokeMedians m = RunSeeds("omni_overlap");
-  EXPECT_LT(m.init_after_s, 3.0);  // OVERLAP_INIT
+  EXPECT_LT(m.init_after_s, 3.0);     // OVERLAP_INIT
   EXPECT_LT(m.gravity_err_deg, 1.2);  // OVERLAP_GRAVITY
   EXPECT_LT(m.scale_err, 0.05);       // OVERLAP_SCALE
   EXPECT_EQ(m.max_resets, 0);

@@ -7,8 +7,8 @@
 
 #include "mfvins/estimator/reprojection_factor.h"
 #include "mfvins/estimator/structure_from_motion.h"
-#include "mfvins/frontend/cross_camera.h"
 #include "mfvins/estimator/visual_inertial_alignment.h"
+#include "mfvins/frontend/cross_camera.h"
 #include "mfvins/imu/imu_factor.h"
 
 namespace mfvins {
@@ -600,17 +600,17 @@ bool Estimator::TryInitialize() {
   TriangulateTracks();
   bias_prior_sb_ = frames_[0]->sb;
   char msg[256];
-  std::snprintf(msg, sizeof(msg),
-                "initialized on camera %d: scale %.4f%s, gyro bias [%.4f %.4f %.4f], rotations "
-                "within %.2f deg of the gyroscope, accel spread %.3f m/s^2, travel %.2f m over "
-                "the window's %.2f s, %d tracks",
-                sfm_cam, al.scale,
-                in.known_scale > 0
-                    ? (" (from " + std::to_string(metric_landmarks) + " two-camera landmarks)").c_str()
-                    : "",
-                al.gyro_bias.x(), al.gyro_bias.y(), al.gyro_bias.z(), worst_deg,
-                accel_std, travel, (frames_.back()->t_ns - frames_.front()->t_ns) * 1e-9,
-                SolvedTracks());
+  std::snprintf(
+      msg, sizeof(msg),
+      "initialized on camera %d: scale %.4f%s, gyro bias [%.4f %.4f %.4f], rotations "
+      "within %.2f deg of the gyroscope, accel spread %.3f m/s^2, travel %.2f m over "
+      "the window's %.2f s, %d tracks",
+      sfm_cam, al.scale,
+      in.known_scale > 0
+          ? (" (from " + std::to_string(metric_landmarks) + " two-camera landmarks)").c_str()
+          : "",
+      al.gyro_bias.x(), al.gyro_bias.y(), al.gyro_bias.z(), worst_deg, accel_std, travel,
+      (frames_.back()->t_ns - frames_.front()->t_ns) * 1e-9, SolvedTracks());
   Event(msg);
   return true;
 }
@@ -798,15 +798,15 @@ std::vector<Estimator::CrossFactor> Estimator::CrossFactors(Track& t) {
       double* ex_b = extrinsics_[v.camera].data();
       if (j == 0 && !options_.estimate_extrinsics) {
         const SE3 T_cb_ca = BlockToSE3(ex_b).Inverse() * BlockToSE3(ex_a);
-        out.push_back({MakeFixedRigDepthFactor(t.obs[0].bearing, v.bearing, T_cb_ca, sigma),
-                       {&t.inv_depth}});
+        out.push_back(
+            {MakeFixedRigDepthFactor(t.obs[0].bearing, v.bearing, T_cb_ca, sigma), {&t.inv_depth}});
       } else if (j == 0) {
         out.push_back({MakeSameFrameReprojectionFactor(t.obs[0].bearing, v.bearing, sigma),
                        {ex_a, ex_b, &t.inv_depth}});
       } else {
-        out.push_back({MakeReprojectionFactor(t.obs[0].bearing, v.bearing, sigma),
-                       {frames_[t.start]->pose, frames_[t.start + j]->pose, ex_a, ex_b,
-                        &t.inv_depth}});
+        out.push_back(
+            {MakeReprojectionFactor(t.obs[0].bearing, v.bearing, sigma),
+             {frames_[t.start]->pose, frames_[t.start + j]->pose, ex_a, ex_b, &t.inv_depth}});
       }
     }
     // first: the earliest frame of the window with cross-camera views, alone.
@@ -857,16 +857,15 @@ void Estimator::RejectOutliers() {
         // A cross-camera view that disagrees goes alone: the track's own camera may be right.
         for (size_t j = 0; j < t.obs.size() && !bad; ++j) {
           auto& cross = t.obs[j].cross;
-          cross.erase(std::remove_if(cross.begin(), cross.end(),
-                                     [&](const Observation::CrossView& v) {
-                                       const Vec3 P_c =
-                                           CameraPose(t.start + j, v.camera).Inverse() * P_w;
-                                       const double ang = std::atan2(P_c.cross(v.bearing).norm(),
-                                                                     P_c.dot(v.bearing));
-                                       return !(ang * rig_.cameras[v.camera].intrinsics[0] <=
-                                                options_.outlier_px);
-                                     }),
-                      cross.end());
+          cross.erase(
+              std::remove_if(
+                  cross.begin(), cross.end(),
+                  [&](const Observation::CrossView& v) {
+                    const Vec3 P_c = CameraPose(t.start + j, v.camera).Inverse() * P_w;
+                    const double ang = std::atan2(P_c.cross(v.bearing).norm(), P_c.dot(v.bearing));
+                    return !(ang * rig_.cameras[v.camera].intrinsics[0] <= options_.outlier_px);
+                  }),
+              cross.end());
         }
       }
     }

@@ -107,7 +107,8 @@ void TrackOracle::Apply(FeatureFrame* frame, const std::vector<cv::Mat>& range) 
       continue;
     if (options_.mode == TrackOracleMode::kExact) {
       x.px = *truth_px + options_.noise_px * Vec2(noise(rng_), noise(rng_));
-      const auto b = truth_.model(x.camera).Unproject(x.px - x.velocity * truth_.timeshift(x.camera));
+      const auto b =
+          truth_.model(x.camera).Unproject(x.px - x.velocity * truth_.timeshift(x.camera));
       if (!b) continue;
       x.bearing = *b;
     }

@@ -92,9 +92,8 @@ std::optional<Mat2> LocalAffine(const CameraPair& pair, const CameraModel& cam_a
 
 CrossMatch MatchAcross(const CameraPair& pair, const CameraModel& cam_a, const CameraModel& cam_b,
                        const cv::Mat& image_a, const cv::Mat& image_b, const Vec2& px_a,
-                       const Vec2& v_a, double shift_a, double shift_b,
-                       const CrossCameraOptions& o, const cv::Mat& half_a,
-                       const cv::Mat& half_b) {
+                       const Vec2& v_a, double shift_a, double shift_b, const CrossCameraOptions& o,
+                       const cv::Mat& half_a, const cv::Mat& half_b) {
   CrossMatch m;
   auto fail = [&](const char* why) {
     m.why = why;

@@ -40,13 +40,13 @@ struct CrossCameraOptions {
   double margin_deg = 10.0;
   // A feature is matched only where its ray is this far inside both lens circles.
   double max_incidence_deg = 85.0;
-  double min_depth_m = 0.5;        // the far end of the epipolar search (rho = 1 / min_depth)
-  double max_epipolar_px = 1.0;    // of the curve, after the refinement
-  double min_zncc = 0.85;          // after the refinement
-  double min_peak_ratio = 0.1;     // best ZNCC minus the second best (3+ px away) at least
-  double backward_px = 1.0;        // back in a, within this of where the feature is
-  int patch_half = 7;              // (2h+1)^2 patch
-  int max_per_pair = 0;            // > 0: at most this many matches per ordered pair and frame
+  double min_depth_m = 0.5;      // the far end of the epipolar search (rho = 1 / min_depth)
+  double max_epipolar_px = 1.0;  // of the curve, after the refinement
+  double min_zncc = 0.85;        // after the refinement
+  double min_peak_ratio = 0.1;   // best ZNCC minus the second best (3+ px away) at least
+  double backward_px = 1.0;      // back in a, within this of where the feature is
+  int patch_half = 7;            // (2h+1)^2 patch
+  int max_per_pair = 0;          // > 0: at most this many matches per ordered pair and frame
   // A track is searched for on its first frame and then every `every_frames` frames (1: every
   // frame). The estimator needs one sighting by a second camera to fix a landmark's depth.
   int every_frames = 1;
@@ -81,7 +81,7 @@ std::optional<Mat2> LocalAffine(const CameraPair& pair, const CameraModel& cam_a
 struct CrossMatch {
   bool ok = false;
   std::string why;  // when not ok: "outside", "no peak", "ambiguous", "fit", "epipolar", ...
-  Vec2 px_b = Vec2::Zero();      // in b's image, as it was taken
+  Vec2 px_b = Vec2::Zero();        // in b's image, as it was taken
   Vec2 velocity_b = Vec2::Zero();  // a's pixel velocity mapped into b [px/s]
   Vec3 bearing_b = Vec3::UnitZ();  // at the bundle's time (time offsets removed)
   double range_a = 0.0;            // triangulated along f_a [m]

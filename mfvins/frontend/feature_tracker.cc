@@ -607,10 +607,9 @@ void Frontend::MatchAcrossCameras(FeatureFrame* out) {
     for (size_t i : order) {
       if (cap > 0 && dbg.matched >= cap) break;
       if ((a.length[i] - 1) % every != 0) continue;
-      const CrossMatch m =
-          MatchAcross(pair, *a.model, *b.model, a.current, b.current, a.px[i], a.velocity[i],
-                      a.timeshift_s, b.timeshift_s, options_.cross_camera, half[pair.a],
-                      half[pair.b]);
+      const CrossMatch m = MatchAcross(pair, *a.model, *b.model, a.current, b.current, a.px[i],
+                                       a.velocity[i], a.timeshift_s, b.timeshift_s,
+                                       options_.cross_camera, half[pair.a], half[pair.b]);
       if (m.why == "outside") continue;
       ++dbg.tried;
       if (!m.ok) {

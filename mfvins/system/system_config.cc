@@ -43,7 +43,8 @@ class Section {
       throw ConfigError(file_, prefix_ + key, "has the wrong type");
     }
   }
-  YAML::Node Child(const std::string& key) const { return node_ ? node_[key] : YAML::Node(); }
+  // A missing section has only missing children (not a null one, which is not a mapping).
+  YAML::Node Child(const std::string& key) const { return node_ ? node_[key] : node_; }
 
  private:
   YAML::Node node_;
@@ -185,10 +186,10 @@ SystemConfig LoadSystemConfig(const std::string& path, const std::vector<std::st
   if (f.detector.fast_threshold < 0 || f.detector.fast_threshold > 255)
     throw ConfigError(path, "frontend.fast_threshold", "must be within [0, 255]");
   CrossCameraOptions& x = f.cross_camera;
-  const Section xc(fe.Child("cross_camera"), path, "frontend.cross_camera.",
-                   {"enabled", "margin_deg", "max_incidence_deg", "min_depth_m", "max_epipolar_px",
-                    "min_zncc", "min_peak_ratio", "backward_px", "patch_half", "max_per_pair",
-                    "every_frames"});
+  const Section xc(
+      fe.Child("cross_camera"), path, "frontend.cross_camera.",
+      {"enabled", "margin_deg", "max_incidence_deg", "min_depth_m", "max_epipolar_px", "min_zncc",
+       "min_peak_ratio", "backward_px", "patch_half", "max_per_pair", "every_frames"});
   xc.Get("enabled", &x.enabled);
   xc.Get("margin_deg", &x.margin_deg);
   xc.Get("max_incidence_deg", &x.max_incidence_deg);
@@ -238,6 +239,7 @@ SystemConfig LoadSystemConfig(const std::string& path, const std::vector<std::st
                     "init_min_shared",
                     "init_min_travel_m",
                     "init_min_keyframe_gap_s",
+                    "init_keyframe_interval_s",
                     "init_max_gyro_bias",
                     "init_max_rotation_error_deg",
                     "accel_bias_prior_sigma",
@@ -286,6 +288,7 @@ SystemConfig LoadSystemConfig(const std::string& path, const std::vector<std::st
   es.Get("init_min_shared", &e.init_min_shared);
   es.Get("init_min_travel_m", &e.init_min_travel_m);
   es.Get("init_min_keyframe_gap_s", &e.init_min_keyframe_gap_s);
+  es.Get("init_keyframe_interval_s", &e.init_keyframe_interval_s);
   es.Get("accel_bias_prior_sigma", &e.accel_bias_prior_sigma);
   es.Get("gyro_bias_prior_sigma", &e.gyro_bias_prior_sigma);
   es.Get("accel_range", &e.accel_range);
