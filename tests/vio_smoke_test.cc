@@ -182,15 +182,18 @@ TEST_F(VioSmoke, OmniInitializesAndTracksDrivingCase1) {
 }
 
 // This project's row: omni with the overlaps (config/omni_overlap.yaml). Landmarks two cameras
-// see at once have metric depth from the 0.19 m baselines, so the scale no longer rests on the
-// accelerations alone.
+// see at once have metric depth from the 0.19 m baselines, so the first window's scale comes
+// from geometry and the window can be short (docs/results.md, "Metric scale from the overlaps").
+// Measured here (Intel host, 2026-12-17), seeds 0-2; in brackets omni's medians on the same
+// seeds.
 TEST_F(VioSmoke, OmniOverlapInitializesAndTracksDrivingCase1) {
   const SmokeMedians m = RunSeeds("omni_overlap");
-  EXPECT_LT(m.init_after_s, 3.0);     // OVERLAP_INIT
-  EXPECT_LT(m.gravity_err_deg, 1.2);  // OVERLAP_GRAVITY
-  EXPECT_LT(m.scale_err, 0.05);       // OVERLAP_SCALE
-  EXPECT_EQ(m.max_resets, 0);
-  EXPECT_LT(m.ate_m, 0.4);  // OVERLAP_ATE
+  EXPECT_LT(m.init_after_s, 1.5);     // 1.35 s on every seed (2.25 s)
+  EXPECT_LT(m.gravity_err_deg, 1.0);  // 0.20-0.36 deg; median 0.31 deg (0.80 deg)
+  EXPECT_LT(m.scale_err, 0.02);       // 0.1-0.6 %; median 0.2 % (1.7 %)
+  EXPECT_EQ(m.max_resets, 0);         // none on any seed
+  // 0.5 % of the 37.3 m path: 0.075-0.204 m; median 0.080 m, 0.21 % (0.189 m)
+  EXPECT_LT(m.ate_m, 0.005 * 37.3);
 }
 
 TEST_F(VioSmoke, FrontInitializesAndTracksDrivingCase1) {
