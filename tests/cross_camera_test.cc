@@ -54,9 +54,14 @@ TEST(CameraPairs, ACameraTurnedBy30DegreesOverlapsTheOppositeOneToo) {
   EXPECT_TRUE(s.count({0, 2}) && s.count({1, 2}));
   EXPECT_FALSE(s.count({0, 1}));  // still back to back
   for (const CameraPair& p : pairs) {
-    if (std::minmax(p.a, p.b) == std::minmax(2, 3)) EXPECT_NEAR(p.axis_angle_deg, 150.0, 1e-6);
-    if (std::minmax(p.a, p.b) == std::minmax(0, 2)) EXPECT_NEAR(p.axis_angle_deg, 120.0, 1e-6);
-    if (std::minmax(p.a, p.b) == std::minmax(1, 2)) EXPECT_NEAR(p.axis_angle_deg, 60.0, 1e-6);
+    const std::pair<int, int> key(std::min(p.a, p.b), std::max(p.a, p.b));
+    if (key == std::make_pair(2, 3)) {
+      EXPECT_NEAR(p.axis_angle_deg, 150.0, 1e-6);
+    } else if (key == std::make_pair(0, 2)) {
+      EXPECT_NEAR(p.axis_angle_deg, 120.0, 1e-6);
+    } else if (key == std::make_pair(1, 2)) {
+      EXPECT_NEAR(p.axis_angle_deg, 60.0, 1e-6);
+    }
   }
   // With a wide margin (usable only 60 deg around each axis) the 150 deg pair goes.
   EXPECT_FALSE(Ordered(FindCameraPairs(rig, 183.0, 30.0)).count({2, 3}));
@@ -71,7 +76,7 @@ TEST(CameraPairs, FrontRearRigHasNone) {
 }
 
 // Points in the overlap of front (0) and left (2), at 1-15 m.
-std::vector<Vec3> PointsInOverlap(const CameraRig& rig, int n, uint64_t seed) {
+std::vector<Vec3> PointsInOverlap(int n, uint64_t seed) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> az(20.0, 70.0), el(-30.0, 30.0), r(1.0, 15.0);
   std::vector<Vec3> P_b;
@@ -80,7 +85,6 @@ std::vector<Vec3> PointsInOverlap(const CameraRig& rig, int n, uint64_t seed) {
     // Body frame: x forward, y left, z up; azimuth from x toward y.
     P_b.push_back(d * Vec3(std::cos(e) * std::cos(a), std::cos(e) * std::sin(a), std::sin(e)));
   }
-  (void)rig;
   return P_b;
 }
 
@@ -91,7 +95,7 @@ TEST(CrossGeometry, TrueMatchesLieOnTheEpipolarCurveAndTriangulateExactly) {
                                [](const CameraPair& p) { return p.a == 0 && p.b == 2; });
   ASSERT_NE(it, pairs.end());
   const CameraPair& pair = *it;
-  for (const Vec3& P_b : PointsInOverlap(rig, 200, 7)) {
+  for (const Vec3& P_b : PointsInOverlap(200, 7)) {
     const Vec3 P_a = rig.cameras[0].T_c_b * P_b, P_c2 = rig.cameras[2].T_c_b * P_b;
     const Vec3 f_a = P_a.normalized(), f_b = P_c2.normalized();
     EXPECT_LT(EpipolarAngle(pair, f_a, f_b), 1e-12);
@@ -117,7 +121,7 @@ TEST(CrossGeometry, TriangulationWithHalfAPixelOfNoiseIsUnbiased) {
   std::mt19937 rng(11);
   std::normal_distribution<double> px_noise(0.0, 0.5);
   std::vector<double> rel_3m, signed_3m;
-  for (const Vec3& P_b : PointsInOverlap(rig, 4000, 3)) {
+  for (const Vec3& P_b : PointsInOverlap(4000, 3)) {
     const Vec3 P_a = rig.cameras[0].T_c_b * P_b, P_c2 = rig.cameras[2].T_c_b * P_b;
     const auto u_a = cam_a->Project(P_a), u_b = cam_b->Project(P_c2);
     ASSERT_TRUE(u_a && u_b);

@@ -153,7 +153,6 @@ struct Estimator::Observation {
   // The same landmark seen by other cameras of this frame (cross-camera matches).
   struct CrossView {
     int camera = 0;
-    Vec2 px = Vec2::Zero();
     Vec3 bearing = Vec3::UnitZ();
   };
   std::vector<CrossView> cross;
@@ -351,7 +350,6 @@ void Estimator::AddFrame(const FeatureFrame& ff, const std::vector<cv::Mat>& dep
         continue;
       Observation::CrossView v;
       v.camera = x.camera;
-      v.px = x.px;
       v.bearing = x.bearing;  // the frontend has moved it to the bundle's time
       if (!options_.time_offset_compensation) {
         if (auto f = models_[x.camera]->Unproject(x.px)) v.bearing = *f;
@@ -632,22 +630,19 @@ double Estimator::CrossCameraScale(const SfmResult& sfm, int camera, int* used) 
       if (t.obs[j].cross.empty()) continue;
       const size_t k = t.start + j;
       if (k >= sfm.T_c0_c.size()) break;
+      // The frame's first cross view, one frame per landmark.
+      const Observation::CrossView& v = t.obs[j].cross.front();
       const double r_sfm = (sfm.T_c0_c[k].Inverse() * p->second).norm();
-      std::vector<double> r_metric;
-      for (const Observation::CrossView& v : t.obs[j].cross) {
-        const SE3 T_cb_ca = BlockToSE3(extrinsics_[v.camera].data()).Inverse() *
-                            BlockToSE3(extrinsics_[camera].data());
-        CameraPair pair;
-        pair.R_b_a = T_cb_ca.rotation().toRotationMatrix();
-        pair.t_b_a = T_cb_ca.translation();
-        if (const auto r = TriangulatePairRange(pair, t.obs[j].bearing, v.bearing))
-          r_metric.push_back(*r);
-      }
-      if (r_metric.empty() || !(r_sfm > 0)) continue;
-      const double r = r_metric[0];
-      if (r < options_.min_depth || r > options_.max_depth) continue;
-      rho.push_back({1.0 / r, 1.0 / r_sfm});
-      break;  // one frame per landmark
+      const SE3 T_cb_ca = BlockToSE3(extrinsics_[v.camera].data()).Inverse() *
+                          BlockToSE3(extrinsics_[camera].data());
+      CameraPair pair;
+      pair.R_b_a = T_cb_ca.rotation().toRotationMatrix();
+      pair.t_b_a = T_cb_ca.translation();
+      const auto r = TriangulatePairRange(pair, t.obs[j].bearing, v.bearing);
+      if (!r || !(r_sfm > 0)) continue;
+      if (*r < options_.min_depth || *r > options_.max_depth) continue;
+      rho.push_back({1.0 / *r, 1.0 / r_sfm});
+      break;
     }
   }
   if (static_cast<int>(rho.size()) < options_.init_min_cross_landmarks) return 0.0;

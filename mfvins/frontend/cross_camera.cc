@@ -35,7 +35,7 @@ std::string DescribeCameraPairs(const std::vector<CameraPair>& pairs) {
   std::string s;
   std::set<std::pair<int, int>> seen;
   for (const CameraPair& p : pairs) {
-    const auto key = std::minmax(p.a, p.b);
+    const std::pair<int, int> key(std::min(p.a, p.b), std::max(p.a, p.b));
     if (!seen.insert(key).second) continue;
     if (!s.empty()) s += ' ';
     s += std::to_string(key.first) + "-" + std::to_string(key.second);
@@ -109,19 +109,19 @@ CrossMatch MatchAcross(const CameraPair& pair, const CameraModel& cam_a, const C
   const Mat2 A0 = *A0_opt;
   const Vec2 v_b = A0 * v_a;
   const Vec2 to_image_b = v_b * shift_b;  // bundle time -> b's image time
-  const auto patch = CutReferencePatch(image_a, px_a, o.patch_half);
-  if (!patch) return fail("texture");
-
   // Candidates along the epipolar curve, about a pixel apart, searched at half resolution
   // (a quarter of the samples; the full-resolution fit then starts within a pixel or two).
   const bool coarse_search = !half_a.empty() && !half_b.empty();
   const double level = coarse_search ? 0.5 : 1.0;
-  std::shared_ptr<const ReferencePatch> search_patch = patch;
+  // The full patch (with its gradients for the fit) is cut only once the search has a peak.
+  std::shared_ptr<const ReferencePatch> patch, search_patch;
   if (coarse_search) {
     search_patch =
         CutReferencePatch(half_a, px_a * level, std::max(2, o.patch_half / 2), /*for_fit=*/false);
-    if (!search_patch) return fail("texture");
+  } else {
+    search_patch = patch = CutReferencePatch(image_a, px_a, o.patch_half);
   }
+  if (!search_patch) return fail("texture");
   const cv::Mat& search_b = coarse_search ? half_b : image_b;
   const double rho_max = 1.0 / std::max(o.min_depth_m, 1e-3);
   double length = 0.0;
@@ -153,6 +153,8 @@ CrossMatch MatchAcross(const CameraPair& pair, const CameraModel& cam_a, const C
   if (score[best] - second < o.min_peak_ratio) return fail("ambiguous");
 
   // Affine refinement, then the checks.
+  if (!patch) patch = CutReferencePatch(image_a, px_a, o.patch_half);
+  if (!patch) return fail("texture");
   const AffineFit fit = FitAffine(*patch, image_b, cand[best], A0, 15);
   if (!fit.converged) return fail("fit");
   if (fit.zncc < o.min_zncc) return fail("zncc");
