@@ -209,6 +209,54 @@ TEST(ReprojectionFactor, AnalyticJacobiansMatchAutomaticDifferentiation) {
               worst_j);
 }
 
+// The analytic two-camera factor (a cross-camera view in a later frame) against its
+// automatic-differentiation twin, on random states and two random extrinsics.
+TEST(ReprojectionFactor, TwoCameraAnalyticJacobiansMatchAutomaticDifferentiation) {
+  std::mt19937 rng(11);
+  std::normal_distribution<double> n;
+  std::unique_ptr<ceres::Manifold> manifold(MakePoseManifold());
+  double worst_r = 0.0, worst_j = 0.0;
+  for (int trial = 0; trial < 200; ++trial) {
+    auto random_pose = [&](double s) {
+      return SE3(ExpQuat(Vec3(n(rng), n(rng), n(rng)) * 0.7), Vec3(n(rng), n(rng), n(rng)) * s);
+    };
+    double pi[7], pj[7], ex_a[7], ex_b[7];
+    ToBlock(random_pose(2.0), pi);
+    ToBlock(random_pose(2.0), pj);
+    ToBlock(random_pose(0.3), ex_a);
+    ToBlock(random_pose(0.3), ex_b);
+    const Vec3 f_i = Vec3(n(rng), n(rng), n(rng)).normalized();
+    const Vec3 f_j = Vec3(n(rng), n(rng), n(rng)).normalized();
+    double lambda = 0.05 + 0.5 * std::abs(n(rng));
+    std::unique_ptr<ceres::CostFunction> a(MakeReprojectionFactor(f_i, f_j, 0.005));
+    std::unique_ptr<ceres::CostFunction> b(MakeReprojectionFactorAutoDiff(f_i, f_j, 0.005));
+    const double* params[5] = {pi, pj, ex_a, ex_b, &lambda};
+    Eigen::Matrix<double, 2, 7, Eigen::RowMajor> Ja[4], Jb[4];
+    Vec2 ja4, jb4, ra, rb;
+    double* jac_a[5] = {Ja[0].data(), Ja[1].data(), Ja[2].data(), Ja[3].data(), ja4.data()};
+    double* jac_b[5] = {Jb[0].data(), Jb[1].data(), Jb[2].data(), Jb[3].data(), jb4.data()};
+    ASSERT_TRUE(a->Evaluate(params, ra.data(), jac_a));
+    ASSERT_TRUE(b->Evaluate(params, rb.data(), jac_b));
+    worst_r = std::max(worst_r, (ra - rb).norm());
+    for (int k = 0; k < 4; ++k) {
+      Eigen::Matrix<double, 7, 6, Eigen::RowMajor> P;
+      manifold->PlusJacobian(params[k], P.data());
+      const Eigen::Matrix<double, 2, 6> la = Ja[k] * P, lb = Jb[k] * P;
+      worst_j = std::max(worst_j, (la - lb).norm() / std::max(1.0, lb.norm()));
+    }
+    worst_j = std::max(worst_j, (ja4 - jb4).norm() / std::max(1.0, jb4.norm()));
+    // Blocks held constant get no Jacobian: the others must not change.
+    double* some[5] = {nullptr, Ja[1].data(), nullptr, nullptr, ja4.data()};
+    Vec2 r2;
+    ASSERT_TRUE(a->Evaluate(params, r2.data(), some));
+    EXPECT_EQ(r2, ra);
+  }
+  EXPECT_LT(worst_r, 1e-12);
+  EXPECT_LT(worst_j, 1e-9);
+  std::printf("two cameras, analytic vs automatic: residual %.1e, tangent Jacobian %.1e\n", worst_r,
+              worst_j);
+}
+
 TEST(ReprojectionFactor, FixedRigDepthFactorMatchesTheTwoCameraSameFrameFactor) {
   // The analytic depth-only factor of a cross-camera match against the automatic one on the
   // two extrinsics and the depth: same residual, same derivative in lambda.

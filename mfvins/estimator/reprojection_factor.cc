@@ -165,6 +165,66 @@ class SameCameraFactor final : public ceres::SizedCostFunction<2, 7, 7, 7, 1> {
   Eigen::Matrix<double, 2, 3> B_;
 };
 
+// Analytic ReprojectionResidual: camera a in frame i to camera b in frame j (a cross-camera
+// view later than its landmark's anchor), blocks pose_i, pose_j, T_b_ca, T_b_cb, lambda.
+// SameCameraFactor's derivation, with the two extrinsics apart.
+class TwoCameraFactor final : public ceres::SizedCostFunction<2, 7, 7, 7, 7, 1> {
+ public:
+  TwoCameraFactor(const Vec3& f_i, const Vec3& f_j, double sigma)
+      : f_i_(f_i.normalized()), f_j_(f_j.normalized()), B_(TangentBasis(f_j) / sigma) {}
+
+  bool Evaluate(double const* const* x, double* residuals, double** jac) const override {
+    auto rotation = [](const double* b) { return Quat(b[6], b[3], b[4], b[5]); };
+    const Eigen::Map<const Vec3> p_i(x[0]), p_j(x[1]), t_a(x[2]), t_b(x[3]);
+    const Quat q_i = rotation(x[0]), q_j = rotation(x[1]), q_a = rotation(x[2]),
+               q_b = rotation(x[3]);
+    const double lambda = x[4][0];
+    const Mat3 R_i = q_i.toRotationMatrix(), R_j = q_j.toRotationMatrix(),
+               R_a = q_a.toRotationMatrix(), R_b = q_b.toRotationMatrix();
+    const Vec3 P_ca = f_i_ / lambda;
+    const Vec3 P_bi = R_a * P_ca + t_a;
+    const Vec3 P_w = R_i * P_bi + p_i;
+    const Vec3 P_bj = R_j.transpose() * (P_w - p_j);
+    const Vec3 P_cb = R_b.transpose() * (P_bj - t_b);
+    const double norm = P_cb.norm();
+    const Vec3 n = P_cb / norm;
+    Eigen::Map<Vec2>{residuals} = B_ * (n - f_j_);
+    if (!jac) return true;
+    const Eigen::Matrix<double, 2, 3> A = B_ * (Mat3::Identity() - n * n.transpose()) / norm;
+    const Eigen::Matrix<double, 2, 3> A_b = A * R_b.transpose();  // d r / d P_bj
+    const Eigen::Matrix<double, 2, 3> M = A_b * R_j.transpose();  // d r / d P_w
+    using RowJ = Eigen::Matrix<double, 2, 7, Eigen::RowMajor>;
+    if (jac[0]) {
+      Eigen::Map<RowJ> J(jac[0]);
+      J.leftCols<3>() = M;
+      J.rightCols<4>() = QuatAmbient(-M * Hat(R_i * P_bi), q_i);
+    }
+    if (jac[1]) {
+      Eigen::Map<RowJ> J(jac[1]);
+      J.leftCols<3>() = -M;
+      J.rightCols<4>() = QuatAmbient(M * Hat(P_w - p_j), q_j);
+    }
+    if (jac[2]) {
+      Eigen::Map<RowJ> J(jac[2]);
+      J.leftCols<3>() = M * R_i;
+      J.rightCols<4>() = QuatAmbient(-M * R_i * Hat(R_a * P_ca), q_a);
+    }
+    if (jac[3]) {
+      Eigen::Map<RowJ> J(jac[3]);
+      J.leftCols<3>() = -A_b;
+      J.rightCols<4>() = QuatAmbient(A_b * Hat(P_bj - t_b), q_b);
+    }
+    if (jac[4]) {
+      Eigen::Map<Vec2>{jac[4]} = M * R_i * R_a * (-f_i_ / (lambda * lambda));
+    }
+    return true;
+  }
+
+ private:
+  Vec3 f_i_, f_j_;
+  Eigen::Matrix<double, 2, 3> B_;
+};
+
 }  // namespace
 
 ceres::CostFunction* MakeSameCameraReprojectionFactor(const Vec3& f_i, const Vec3& f_j,
@@ -179,6 +239,11 @@ ceres::CostFunction* MakeSameCameraReprojectionFactorAutoDiff(const Vec3& f_i, c
 }
 
 ceres::CostFunction* MakeReprojectionFactor(const Vec3& f_i, const Vec3& f_j, double sigma_rad) {
+  return new TwoCameraFactor(f_i, f_j, sigma_rad);
+}
+
+ceres::CostFunction* MakeReprojectionFactorAutoDiff(const Vec3& f_i, const Vec3& f_j,
+                                                    double sigma_rad) {
   return new ceres::AutoDiffCostFunction<ReprojectionResidual, 2, 7, 7, 7, 7, 1>(
       new ReprojectionResidual(f_i, f_j, sigma_rad));
 }

@@ -22,7 +22,10 @@ namespace mfvins {
 Eigen::Matrix<double, 2, 3> TangentBasis(const Vec3& f);
 
 // Camera a in frame i, camera b != a in frame j: blocks pose_i, pose_j, T_b_ca, T_b_cb, lambda.
+// Analytic Jacobians; the AutoDiff twin is the tests' reference.
 ceres::CostFunction* MakeReprojectionFactor(const Vec3& f_i, const Vec3& f_j, double sigma_rad);
+ceres::CostFunction* MakeReprojectionFactorAutoDiff(const Vec3& f_i, const Vec3& f_j,
+                                                    double sigma_rad);
 // The same camera in both frames: blocks pose_i, pose_j, T_b_c, lambda. Analytic Jacobians
 // (the window's hot loop); the AutoDiff twin is the reference the tests compare them with.
 ceres::CostFunction* MakeSameCameraReprojectionFactor(const Vec3& f_i, const Vec3& f_j,

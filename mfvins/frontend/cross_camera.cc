@@ -93,7 +93,7 @@ std::optional<Mat2> LocalAffine(const CameraPair& pair, const CameraModel& cam_a
 CrossMatch MatchAcross(const CameraPair& pair, const CameraModel& cam_a, const CameraModel& cam_b,
                        const cv::Mat& image_a, const cv::Mat& image_b, const Vec2& px_a,
                        const Vec2& v_a, double shift_a, double shift_b, const CrossCameraOptions& o,
-                       const cv::Mat& half_a, const cv::Mat& half_b) {
+                       const cv::Mat& half_a, const cv::Mat& half_b, double prior_range) {
   CrossMatch m;
   auto fail = [&](const char* why) {
     m.why = why;
@@ -124,12 +124,17 @@ CrossMatch MatchAcross(const CameraPair& pair, const CameraModel& cam_a, const C
   if (!search_patch) return fail("texture");
   const cv::Mat& search_b = coarse_search ? half_b : image_b;
   const double rho_max = 1.0 / std::max(o.min_depth_m, 1e-3);
+  double rho_lo = 0.0, rho_hi = rho_max;
+  if (prior_range > 0.0 && o.prior_window > 1.0) {
+    rho_lo = std::min(rho_max, 1.0 / (prior_range * o.prior_window));
+    rho_hi = std::min(rho_max, o.prior_window / prior_range);
+  }
   double length = 0.0;
-  std::optional<Vec2> prev = ProjectAt(pair, cam_b, f_a, 0.0);
+  std::optional<Vec2> prev = ProjectAt(pair, cam_b, f_a, rho_lo);
   if (!prev) return fail("outside");
   const int coarse = 16;
   for (int i = 1; i <= coarse; ++i) {
-    const auto q = ProjectAt(pair, cam_b, f_a, rho_max * i / coarse);
+    const auto q = ProjectAt(pair, cam_b, f_a, rho_lo + (rho_hi - rho_lo) * i / coarse);
     if (!q) break;
     length += (*q - *prev).norm();
     prev = q;
@@ -138,7 +143,7 @@ CrossMatch MatchAcross(const CameraPair& pair, const CameraModel& cam_a, const C
   std::vector<double> score(n, -1.0);
   std::vector<Vec2> cand(n, Vec2::Zero());
   for (int i = 0; i < n; ++i) {
-    const double rho = rho_max * i / (n - 1);
+    const double rho = rho_lo + (rho_hi - rho_lo) * i / (n - 1);
     const auto q = ProjectAt(pair, cam_b, f_a, rho);
     if (!q) break;
     cand[i] = *q + to_image_b;

@@ -50,6 +50,10 @@ struct CrossCameraOptions {
   // A track is searched for on its first frame and then every `every_frames` frames (1: every
   // frame). The estimator needs one sighting by a second camera to fix a landmark's depth.
   int every_frames = 1;
+  // A track matched in this pair before is searched for only near its last range: inverse
+  // depths within this factor of the last one (a frame's motion changes a range by a few per
+  // cent). 0: always the whole curve.
+  double prior_window = 1.25;
 };
 
 // An ordered pair of cameras (a's features searched for in b) and their relative pose.
@@ -92,11 +96,12 @@ struct CrossMatch {
 // One feature of camera a (pixel px_a in image_a, pixel velocity v_a) searched for in image_b.
 // Both images 8-bit; shift_a, shift_b the cameras' time offsets [s]. With both half-resolution
 // images given (cv::pyrDown of each), the epipolar search runs on those, with a patch of
-// half the size, and only the refinement at full resolution.
+// half the size, and only the refinement at full resolution. prior_range > 0 (the range of
+// this track's last match in this pair) restricts the search to options.prior_window around it.
 CrossMatch MatchAcross(const CameraPair& pair, const CameraModel& cam_a, const CameraModel& cam_b,
                        const cv::Mat& image_a, const cv::Mat& image_b, const Vec2& px_a,
                        const Vec2& v_a, double shift_a, double shift_b,
                        const CrossCameraOptions& options, const cv::Mat& half_a = cv::Mat(),
-                       const cv::Mat& half_b = cv::Mat());
+                       const cv::Mat& half_b = cv::Mat(), double prior_range = 0.0);
 
 }  // namespace mfvins

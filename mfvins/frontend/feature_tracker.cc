@@ -589,6 +589,7 @@ void Frontend::MatchAcrossCameras(FeatureFrame* out) {
   }
   std::vector<std::vector<CrossObservation>> found(pairs_.size());
   out->pairs.assign(pairs_.size(), {});
+  cross_prior_.resize(pairs_.size());
   auto match_pair = [&](size_t k) {
     const CameraPair& pair = pairs_[k];
     CrossPairDebug& dbg = out->pairs[k];
@@ -596,6 +597,8 @@ void Frontend::MatchAcrossCameras(FeatureFrame* out) {
     dbg.b = pair.b;
     const CameraState& a = *cams_[pair.a];
     const CameraState& b = *cams_[pair.b];
+    std::unordered_map<uint64_t, double> last;
+    last.swap(cross_prior_[k]);  // rebuilt below: this frame's matches, and tracks not tried
     if (a.debug.health != CameraHealth::kOk || b.debug.health != CameraHealth::kOk) return;
     // Longest tracks first: their landmarks live longest in the window.
     std::vector<size_t> order(a.px.size());
@@ -604,12 +607,17 @@ void Frontend::MatchAcrossCameras(FeatureFrame* out) {
                      [&](size_t i, size_t j) { return a.length[i] > a.length[j]; });
     const int cap = options_.cross_camera.max_per_pair;
     const int every = std::max(1, options_.cross_camera.every_frames);
+    std::unordered_map<uint64_t, double>& prior = cross_prior_[k];
     for (size_t i : order) {
-      if (cap > 0 && dbg.matched >= cap) break;
-      if ((a.length[i] - 1) % every != 0) continue;
-      const CrossMatch m = MatchAcross(pair, *a.model, *b.model, a.current, b.current, a.px[i],
-                                       a.velocity[i], a.timeshift_s, b.timeshift_s,
-                                       options_.cross_camera, half[pair.a], half[pair.b]);
+      const auto it = last.find(a.ids[i]);
+      const double prior_range = it != last.end() ? it->second : 0.0;
+      if ((cap > 0 && dbg.matched >= cap) || (a.length[i] - 1) % every != 0) {
+        if (prior_range > 0.0) prior[a.ids[i]] = prior_range;
+        continue;
+      }
+      const CrossMatch m = MatchAcross(
+          pair, *a.model, *b.model, a.current, b.current, a.px[i], a.velocity[i], a.timeshift_s,
+          b.timeshift_s, options_.cross_camera, half[pair.a], half[pair.b], prior_range);
       if (m.why == "outside") continue;
       ++dbg.tried;
       if (!m.ok) {
@@ -617,6 +625,7 @@ void Frontend::MatchAcrossCameras(FeatureFrame* out) {
         continue;
       }
       ++dbg.matched;
+      prior[a.ids[i]] = m.range_a;
       CrossObservation o;
       o.id = a.ids[i];
       o.camera = pair.b;

@@ -9,6 +9,7 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include "mfvins/camera/camera_model.h"
@@ -169,6 +170,8 @@ class Frontend {
   struct CameraState;
   void MatchAcrossCameras(FeatureFrame* out);
   std::vector<CameraPair> pairs_;
+  // Per pair: the range of each track's last cross-camera match (the search's prior).
+  std::vector<std::unordered_map<uint64_t, double>> cross_prior_;
   FrontendOptions options_;
   CameraRig rig_;
   std::vector<std::unique_ptr<CameraState>> cams_;

@@ -39,10 +39,17 @@ std::shared_ptr<const ReferencePatch> CutReferencePatch(const cv::Mat& image, co
   const double s = 0.5 * half;
   std::vector<double> g(n);  // the Gaussian is separable: (2h+1) exponentials, not (2h+1)^2
   for (int i = -half; i <= half; ++i) g[i + half] = std::exp(-(i * i) / (2 * s * s));
+  // The image at px + integer offsets, one pixel wider than the patch on each side: the
+  // patch's values and, for the fit, its central differences, with one sample per pixel.
+  const int h1 = for_fit ? half + 1 : half, n1 = 2 * h1 + 1;
+  std::vector<double> grid(n1 * n1);
+  for (int j = -h1, k = 0; j <= h1; ++j)
+    for (int i = -h1; i <= h1; ++i, ++k) grid[k] = Sample(image, px.x() + i, px.y() + j);
+  auto at = [&](int i, int j) { return grid[(j + h1) * n1 + (i + h1)]; };
   double wsum = 0, m = 0;
   for (int j = -half, k = 0; j <= half; ++j)
     for (int i = -half; i <= half; ++i, ++k) {
-      p->value[k] = static_cast<float>(Sample(image, px.x() + i, px.y() + j));
+      p->value[k] = static_cast<float>(at(i, j));
       p->weight[k] = static_cast<float>(g[i + half] * g[j + half]);
       wsum += p->weight[k];
       m += p->weight[k] * p->value[k];
@@ -57,15 +64,19 @@ std::shared_ptr<const ReferencePatch> CutReferencePatch(const cv::Mat& image, co
   Eigen::Matrix<double, 6, 6> H = Eigen::Matrix<double, 6, 6>::Zero();
   for (int j = -half, k = 0; j <= half; ++j)
     for (int i = -half; i <= half; ++i, ++k) {
-      const double gx = 0.5 * (Sample(image, px.x() + i + 1, px.y() + j) -
-                               Sample(image, px.x() + i - 1, px.y() + j));
-      const double gy = 0.5 * (Sample(image, px.x() + i, px.y() + j + 1) -
-                               Sample(image, px.x() + i, px.y() + j - 1));
+      const double gx = 0.5 * (at(i + 1, j) - at(i - 1, j));
+      const double gy = 0.5 * (at(i, j + 1) - at(i, j - 1));
       Eigen::Matrix<double, 6, 1> sd;
       sd << gx, gy, gx * i, gx * j, gy * i, gy * j;
       H += p->weight[k] * sd * sd.transpose();
       p->steepest[k] = p->weight[k] * sd;
     }
+  p->steepest_sum.setZero();
+  p->steepest_value.setZero();
+  for (int k = 0; k < n * n; ++k) {
+    p->steepest_sum += p->steepest[k];
+    p->steepest_value += p->steepest[k] * p->value[k];
+  }
   // Too little texture for six parameters: the fit would wander along an edge.
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> eig(H);
   if (!(eig.eigenvalues()(0) > 1e-6 * eig.eigenvalues()(5)) || !(p->contrast > 1.0)) return nullptr;
@@ -73,52 +84,57 @@ std::shared_ptr<const ReferencePatch> CutReferencePatch(const cv::Mat& image, co
   return p;
 }
 
-// The image under the patch warped by (c, A), with its weighted mean and variance (the sum of
-// weight times squared deviation). False when the warped patch leaves the image.
-bool SampleWarped(const ReferencePatch& ref, const cv::Mat& image, const Vec2& c, const Mat2& A,
-                  std::vector<double>* warped, double* mean, double* var) {
-  const int h = ref.half;
-  double m = 0;
-  for (int j = -h, k = 0; j <= h; ++j)
-    for (int i = -h; i <= h; ++i, ++k) {
-      const Vec2 q = c + A * Vec2(i, j);
-      if (!Inside(image, q.x(), q.y(), 0)) return false;
-      (*warped)[k] = Sample(image, q.x(), q.y());
-      m += ref.weight[k] * (*warped)[k];
-    }
-  m /= ref.weight_sum;
-  double v = 0;
-  for (size_t k = 0; k < warped->size(); ++k)
-    v += ref.weight[k] * ((*warped)[k] - m) * ((*warped)[k] - m);
-  *mean = m;
-  *var = v;
-  return true;
+namespace {
+
+// Whether the patch warped by (c, A) lies inside the image. The warped square is a
+// parallelogram and the image's sampling domain is convex, so its four corners decide.
+bool WarpInside(const cv::Mat& image, int h, const Vec2& c, const Mat2& A) {
+  const Vec2 u = A.col(0) * h, v = A.col(1) * h;
+  return Inside(image, c.x() - u.x() - v.x(), c.y() - u.y() - v.y(), 0) &&
+         Inside(image, c.x() + u.x() - v.x(), c.y() + u.y() - v.y(), 0) &&
+         Inside(image, c.x() - u.x() + v.x(), c.y() - u.y() + v.y(), 0) &&
+         Inside(image, c.x() + u.x() + v.x(), c.y() + u.y() + v.y(), 0);
 }
+
+}  // namespace
 
 AffineFit FitAffine(const ReferencePatch& ref, const cv::Mat& image, const Vec2& c0, const Mat2& A0,
                     int max_iterations) {
   AffineFit fit;
   fit.px = c0;
   fit.A = A0;
-  const int n = 2 * ref.half + 1;
-  std::vector<double> warped(n * n);
-  double m = 0, var = 0;
+  const int h = ref.half;
   for (int it = 0; it < max_iterations; ++it) {
     fit.iterations = it + 1;
     // The patch's corners must stay inside the image, with a pixel to spare.
-    const double reach = (fit.A.cwiseAbs() * Vec2(ref.half, ref.half)).maxCoeff() + 1.0;
+    const double reach = (fit.A.cwiseAbs() * Vec2(h, h)).maxCoeff() + 1.0;
     if (!Inside(image, fit.px.x() - reach, fit.px.y() - reach, 0) ||
         !Inside(image, fit.px.x() + reach, fit.px.y() + reach, 0) ||
-        !SampleWarped(ref, image, fit.px, fit.A, &warped, &m, &var))
+        !WarpInside(image, h, fit.px, fit.A))
       return fit;
+    // One pass over the warped image: its weighted sums, and the steepest-descent rows
+    // weighted by it.
+    double sx = 0, sxx = 0;
+    Eigen::Matrix<double, 6, 1> sdx = Eigen::Matrix<double, 6, 1>::Zero();
+    for (int j = -h, k = 0; j <= h; ++j)
+      for (int i = -h; i <= h; ++i, ++k) {
+        const Vec2 q = fit.px + fit.A * Vec2(i, j);
+        const double x = Sample(image, q.x(), q.y());
+        const double wx = ref.weight[k] * x;
+        sx += wx;
+        sxx += wx * x;
+        sdx += ref.steepest[k] * x;
+      }
+    const double m = sx / ref.weight_sum;
+    const double var = std::max(0.0, sxx - sx * m);
     const double contrast = std::sqrt(var / ref.weight_sum);
     if (!(contrast > 1e-6)) return fit;
-    // Photometrically normalized residual against the patch, then the inverse-compositional
-    // step (on the patch's side) and its inverse composed into the warp.
+    // Photometrically normalized residual against the patch, sum_k s_k ((x_k - m) gain +
+    // mean - value_k), then the inverse-compositional step (on the patch's side) and its
+    // inverse composed into the warp.
     const double gain = ref.contrast / contrast;
-    Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
-    for (int k = 0; k < n * n; ++k)
-      b += ref.steepest[k] * ((warped[k] - m) * gain + ref.mean - ref.value[k]);
+    const Eigen::Matrix<double, 6, 1> b =
+        gain * (sdx - m * ref.steepest_sum) + ref.mean * ref.steepest_sum - ref.steepest_value;
     const Eigen::Matrix<double, 6, 1> d = ref.H_inv * b;
     Mat2 dA;
     dA << 1.0 + d(2), d(3), d(4), 1.0 + d(5);
@@ -142,14 +158,23 @@ AffineFit FitAffine(const ReferencePatch& ref, const cv::Mat& image, const Vec2&
 }
 
 double WarpedZncc(const ReferencePatch& ref, const cv::Mat& image, const Vec2& c, const Mat2& A) {
-  const int n = 2 * ref.half + 1;
-  std::vector<double> warped(n * n);
-  double m = 0, var = 0;
-  if (!SampleWarped(ref, image, c, A, &warped, &m, &var) || !(var > 0)) return -1.0;
-  double cov = 0;
-  for (int k = 0; k < n * n; ++k)
-    cov += ref.weight[k] * (warped[k] - m) * (ref.value[k] - ref.mean);
-  return cov / std::sqrt(var * ref.weight_sum) / ref.contrast;
+  // One pass, nothing stored: the patch's deviations sum to zero under its weights, so the
+  // covariance needs no mean of the image's side, and its variance is sum(w x^2) - (sum w x)^2/W.
+  const int h = ref.half;
+  if (!WarpInside(image, h, c, A)) return -1.0;
+  double sx = 0, sxx = 0, sxr = 0;
+  for (int j = -h, k = 0; j <= h; ++j)
+    for (int i = -h; i <= h; ++i, ++k) {
+      const Vec2 q = c + A * Vec2(i, j);
+      const double x = Sample(image, q.x(), q.y());
+      const double wx = ref.weight[k] * x;
+      sx += wx;
+      sxx += wx * x;
+      sxr += wx * (ref.value[k] - ref.mean);
+    }
+  const double var = sxx - sx * sx / ref.weight_sum;
+  if (!(var > 1e-9 * sxx)) return -1.0;
+  return sxr / std::sqrt(var * ref.weight_sum) / ref.contrast;
 }
 
 }  // namespace mfvins

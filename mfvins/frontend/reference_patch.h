@@ -26,6 +26,8 @@ struct ReferencePatch {
   int half = 7;
   std::vector<float> value, weight;                   // (2h+1)^2, row-major
   std::vector<Eigen::Matrix<double, 6, 1>> steepest;  // weighted steepest-descent rows
+  // Their sum, and their sum weighted by `value` (each fit iteration then takes one pass).
+  Eigen::Matrix<double, 6, 1> steepest_sum, steepest_value;
   Eigen::Matrix<double, 6, 6> H_inv;
   double weight_sum = 0.0;
   double mean = 0.0, contrast = 0.0;  // weighted mean and standard deviation of `value`

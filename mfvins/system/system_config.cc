@@ -186,10 +186,10 @@ SystemConfig LoadSystemConfig(const std::string& path, const std::vector<std::st
   if (f.detector.fast_threshold < 0 || f.detector.fast_threshold > 255)
     throw ConfigError(path, "frontend.fast_threshold", "must be within [0, 255]");
   CrossCameraOptions& x = f.cross_camera;
-  const Section xc(
-      fe.Child("cross_camera"), path, "frontend.cross_camera.",
-      {"enabled", "margin_deg", "max_incidence_deg", "min_depth_m", "max_epipolar_px", "min_zncc",
-       "min_peak_ratio", "backward_px", "patch_half", "max_per_pair", "every_frames"});
+  const Section xc(fe.Child("cross_camera"), path, "frontend.cross_camera.",
+                   {"enabled", "margin_deg", "max_incidence_deg", "min_depth_m", "max_epipolar_px",
+                    "min_zncc", "min_peak_ratio", "backward_px", "patch_half", "max_per_pair",
+                    "every_frames", "prior_window"});
   xc.Get("enabled", &x.enabled);
   xc.Get("margin_deg", &x.margin_deg);
   xc.Get("max_incidence_deg", &x.max_incidence_deg);
@@ -201,6 +201,9 @@ SystemConfig LoadSystemConfig(const std::string& path, const std::vector<std::st
   xc.Get("patch_half", &x.patch_half);
   xc.Get("max_per_pair", &x.max_per_pair);
   xc.Get("every_frames", &x.every_frames);
+  xc.Get("prior_window", &x.prior_window);
+  if (!(x.prior_window == 0 || x.prior_window > 1))
+    throw ConfigError(path, "frontend.cross_camera.prior_window", "must be 0 (off) or above 1");
   if (!(x.min_depth_m > 0))
     throw ConfigError(path, "frontend.cross_camera.min_depth_m", "must be positive");
   if (x.patch_half < 2 || x.patch_half > 15)
