@@ -46,6 +46,20 @@ int64_t SimulatedNoiseSeed(const std::string& dataset) {
   }
 }
 
+// The estimator's velocity and biases per frame, for plots against the truth's.
+void WriteStates(const std::string& path, const std::vector<EstimatorState>& states) {
+  std::ofstream f(path);
+  f << "# t [s], v_w (x y z) [m/s], accel bias (x y z) [m/s^2], gyro bias (x y z) [rad/s]\n";
+  char line[320];
+  for (const EstimatorState& s : states) {
+    std::snprintf(line, sizeof(line), "%.9f,%.6f,%.6f,%.6f,%.7f,%.7f,%.7f,%.8f,%.8f,%.8f\n",
+                  s.t_ns * 1e-9, s.v_w.x(), s.v_w.y(), s.v_w.z(), s.accel_bias.x(),
+                  s.accel_bias.y(), s.accel_bias.z(), s.gyro_bias.x(), s.gyro_bias.y(),
+                  s.gyro_bias.z());
+    f << line;
+  }
+}
+
 // Ground truth as StampedPose (seconds).
 std::vector<StampedPose> FromStates(const std::vector<GroundTruthState>& gt) {
   std::vector<StampedPose> out;
@@ -160,6 +174,7 @@ VioRunOutput RunVioJob(const VioRunInput& in) {
   out.resets = vio.estimator().resets();
   if (vio.initialized_at_s() >= 0) out.init_after_s = vio.initialized_at_s() - vio.first_frame_s();
   WriteTumTrajectory((fs::path(in.out) / "trajectory.tum").string(), traj);
+  WriteStates((fs::path(in.out) / "states.csv").string(), vio.states());
   if (!gt.empty()) WriteTumTrajectory((fs::path(in.out) / "groundtruth.tum").string(), gt);
   out.has_ground_truth = !gt.empty() && traj.size() >= 3;
   if (out.has_ground_truth) {

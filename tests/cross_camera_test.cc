@@ -217,8 +217,10 @@ struct WallMatches {
   std::vector<double> px_error, range_rel;
 };
 
+// prior_factor > 0: each search is given a prior range of the true range times this factor.
 WallMatches MatchOnWall(const CameraRig& rig, const Plane& plane, const Wall& wall_a,
-                        const Wall& wall_b, const CrossCameraOptions& options) {
+                        const Wall& wall_b, const CrossCameraOptions& options,
+                        double prior_factor = 0.0) {
   const auto pairs = FindCameraPairs(rig, 183.0, 10.0);
   const CameraPair& pair = *std::find_if(pairs.begin(), pairs.end(),
                                          [](const CameraPair& p) { return p.a == 0 && p.b == 2; });
@@ -234,15 +236,15 @@ WallMatches MatchOnWall(const CameraRig& rig, const Plane& plane, const Wall& wa
   WallMatches out;
   for (const cv::Point2f& c : corners) {
     const Vec2 px_a(c.x, c.y);
+    // Truth: a's ray on the wall, projected into b.
+    const Vec3 f = T_b_ca.rotation() * *cam_a->Unproject(px_a), o = T_b_ca.translation();
+    const double s = (plane.point - o).dot(plane.n) / f.dot(plane.n);
     const CrossMatch m = MatchAcross(pair, *cam_a, *cam_b, img_a, img_b, px_a, Vec2::Zero(), 0.0,
-                                     0.0, options, half_a, half_b);
+                                     0.0, options, half_a, half_b, prior_factor * s);
     if (m.why == "outside") continue;
     ++out.tried;
     if (!m.ok) continue;
     ++out.matched;
-    // Truth: a's ray on the wall, projected into b.
-    const Vec3 f = T_b_ca.rotation() * *cam_a->Unproject(px_a), o = T_b_ca.translation();
-    const double s = (plane.point - o).dot(plane.n) / f.dot(plane.n);
     const auto u_b = cam_b->Project(T_cb_b * (o + s * f));
     if (!u_b) continue;
     out.px_error.push_back((m.px_b - *u_b).norm());
@@ -255,6 +257,25 @@ double Median(std::vector<double> v) {
   if (v.empty()) return 0.0;
   std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
   return v[v.size() / 2];
+}
+
+// A prior range near the truth (10 % off) finds the same matches as the whole curve; one 3x
+// off keeps the search away from the true pixel, so nothing is matched there.
+TEST(CrossMatch, PriorRangeWindowFindsTheSameMatchesAndNoneWhenFarOff) {
+  const CameraRig rig = DefaultRig();
+  const Wall wall(5);
+  CrossCameraOptions o;
+  o.enabled = true;
+  const WallMatches full = MatchOnWall(rig, FrontLeftWall(3.0), wall, wall, o);
+  o.prior_window = 1.25;
+  const WallMatches near = MatchOnWall(rig, FrontLeftWall(3.0), wall, wall, o, 1.1);
+  const WallMatches far = MatchOnWall(rig, FrontLeftWall(3.0), wall, wall, o, 3.0);
+  std::printf("wall at 3 m: matched %d (whole curve), %d (prior 10 %% off), %d (prior 3x off)\n",
+              full.matched, near.matched, far.matched);
+  ASSERT_GT(full.matched, 50);
+  EXPECT_GE(near.matched, full.matched);
+  EXPECT_LT(Median(near.px_error), 0.2);
+  EXPECT_LT(far.matched, 0.05 * full.matched);
 }
 
 TEST(CrossMatch, FindsCornersOfAWallInTheNeighbouringFisheye) {

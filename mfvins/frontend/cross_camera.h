@@ -50,10 +50,12 @@ struct CrossCameraOptions {
   // A track is searched for on its first frame and then every `every_frames` frames (1: every
   // frame). The estimator needs one sighting by a second camera to fix a landmark's depth.
   int every_frames = 1;
-  // A track matched in this pair before is searched for only near its last range: inverse
-  // depths within this factor of the last one (a frame's motion changes a range by a few per
-  // cent). 0: always the whole curve.
-  double prior_window = 1.25;
+  // > 1: a track matched in this pair before is searched for only near its last range, at
+  // inverse depths within this factor of the last one (a frame's motion changes a range by a
+  // few per cent). 1.25 makes the frontend 8 % faster and matches 4-8 % more, of the same
+  // pixel error against the truth, but measured worse on four of the five DRIVING smoke
+  // medians (docs/results.md, "Real time of omni_overlap"): off, the whole curve every time.
+  double prior_window = 0.0;
 };
 
 // An ordered pair of cameras (a's features searched for in b) and their relative pose.

@@ -232,10 +232,13 @@ void VioSystem::Estimate(const Tracked& t) {
       // The first initialized window also gives poses to its earlier frames (a standing
       // start then has poses from its first frame on).
       const std::vector<EstimatorState> window = estimator_->WindowStates();
-      for (size_t k = 0; k + 1 < window.size(); ++k)
+      for (size_t k = 0; k + 1 < window.size(); ++k) {
         trajectory_.push_back({window[k].t_ns * 1e-9, window[k].T_w_b});
+        states_.push_back(window[k]);
+      }
     }
     trajectory_.push_back({frame.t_ns * 1e-9, s.T_w_b});
+    states_.push_back(s);
     if (loop_) relocalized_.push_back({frame.t_ns * 1e-9, loop_->Correction() * s.T_w_b});
   }
   if (loop_) {  // images of frames that left the window are no longer needed

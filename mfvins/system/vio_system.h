@@ -62,6 +62,8 @@ class VioSystem {
 
   // Body pose at every processed frame once initialized (seconds of the data's clock).
   const std::vector<StampedPose>& trajectory() const { return trajectory_; }
+  // The estimator's full state (velocity, biases) at the same frames as trajectory().
+  const std::vector<EstimatorState>& states() const { return states_; }
   const Estimator& estimator() const { return *estimator_; }
   const Frontend& frontend() const { return *frontend_; }
   const VioTimings& timings() const { return timings_; }
@@ -102,6 +104,7 @@ class VioSystem {
   int64_t max_shift_ns_ = 0;
   int64_t last_frame_ns_ = INT64_MIN;
   std::vector<StampedPose> trajectory_;
+  std::vector<EstimatorState> states_;
   std::unique_ptr<LoopClosure> loop_;
   std::unique_ptr<depth::LearnedDepth> learned_depth_;  // depth.source learned
   int loop_camera_ = -1;                                // position among the configured cameras
