@@ -361,7 +361,8 @@ VioRunOutput RunVioJob(const VioRunInput& in) {
     << ", \"solve_build\": " << et.build_ms / nf
     << ", \"solve_evaluation\": " << et.jacobian_ms / nf
     << ", \"solve_linear\": " << et.linear_solver_ms / nf << ", \"solver_iterations_per_solve\": "
-    << (et.solves ? static_cast<double>(et.iterations) / et.solves : 0.0) << "},\n";
+    << (et.solves ? static_cast<double>(et.iterations) / et.solves : 0.0)
+    << ", \"keyframes_per_s\": " << (out.data_s > 0 ? et.keyframes / out.data_s : 0.0) << "},\n";
   j << "  \"features\": {\"detection_ms_per_camera\": " << m.MeanDetectionMs()
     << ", \"detected\": " << m.detected << ", \"untracked_pct\": " << m.UntrackedPercent()
     << ", \"average_tracked_frames\": " << m.AverageTrackedFrames() << "},\n";

@@ -165,57 +165,42 @@ TEST(ReprojectionFactor, TwoFramesFourCamerasRecoverAPerturbedPose) {
               noisy.second);
 }
 
-// The analytic same-camera factor against its automatic-differentiation twin: residuals and
-// tangent-space Jacobians (ambient Jacobian times the manifold's PlusJacobian) agree on
-// random states, rays past 90 deg included.
+// An analytic factor against its automatic-differentiation twin at one state: the residuals'
+// difference and the worst relative difference of the tangent-space Jacobians (ambient
+// Jacobian times the manifold's PlusJacobian; the last block is the inverse depth).
+std::pair<double, double> AnalyticVersusAutomatic(const ceres::CostFunction& a,
+                                                  const ceres::CostFunction& b,
+                                                  const std::vector<const double*>& params) {
+  std::unique_ptr<ceres::Manifold> manifold(MakePoseManifold());
+  const size_t poses = params.size() - 1;
+  std::vector<Eigen::Matrix<double, 2, 7, Eigen::RowMajor>> Ja(poses), Jb(poses);
+  Vec2 la, lb, ra, rb;
+  std::vector<double*> jac_a, jac_b;
+  for (size_t k = 0; k < poses; ++k) {
+    jac_a.push_back(Ja[k].data());
+    jac_b.push_back(Jb[k].data());
+  }
+  jac_a.push_back(la.data());
+  jac_b.push_back(lb.data());
+  EXPECT_TRUE(a.Evaluate(params.data(), ra.data(), jac_a.data()));
+  EXPECT_TRUE(b.Evaluate(params.data(), rb.data(), jac_b.data()));
+  double worst_j = (la - lb).norm() / std::max(1.0, lb.norm());
+  for (size_t k = 0; k < poses; ++k) {
+    Eigen::Matrix<double, 7, 6, Eigen::RowMajor> P;
+    manifold->PlusJacobian(params[k], P.data());
+    const Eigen::Matrix<double, 2, 6> ta = Ja[k] * P, tb = Jb[k] * P;
+    worst_j = std::max(worst_j, (ta - tb).norm() / std::max(1.0, tb.norm()));
+  }
+  return {(ra - rb).norm(), worst_j};
+}
+
+// The analytic same-camera factor against its twin on random states, rays past 90 deg
+// included; then the two-camera factor (a cross-camera view in a later frame) with two
+// random extrinsics.
 TEST(ReprojectionFactor, AnalyticJacobiansMatchAutomaticDifferentiation) {
   std::mt19937 rng(7);
   std::normal_distribution<double> n;
-  std::unique_ptr<ceres::Manifold> manifold(MakePoseManifold());
-  double worst_r = 0.0, worst_j = 0.0;
-  for (int trial = 0; trial < 200; ++trial) {
-    auto random_pose = [&](double s) {
-      return SE3(ExpQuat(Vec3(n(rng), n(rng), n(rng)) * 0.7), Vec3(n(rng), n(rng), n(rng)) * s);
-    };
-    double pi[7], pj[7], ex[7];
-    ToBlock(random_pose(2.0), pi);
-    ToBlock(random_pose(2.0), pj);
-    ToBlock(random_pose(0.3), ex);
-    const Vec3 f_i = Vec3(n(rng), n(rng), n(rng)).normalized();
-    const Vec3 f_j = Vec3(n(rng), n(rng), n(rng)).normalized();
-    double lambda = 0.05 + 0.5 * std::abs(n(rng));
-    std::unique_ptr<ceres::CostFunction> a(MakeSameCameraReprojectionFactor(f_i, f_j, 0.005));
-    std::unique_ptr<ceres::CostFunction> b(
-        MakeSameCameraReprojectionFactorAutoDiff(f_i, f_j, 0.005));
-    const double* params[4] = {pi, pj, ex, &lambda};
-    Eigen::Matrix<double, 2, 7, Eigen::RowMajor> Ja[3], Jb[3];
-    Vec2 ja3, jb3, ra, rb;
-    double* jac_a[4] = {Ja[0].data(), Ja[1].data(), Ja[2].data(), ja3.data()};
-    double* jac_b[4] = {Jb[0].data(), Jb[1].data(), Jb[2].data(), jb3.data()};
-    ASSERT_TRUE(a->Evaluate(params, ra.data(), jac_a));
-    ASSERT_TRUE(b->Evaluate(params, rb.data(), jac_b));
-    worst_r = std::max(worst_r, (ra - rb).norm());
-    for (int k = 0; k < 3; ++k) {
-      Eigen::Matrix<double, 7, 6, Eigen::RowMajor> P;
-      manifold->PlusJacobian(params[k], P.data());
-      const Eigen::Matrix<double, 2, 6> la = Ja[k] * P, lb = Jb[k] * P;
-      worst_j = std::max(worst_j, (la - lb).norm() / std::max(1.0, lb.norm()));
-    }
-    worst_j = std::max(worst_j, (ja3 - jb3).norm() / std::max(1.0, jb3.norm()));
-  }
-  EXPECT_LT(worst_r, 1e-12);
-  EXPECT_LT(worst_j, 1e-9);
-  std::printf("analytic vs automatic: residual %.1e, tangent Jacobian %.1e (relative)\n", worst_r,
-              worst_j);
-}
-
-// The analytic two-camera factor (a cross-camera view in a later frame) against its
-// automatic-differentiation twin, on random states and two random extrinsics.
-TEST(ReprojectionFactor, TwoCameraAnalyticJacobiansMatchAutomaticDifferentiation) {
-  std::mt19937 rng(11);
-  std::normal_distribution<double> n;
-  std::unique_ptr<ceres::Manifold> manifold(MakePoseManifold());
-  double worst_r = 0.0, worst_j = 0.0;
+  double worst_r[2] = {0, 0}, worst_j[2] = {0, 0};
   for (int trial = 0; trial < 200; ++trial) {
     auto random_pose = [&](double s) {
       return SE3(ExpQuat(Vec3(n(rng), n(rng), n(rng)) * 0.7), Vec3(n(rng), n(rng), n(rng)) * s);
@@ -227,34 +212,36 @@ TEST(ReprojectionFactor, TwoCameraAnalyticJacobiansMatchAutomaticDifferentiation
     ToBlock(random_pose(0.3), ex_b);
     const Vec3 f_i = Vec3(n(rng), n(rng), n(rng)).normalized();
     const Vec3 f_j = Vec3(n(rng), n(rng), n(rng)).normalized();
-    double lambda = 0.05 + 0.5 * std::abs(n(rng));
-    std::unique_ptr<ceres::CostFunction> a(MakeReprojectionFactor(f_i, f_j, 0.005));
-    std::unique_ptr<ceres::CostFunction> b(MakeReprojectionFactorAutoDiff(f_i, f_j, 0.005));
+    const double lambda = 0.05 + 0.5 * std::abs(n(rng));
+    std::unique_ptr<ceres::CostFunction> same(MakeSameCameraReprojectionFactor(f_i, f_j, 0.005));
+    std::unique_ptr<ceres::CostFunction> same_ad(
+        MakeSameCameraReprojectionFactorAutoDiff(f_i, f_j, 0.005));
+    std::unique_ptr<ceres::CostFunction> two(MakeReprojectionFactor(f_i, f_j, 0.005));
+    std::unique_ptr<ceres::CostFunction> two_ad(MakeReprojectionFactorAutoDiff(f_i, f_j, 0.005));
+    const auto d_same = AnalyticVersusAutomatic(*same, *same_ad, {pi, pj, ex_a, &lambda});
+    const auto d_two = AnalyticVersusAutomatic(*two, *two_ad, {pi, pj, ex_a, ex_b, &lambda});
+    worst_r[0] = std::max(worst_r[0], d_same.first);
+    worst_j[0] = std::max(worst_j[0], d_same.second);
+    worst_r[1] = std::max(worst_r[1], d_two.first);
+    worst_j[1] = std::max(worst_j[1], d_two.second);
+    // Blocks held constant get no Jacobian, and the others do not change.
+    Eigen::Matrix<double, 2, 7, Eigen::RowMajor> J1, J1_all[4];
+    Vec2 r1, r_all, l_all;
     const double* params[5] = {pi, pj, ex_a, ex_b, &lambda};
-    Eigen::Matrix<double, 2, 7, Eigen::RowMajor> Ja[4], Jb[4];
-    Vec2 ja4, jb4, ra, rb;
-    double* jac_a[5] = {Ja[0].data(), Ja[1].data(), Ja[2].data(), Ja[3].data(), ja4.data()};
-    double* jac_b[5] = {Jb[0].data(), Jb[1].data(), Jb[2].data(), Jb[3].data(), jb4.data()};
-    ASSERT_TRUE(a->Evaluate(params, ra.data(), jac_a));
-    ASSERT_TRUE(b->Evaluate(params, rb.data(), jac_b));
-    worst_r = std::max(worst_r, (ra - rb).norm());
-    for (int k = 0; k < 4; ++k) {
-      Eigen::Matrix<double, 7, 6, Eigen::RowMajor> P;
-      manifold->PlusJacobian(params[k], P.data());
-      const Eigen::Matrix<double, 2, 6> la = Ja[k] * P, lb = Jb[k] * P;
-      worst_j = std::max(worst_j, (la - lb).norm() / std::max(1.0, lb.norm()));
-    }
-    worst_j = std::max(worst_j, (ja4 - jb4).norm() / std::max(1.0, jb4.norm()));
-    // Blocks held constant get no Jacobian: the others must not change.
-    double* some[5] = {nullptr, Ja[1].data(), nullptr, nullptr, ja4.data()};
-    Vec2 r2;
-    ASSERT_TRUE(a->Evaluate(params, r2.data(), some));
-    EXPECT_EQ(r2, ra);
+    double* all[5] = {J1_all[0].data(), J1_all[1].data(), J1_all[2].data(), J1_all[3].data(),
+                      l_all.data()};
+    double* some[5] = {nullptr, J1.data(), nullptr, nullptr, nullptr};
+    ASSERT_TRUE(two->Evaluate(params, r_all.data(), all));
+    ASSERT_TRUE(two->Evaluate(params, r1.data(), some));
+    EXPECT_EQ(r1, r_all);
+    EXPECT_EQ(J1, J1_all[1]);
   }
-  EXPECT_LT(worst_r, 1e-12);
-  EXPECT_LT(worst_j, 1e-9);
-  std::printf("two cameras, analytic vs automatic: residual %.1e, tangent Jacobian %.1e\n", worst_r,
-              worst_j);
+  for (int k = 0; k < 2; ++k) {
+    EXPECT_LT(worst_r[k], 1e-12) << k;
+    EXPECT_LT(worst_j[k], 1e-9) << k;
+    std::printf("%s, analytic vs automatic: residual %.1e, tangent Jacobian %.1e (relative)\n",
+                k == 0 ? "same camera" : "two cameras", worst_r[k], worst_j[k]);
+  }
 }
 
 TEST(ReprojectionFactor, FixedRigDepthFactorMatchesTheTwoCameraSameFrameFactor) {

@@ -907,6 +907,7 @@ void Estimator::SlideWindow(bool keyframe) {
   const auto t0 = Clock::now();
   if (keyframe) {
     MarginalizeOldest();
+    ++timings_.keyframes;
   } else {
     DropSecondNewest();
   }

@@ -150,6 +150,7 @@ struct EstimatorTimings {
          initialization_ms = 0;
   double build_ms = 0, jacobian_ms = 0, linear_solver_ms = 0;  // parts of solve_ms
   int frames = 0, solves = 0, iterations = 0;
+  int keyframes = 0;  // slides that marginalized the oldest frame (the others drop the newest)
 };
 
 // How well the window's IMU factors agree with the solved states: after each solve, the mean

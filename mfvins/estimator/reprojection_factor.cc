@@ -112,6 +112,23 @@ Eigen::Matrix<double, 2, 4> QuatAmbient(const Eigen::Matrix<double, 2, 3>& J_the
   return 2.0 * J_theta * P.transpose();
 }
 
+// The two body-pose blocks of a reprojection factor, from M = dr/dP_w: pose_i moves the
+// point by R_i P_bi (its rotation) and P_w itself; pose_j moves the frame it is seen from.
+void BodyPoseJacobians(const Eigen::Matrix<double, 2, 3>& M, const Vec3& RP_bi, const Quat& q_i,
+                       const Vec3& P_w_minus_p_j, const Quat& q_j, double* jac_i, double* jac_j) {
+  using RowJ = Eigen::Matrix<double, 2, 7, Eigen::RowMajor>;
+  if (jac_i) {
+    Eigen::Map<RowJ> J(jac_i);
+    J.leftCols<3>() = M;
+    J.rightCols<4>() = QuatAmbient(-M * Hat(RP_bi), q_i);
+  }
+  if (jac_j) {
+    Eigen::Map<RowJ> J(jac_j);
+    J.leftCols<3>() = -M;
+    J.rightCols<4>() = QuatAmbient(M * Hat(P_w_minus_p_j), q_j);
+  }
+}
+
 // Analytic version of SameCameraResidual (the window's hot loop): the same residual with
 // hand-derived Jacobians, checked against the automatic ones in the tests.
 class SameCameraFactor final : public ceres::SizedCostFunction<2, 7, 7, 7, 1> {
@@ -137,17 +154,8 @@ class SameCameraFactor final : public ceres::SizedCostFunction<2, 7, 7, 7, 1> {
     if (!jac) return true;
     const Eigen::Matrix<double, 2, 3> A = B_ * (Mat3::Identity() - n * n.transpose()) / norm;
     const Eigen::Matrix<double, 2, 3> M = A * R_bc.transpose() * R_j.transpose();  // d r / d P_w
+    BodyPoseJacobians(M, R_i * P_bi, q_i, P_w - p_j, q_j, jac[0], jac[1]);
     using RowJ = Eigen::Matrix<double, 2, 7, Eigen::RowMajor>;
-    if (jac[0]) {
-      Eigen::Map<RowJ> J(jac[0]);
-      J.leftCols<3>() = M;
-      J.rightCols<4>() = QuatAmbient(-M * Hat(R_i * P_bi), q_i);
-    }
-    if (jac[1]) {
-      Eigen::Map<RowJ> J(jac[1]);
-      J.leftCols<3>() = -M;
-      J.rightCols<4>() = QuatAmbient(M * Hat(P_w - p_j), q_j);
-    }
     if (jac[2]) {
       Eigen::Map<RowJ> J(jac[2]);
       const Eigen::Matrix<double, 2, 3> A_bc = A * R_bc.transpose();
@@ -193,17 +201,8 @@ class TwoCameraFactor final : public ceres::SizedCostFunction<2, 7, 7, 7, 7, 1> 
     const Eigen::Matrix<double, 2, 3> A = B_ * (Mat3::Identity() - n * n.transpose()) / norm;
     const Eigen::Matrix<double, 2, 3> A_b = A * R_b.transpose();  // d r / d P_bj
     const Eigen::Matrix<double, 2, 3> M = A_b * R_j.transpose();  // d r / d P_w
+    BodyPoseJacobians(M, R_i * P_bi, q_i, P_w - p_j, q_j, jac[0], jac[1]);
     using RowJ = Eigen::Matrix<double, 2, 7, Eigen::RowMajor>;
-    if (jac[0]) {
-      Eigen::Map<RowJ> J(jac[0]);
-      J.leftCols<3>() = M;
-      J.rightCols<4>() = QuatAmbient(-M * Hat(R_i * P_bi), q_i);
-    }
-    if (jac[1]) {
-      Eigen::Map<RowJ> J(jac[1]);
-      J.leftCols<3>() = -M;
-      J.rightCols<4>() = QuatAmbient(M * Hat(P_w - p_j), q_j);
-    }
     if (jac[2]) {
       Eigen::Map<RowJ> J(jac[2]);
       J.leftCols<3>() = M * R_i;
