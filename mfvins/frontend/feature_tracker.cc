@@ -597,8 +597,11 @@ void Frontend::MatchAcrossCameras(FeatureFrame* out) {
     dbg.b = pair.b;
     const CameraState& a = *cams_[pair.a];
     const CameraState& b = *cams_[pair.b];
+    // The prior ranges (only with prior_window on): rebuilt below from this frame's matches
+    // and the tracks not tried.
+    const bool use_prior = options_.cross_camera.prior_window > 1.0;
     std::unordered_map<uint64_t, double> last;
-    last.swap(cross_prior_[k]);  // rebuilt below: this frame's matches, and tracks not tried
+    last.swap(cross_prior_[k]);
     if (a.debug.health != CameraHealth::kOk || b.debug.health != CameraHealth::kOk) return;
     // Longest tracks first: their landmarks live longest in the window.
     std::vector<size_t> order(a.px.size());
@@ -609,7 +612,7 @@ void Frontend::MatchAcrossCameras(FeatureFrame* out) {
     const int every = std::max(1, options_.cross_camera.every_frames);
     std::unordered_map<uint64_t, double>& prior = cross_prior_[k];
     for (size_t i : order) {
-      const auto it = last.find(a.ids[i]);
+      const auto it = use_prior ? last.find(a.ids[i]) : last.end();
       const double prior_range = it != last.end() ? it->second : 0.0;
       if ((cap > 0 && dbg.matched >= cap) || (a.length[i] - 1) % every != 0) {
         if (prior_range > 0.0) prior[a.ids[i]] = prior_range;
@@ -625,7 +628,7 @@ void Frontend::MatchAcrossCameras(FeatureFrame* out) {
         continue;
       }
       ++dbg.matched;
-      prior[a.ids[i]] = m.range_a;
+      if (use_prior) prior[a.ids[i]] = m.range_a;
       CrossObservation o;
       o.id = a.ids[i];
       o.camera = pair.b;

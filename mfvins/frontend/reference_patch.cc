@@ -35,7 +35,6 @@ std::shared_ptr<const ReferencePatch> CutReferencePatch(const cv::Mat& image, co
   const int n = 2 * half + 1;
   p->value.resize(n * n);
   p->weight.resize(n * n);
-  p->steepest.resize(n * n);
   const double s = 0.5 * half;
   std::vector<double> g(n);  // the Gaussian is separable: (2h+1) exponentials, not (2h+1)^2
   for (int i = -half; i <= half; ++i) g[i + half] = std::exp(-(i * i) / (2 * s * s));
@@ -61,6 +60,7 @@ std::shared_ptr<const ReferencePatch> CutReferencePatch(const cv::Mat& image, co
     var += p->weight[k] * (p->value[k] - p->mean) * (p->value[k] - p->mean);
   p->contrast = std::sqrt(var / wsum);
   if (!for_fit) return p->contrast > 1.0 ? p : nullptr;
+  p->steepest.resize(n * n);
   Eigen::Matrix<double, 6, 6> H = Eigen::Matrix<double, 6, 6>::Zero();
   for (int j = -half, k = 0; j <= half; ++j)
     for (int i = -half; i <= half; ++i, ++k) {
@@ -106,11 +106,11 @@ AffineFit FitAffine(const ReferencePatch& ref, const cv::Mat& image, const Vec2&
   const int h = ref.half;
   for (int it = 0; it < max_iterations; ++it) {
     fit.iterations = it + 1;
-    // The patch's corners must stay inside the image, with a pixel to spare.
+    // The patch's corners must stay inside the image, with a pixel to spare (so WarpInside
+    // holds too).
     const double reach = (fit.A.cwiseAbs() * Vec2(h, h)).maxCoeff() + 1.0;
     if (!Inside(image, fit.px.x() - reach, fit.px.y() - reach, 0) ||
-        !Inside(image, fit.px.x() + reach, fit.px.y() + reach, 0) ||
-        !WarpInside(image, h, fit.px, fit.A))
+        !Inside(image, fit.px.x() + reach, fit.px.y() + reach, 0))
       return fit;
     // One pass over the warped image: its weighted sums, and the steepest-descent rows
     // weighted by it.
