@@ -390,6 +390,9 @@ VioRunOutput RunVioJob(const VioRunInput& in) {
     j << "  \"imu_consistency\": {\"solves\": " << ic.solves << ", \"mean\": " << ic.Mean()
       << ", \"max\": " << ic.max << ", \"solves_above_10\": " << ic.above_10
       << ", \"solves_above_100\": " << ic.above_100 << "},\n";
+    const TrackRejections& tr = vio.estimator().track_rejections();
+    j << "  \"tracks_rejected\": {\"outliers\": " << tr.outliers << ", \"slid\": " << tr.slid
+      << "},\n";
     j << "  \"final_state\": {\"velocity\": " << v3(st.v_w)
       << ", \"accel_bias\": " << v3(st.accel_bias) << ", \"gyro_bias\": " << v3(st.gyro_bias)
       << "},\n";

@@ -311,10 +311,17 @@ void Estimator::AddFrame(const FeatureFrame& ff, const std::vector<cv::Mat>& dep
   frames_.push_back(std::move(frame));
   timings_.preintegration_ms += MsSince(t_start);
 
-  // Observations into tracks.
+  // Observations into tracks. An id ended by slide_px stays ended while it is tracked.
   const int idx = static_cast<int>(frames_.size()) - 1;
+  if (!ended_.empty()) {
+    std::set<uint64_t> still;
+    for (const FeatureObservation& o : ff.features)
+      if (ended_.count(o.id)) still.insert(o.id);
+    ended_.swap(still);
+  }
   for (const FeatureObservation& o : ff.features) {
     if (o.camera < 0 || o.camera >= static_cast<int>(models_.size())) continue;
+    if (ended_.count(o.id)) continue;
     Observation ob;
     ob.px = o.px;
     ob.bearing = o.bearing;
@@ -833,6 +840,7 @@ void Estimator::UpdateImuConsistency() {
 }
 
 void Estimator::RejectOutliers() {
+  const size_t newest = frames_.size() - 1;
   for (auto it = tracks_.begin(); it != tracks_.end();) {
     Track& t = it->second;
     bool bad = false;
@@ -843,11 +851,19 @@ void Estimator::RejectOutliers() {
       } else {
         const double fx = rig_.cameras[t.camera].intrinsics[0];
         const Vec3 P_w = CameraPose(t.start, t.camera) * (t.obs[0].bearing * r);
+        double last_px = 0.0;
         for (size_t j = 1; j < t.obs.size() && !bad; ++j) {
           const Vec3 P_c = CameraPose(t.start + j, t.camera).Inverse() * P_w;
           const Vec3& f = t.obs[j].bearing;
-          const double ang = std::atan2(P_c.cross(f).norm(), P_c.dot(f));
-          if (ang * fx > options_.outlier_px) bad = true;
+          last_px = std::atan2(P_c.cross(f).norm(), P_c.dot(f)) * fx;
+          if (last_px > options_.outlier_px) bad = true;
+        }
+        // Sliding off its landmark: the track ends before its newest observation.
+        if (!bad && options_.slide_px > 0 && t.obs.size() >= 3 &&
+            t.start + t.obs.size() - 1 == newest && last_px > options_.slide_px) {
+          t.obs.pop_back();
+          ended_.insert(it->first);
+          ++track_rejections_.slid;
         }
         // A cross-camera view that disagrees goes alone: the track's own camera may be right.
         for (size_t j = 0; j < t.obs.size() && !bad; ++j) {
@@ -865,6 +881,7 @@ void Estimator::RejectOutliers() {
       }
     }
     if (bad) {
+      ++track_rejections_.outliers;
       it = tracks_.erase(it);
     } else {
       ++it;
@@ -1092,6 +1109,7 @@ void Estimator::Reset() {
   gyro_prior_mean_ = Vec3::Zero();
   frames_.clear();
   tracks_.clear();
+  ended_.clear();
   prior_.reset();
   initialized_ = false;
   ++resets_;

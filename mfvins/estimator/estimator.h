@@ -34,6 +34,7 @@
 #include <functional>
 #include <map>
 #include <memory>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -59,6 +60,11 @@ struct EstimatorOptions {
   int threads = 1;
   double min_depth = 0.1, max_depth = 80.0;  // [m] tracks outside are dropped
   double outlier_px = 4.0;                   // an observation this far off drops its track
+  // > 0: a track whose newest observation lands this far [px] from its solved landmark has
+  // begun to slide off it (a corner that is no surface point, a T-junction at a depth edge,
+  // slowly followed by the tracker): it ends there, its earlier observations stay, and its id
+  // is not taken up again while the frontend keeps following it (0: off).
+  double slide_px = 0.0;
   // When the oldest keyframe is marginalized, which of the tracks anchored in it enter the
   // prior. true (VINS-Mono): all of them, and those still tracked live on, re-anchored in the
   // next frame, so their later observations count twice: once in the prior, once as factors.
@@ -163,6 +169,12 @@ struct ImuConsistency {
   double Mean() const { return solves ? sum / solves : 0.0; }
 };
 
+// Tracks the window gave up after a solve: dropped as outliers (outlier_px, or a depth out of
+// range), and ended where they began to slide (slide_px).
+struct TrackRejections {
+  int outliers = 0, slid = 0;
+};
+
 struct EstimatorState {
   bool initialized = false;
   int64_t t_ns = 0;
@@ -209,6 +221,7 @@ class Estimator {
   Vec3 gyro_bias() const;
   const EstimatorTimings& timings() const { return timings_; }
   const ImuConsistency& imu_consistency() const { return imu_consistency_; }
+  const TrackRejections& track_rejections() const { return track_rejections_; }
   // Initialization attempts, resets and other notable moments, in order.
   const std::vector<EstimatorEvent>& events() const { return events_; }
   int resets() const { return resets_; }
@@ -279,6 +292,7 @@ class Estimator {
   std::vector<ImuSample> imu_;  // recent samples
   std::deque<std::unique_ptr<Frame>> frames_;
   std::map<uint64_t, Track> tracks_;
+  std::set<uint64_t> ended_;  // slide_px: ids the frontend still tracks, no longer taken
   std::shared_ptr<MarginalizationPrior> prior_;
   std::unique_ptr<ceres::Manifold> pose_manifold_;
   std::unique_ptr<ceres::LossFunction> loss_;
@@ -289,6 +303,7 @@ class Estimator {
   int resets_ = 0;
   EstimatorTimings timings_;
   ImuConsistency imu_consistency_;
+  TrackRejections track_rejections_;
   std::vector<EstimatorEvent> events_;
   int64_t last_init_event_ns_ = 0;
 };

@@ -225,6 +225,7 @@ SystemConfig LoadSystemConfig(const std::string& path, const std::vector<std::st
                     "min_depth",
                     "max_depth",
                     "outlier_px",
+                    "slide_px",
                     "marginalize_live_tracks",
                     "time_offset_compensation",
                     "use_cross_camera",
@@ -274,6 +275,7 @@ SystemConfig LoadSystemConfig(const std::string& path, const std::vector<std::st
   es.Get("min_depth", &e.min_depth);
   es.Get("max_depth", &e.max_depth);
   es.Get("outlier_px", &e.outlier_px);
+  es.Get("slide_px", &e.slide_px);
   es.Get("marginalize_live_tracks", &e.marginalize_live_tracks);
   es.Get("time_offset_compensation", &e.time_offset_compensation);
   es.Get("use_cross_camera", &e.use_cross_camera);
