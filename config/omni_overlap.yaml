@@ -22,6 +22,11 @@ estimator:
   window: 10
   sfm_cameras: [0, 2, 1, 3]
   sigma_px: 1.0
+  # A track whose newest observation lands more than one sigma (1 px) from its solved
+  # landmark has begun to slide off it (a corner on a depth edge, followed by the tracker): it
+  # ends there. The ATE median over noise seeds 0-2 falls on each of the five DRIVING smoke
+  # scenarios, for 1.0-2.0 px alike (docs/results.md, "Tracks that slide off their landmark").
+  slide_px: 1.0
   max_iterations: 5
   use_depth: false
   use_cross_camera: true

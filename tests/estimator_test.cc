@@ -20,6 +20,7 @@ struct BackendRun {
   int resets = 0;
   std::vector<EstimatorEvent> events;
   ImuConsistency imu;
+  TrackRejections rejected;
   double max_climb_m = 0;  // largest |z - z_0| of the estimate
 };
 
@@ -57,6 +58,7 @@ BackendRun RunBackend(const std::string& scenario, double duration,
   run.resets = est.resets();
   run.events = est.events();
   run.imu = est.imu_consistency();
+  run.rejected = est.track_rejections();
   if (traj.size() > 10) run.eval = EvaluateTrajectory(traj, gt, AlignMode::kPosYaw);
   return run;
 }
@@ -111,6 +113,40 @@ TEST(EstimatorBackend, NoiselessTracksGiveCentimetres) {
   EXPECT_LT(r.eval.ate_rmse_m, 0.15);  // measured 0.066 m
   ASSERT_FALSE(r.eval.rpe.empty());
   EXPECT_LT(r.eval.rpe[0].trans_mean_pct, 0.2);  // measured 0.06 %
+}
+
+// Tracks that slide off their landmark (a fifth of them lag 10 % behind their landmark's
+// flow, as corners on depth edges do) bend the estimate; ending each where its newest
+// observation leaves the solved landmark by slide_px gives the accuracy of tracks without
+// sliders back, and on tracks without sliders it costs nothing. Measured: 0.205 m off, 0.116 m
+// on; without sliders 0.123 m off, 0.127 m on (0.3 px of noise ends about 340 tracks early).
+TEST(EstimatorBackend, SlidingTracksEndWhereTheyLeaveTheirLandmark) {
+  test::SyntheticTrackOptions to;
+  to.per_camera = 60;
+  to.pixel_sigma = 0.3;
+  to.slider_fraction = 0.2;
+  to.slider_lag = 0.1;
+  EstimatorOptions eo;
+  eo.slide_px = 0.0;
+  const BackendRun off = RunBackend("driving_case1_smoke.yaml", 30.0, to, eo);
+  eo.slide_px = 1.0;
+  const BackendRun on = RunBackend("driving_case1_smoke.yaml", 30.0, to, eo);
+  to.slider_fraction = 0.0;
+  const BackendRun clean_on = RunBackend("driving_case1_smoke.yaml", 30.0, to, eo);
+  eo.slide_px = 0.0;
+  const BackendRun clean_off = RunBackend("driving_case1_smoke.yaml", 30.0, to, eo);
+  std::printf(
+      "sliders: ATE %.3f m off, %.3f m on (%d ended, %d outliers); no sliders: %.3f m off, %.3f m "
+      "on (%d ended)\n",
+      off.eval.ate_rmse_m, on.eval.ate_rmse_m, on.rejected.slid, on.rejected.outliers,
+      clean_off.eval.ate_rmse_m, clean_on.eval.ate_rmse_m, clean_on.rejected.slid);
+  ASSERT_GE(off.init_after_s, 0.0);
+  ASSERT_GE(on.init_after_s, 0.0);
+  ASSERT_GE(clean_on.init_after_s, 0.0);
+  EXPECT_EQ(off.rejected.slid, 0);
+  EXPECT_GT(on.rejected.slid, 100);
+  EXPECT_LT(on.eval.ate_rmse_m, 0.7 * off.eval.ate_rmse_m);
+  EXPECT_LT(clean_on.eval.ate_rmse_m, 1.2 * clean_off.eval.ate_rmse_m + 0.02);
 }
 
 // The real EuRoC excerpt, the MAV standing still on the ground (rotors shaking it by up to

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cstdlib>
+#include <functional>
 #include <limits>
 #include <sstream>
 #include <string>
@@ -38,13 +39,15 @@ struct SmokeRun {
   int resets = 0;
 };
 
-SmokeRun RunSmoke(const std::string& config_name, uint64_t noise_seed = 0) {
+SmokeRun RunSmoke(const std::string& config_name, uint64_t noise_seed = 0,
+                  const std::function<void(SystemConfig*)>& edit = nullptr) {
   const EurocDataset ds = LoadEurocDataset(SmokeDir(noise_seed));
   std::vector<StampedPose> gt;
   for (const auto& s : ds.ground_truth) gt.push_back({s.t_ns * 1e-9, s.T_w_b});
   const char* dir = std::getenv("MFVINS_CONFIG_DIR");
-  const SystemConfig config = LoadSystemConfig(
+  SystemConfig config = LoadSystemConfig(
       (dir ? std::string(dir) : test::SourceDir() + "/config") + "/" + config_name + ".yaml");
+  if (edit) edit(&config);
   EurocStream stream(ds, config.NeedsSensorDepth());
   VioSystem vio(stream.rig(), stream.imu_calibration(), config);
   SmokeRun r;
@@ -97,11 +100,12 @@ std::vector<uint64_t> SmokeSeeds() {
   return seeds;
 }
 
-SmokeMedians RunSeeds(const std::string& config_name) {
+SmokeMedians RunSeeds(const std::string& config_name,
+                      const std::function<void(SystemConfig*)>& edit = nullptr) {
   std::vector<double> init, gravity, scale, ate;
   int max_resets = 0;
   for (uint64_t seed : SmokeSeeds()) {
-    const SmokeRun r = RunSmoke(config_name, seed);
+    const SmokeRun r = RunSmoke(config_name, seed, edit);
     const bool ok = r.init_after_s >= 0;
     const double inf = std::numeric_limits<double>::infinity();
     init.push_back(ok ? r.init_after_s : inf);
@@ -184,16 +188,28 @@ TEST_F(VioSmoke, OmniInitializesAndTracksDrivingCase1) {
 // This project's row: omni with the overlaps (config/omni_overlap.yaml). Landmarks two cameras
 // see at once have metric depth from the 0.19 m baselines, so the first window's scale comes
 // from geometry and the window can be short (docs/results.md, "Metric scale from the overlaps").
-// Measured here (Intel host, 2026-12-17), seeds 0-2; in brackets omni's medians on the same
-// seeds.
+// Measured here (Intel host, 2026-12-20, with slide_px), seeds 0-2; in brackets omni's medians
+// on the same seeds.
 TEST_F(VioSmoke, OmniOverlapInitializesAndTracksDrivingCase1) {
   const SmokeMedians m = RunSeeds("omni_overlap");
   EXPECT_LT(m.init_after_s, 1.5);     // 1.35 s on every seed (2.25 s)
   EXPECT_LT(m.gravity_err_deg, 1.0);  // 0.20-0.36 deg; median 0.31 deg (0.80 deg)
-  EXPECT_LT(m.scale_err, 0.02);       // 0.1-0.6 %; median 0.2 % (1.7 %)
+  EXPECT_LT(m.scale_err, 0.02);       // 0.2-0.6 %; median 0.3 % (1.7 %)
   EXPECT_EQ(m.max_resets, 0);         // none on any seed
-  // 0.5 % of the 37.3 m path: 0.075-0.204 m; median 0.080 m, 0.21 % (0.189 m)
+  // 0.5 % of the 37.3 m path: 0.014-0.069 m; median 0.016 m, 0.04 % (0.189 m)
   EXPECT_LT(m.ate_m, 0.005 * 37.3);
+}
+
+// Tracks that slide off their landmark (corners on depth edges, followed by the tracker) pull
+// the estimate: ending each where its newest observation is more than 1 px off its solved
+// landmark (estimator.slide_px, on in omni_overlap) lowers the median ATE. Measured (Intel
+// host, 2026-12-20), seeds 0-2: off 0.075-0.204 m, median 0.080 m; on 0.014-0.069 m.
+TEST_F(VioSmoke, EndingSlidingTracksLowersTheAte) {
+  const SmokeMedians on = RunSeeds("omni_overlap");
+  const SmokeMedians off =
+      RunSeeds("omni_overlap", [](SystemConfig* c) { c->estimator.slide_px = 0.0; });
+  EXPECT_LT(on.ate_m, off.ate_m);
+  EXPECT_EQ(on.max_resets, 0);
 }
 
 TEST_F(VioSmoke, FrontInitializesAndTracksDrivingCase1) {

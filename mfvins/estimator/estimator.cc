@@ -841,6 +841,8 @@ void Estimator::UpdateImuConsistency() {
 
 void Estimator::RejectOutliers() {
   const size_t newest = frames_.size() - 1;
+  std::vector<std::pair<uint64_t, Track*>> live;  // solved tracks seen in the newest frame
+  std::vector<double> live_px;                    // their newest observation's residual [px]
   for (auto it = tracks_.begin(); it != tracks_.end();) {
     Track& t = it->second;
     bool bad = false;
@@ -858,12 +860,10 @@ void Estimator::RejectOutliers() {
           last_px = std::atan2(P_c.cross(f).norm(), P_c.dot(f)) * fx;
           if (last_px > options_.outlier_px) bad = true;
         }
-        // Sliding off its landmark: the track ends before its newest observation.
         if (!bad && options_.slide_px > 0 && t.obs.size() >= 3 &&
-            t.start + t.obs.size() - 1 == newest && last_px > options_.slide_px) {
-          t.obs.pop_back();
-          ended_.insert(it->first);
-          ++track_rejections_.slid;
+            t.start + t.obs.size() - 1 == newest) {
+          live.push_back({it->first, &t});
+          live_px.push_back(last_px);
         }
         // A cross-camera view that disagrees goes alone: the track's own camera may be right.
         for (size_t j = 0; j < t.obs.size() && !bad; ++j) {
@@ -886,6 +886,20 @@ void Estimator::RejectOutliers() {
     } else {
       ++it;
     }
+  }
+  // Sliding off its landmark: a track whose newest observation is more than slide_px off (and,
+  // with slide_median_factor, stands out from the newest frame's other tracks) ends before
+  // that observation.
+  if (live.empty()) return;
+  std::vector<double> sorted = live_px;
+  std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+  const double limit =
+      std::max(options_.slide_px, options_.slide_median_factor * sorted[sorted.size() / 2]);
+  for (size_t i = 0; i < live.size(); ++i) {
+    if (live_px[i] <= limit) continue;
+    live[i].second->obs.pop_back();
+    ended_.insert(live[i].first);
+    ++track_rejections_.slid;
   }
 }
 

@@ -65,6 +65,11 @@ struct EstimatorOptions {
   // slowly followed by the tracker): it ends there, its earlier observations stay, and its id
   // is not taken up again while the frontend keeps following it (0: off).
   double slide_px = 0.0;
+  // > 0: ... and more than this many times the median residual of the newest frame's tracks,
+  // so that a newest pose that is off as a whole (after an IMU gap) ends no track. Off: on
+  // omni with an IMU gap it holds the ATE (0.110 m against 0.912 m without it), but at 3 it
+  // raised omni_overlap's median on driving_case1_smoke from 0.016 to 0.123 m.
+  double slide_median_factor = 0.0;
   // When the oldest keyframe is marginalized, which of the tracks anchored in it enter the
   // prior. true (VINS-Mono): all of them, and those still tracked live on, re-anchored in the
   // next frame, so their later observations count twice: once in the prior, once as factors.

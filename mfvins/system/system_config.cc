@@ -226,6 +226,7 @@ SystemConfig LoadSystemConfig(const std::string& path, const std::vector<std::st
                     "max_depth",
                     "outlier_px",
                     "slide_px",
+                    "slide_median_factor",
                     "marginalize_live_tracks",
                     "time_offset_compensation",
                     "use_cross_camera",
@@ -276,6 +277,7 @@ SystemConfig LoadSystemConfig(const std::string& path, const std::vector<std::st
   es.Get("max_depth", &e.max_depth);
   es.Get("outlier_px", &e.outlier_px);
   es.Get("slide_px", &e.slide_px);
+  es.Get("slide_median_factor", &e.slide_median_factor);
   es.Get("marginalize_live_tracks", &e.marginalize_live_tracks);
   es.Get("time_offset_compensation", &e.time_offset_compensation);
   es.Get("use_cross_camera", &e.use_cross_camera);

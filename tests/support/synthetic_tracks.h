@@ -25,6 +25,12 @@ struct SyntheticTrackOptions {
   uint64_t seed = 5;
   std::vector<int> cameras = {0, 1, 2, 3};  // rig cameras; indices in frames are positions
   bool time_shifts = true;                  // false: every camera exposes at its stamp
+  // Sliders: this fraction of the landmarks is no surface point but, like a T-junction where
+  // a near edge crosses a far one, a corner whose tracks lag behind the flow: a track of it
+  // is seen slider_lag of its way short of where the landmark's own pixel has moved since the
+  // track began, so its error grows with its displacement and points against the motion.
+  double slider_fraction = 0.0;
+  double slider_lag = 0.0;
 };
 
 class SyntheticTracks {
@@ -32,13 +38,19 @@ class SyntheticTracks {
   SyntheticTracks(const sim::Simulation& sim, const SyntheticTrackOptions& o)
       : sim_(sim), o_(o), rng_(o.seed) {
     std::uniform_real_distribution<double> ux(0.0, 64.0), uy(0.0, 40.0), uz(0.1, 3.0);
-    for (int i = 0; i < o.landmarks; ++i) points_.emplace_back(ux(rng_), uy(rng_), uz(rng_));
+    std::uniform_real_distribution<double> u01(0.0, 1.0);
+    std::mt19937_64 slide_rng(o.seed + 1);  // its own stream: the other draws stay as they were
+    for (int i = 0; i < o.landmarks; ++i) {
+      points_.emplace_back(ux(rng_), uy(rng_), uz(rng_));
+      slider_.push_back(u01(slide_rng) < o.slider_fraction);
+    }
     for (int c : o.cameras) {
       rig_.cameras.push_back(sim.rig().cameras[c]);
       if (!o.time_shifts) rig_.cameras.back().timeshift_cam_imu = 0.0;
       models_.push_back(MakeCameraModel(sim.rig().cameras[c]));
     }
     tracked_.resize(o.cameras.size());
+    start_.resize(o.cameras.size());
   }
   const CameraRig& rig() const { return rig_; }
 
@@ -74,10 +86,14 @@ class SyntheticTracks {
         if (!now.count(id) && visible(id, &px)) now[id] = px;
       }
       std::map<int, Vec2> next;
-      for (const auto& [id, px_true] : now) {
+      std::map<int, Vec2> start;
+      for (auto [id, px_true] : now) {
         FeatureObservation o;
         o.id = static_cast<uint64_t>(id) * 16 + k;
         o.camera = static_cast<int>(k);
+        const auto s0 = start_[k].find(id);
+        start[id] = s0 == start_[k].end() ? px_true : s0->second;
+        if (slider_[id]) px_true -= o_.slider_lag * (px_true - start[id]);
         o.px = px_true + Vec2(noise(rng_), noise(rng_));
         const auto f = models_[k]->Unproject(o.px);
         if (!f) continue;
@@ -90,6 +106,7 @@ class SyntheticTracks {
         ff.features.push_back(o);
       }
       tracked_[k] = std::move(next);
+      start_[k] = std::move(start);
     }
     last_t_ = t_cam;
     return ff;
@@ -100,9 +117,11 @@ class SyntheticTracks {
   SyntheticTrackOptions o_;
   std::mt19937_64 rng_;
   std::vector<Vec3> points_;
+  std::vector<bool> slider_;  // per landmark (see slider_fraction)
   CameraRig rig_;
   std::vector<std::unique_ptr<CameraModel>> models_;
   std::vector<std::map<int, Vec2>> tracked_;  // per camera: landmark -> last noisy pixel
+  std::vector<std::map<int, Vec2>> start_;    // per camera: landmark -> true pixel at its start
   double last_t_ = -1.0;
 };
 
