@@ -45,8 +45,8 @@ SmokeRun RunSmoke(const std::string& config_name, uint64_t noise_seed = 0,
   std::vector<StampedPose> gt;
   for (const auto& s : ds.ground_truth) gt.push_back({s.t_ns * 1e-9, s.T_w_b});
   const char* dir = std::getenv("MFVINS_CONFIG_DIR");
-  SystemConfig config = LoadSystemConfig(
-      (dir ? std::string(dir) : test::SourceDir() + "/config") + "/" + config_name + ".yaml");
+  SystemConfig config = LoadSystemConfig((dir ? std::string(dir) : test::SourceDir() + "/config") +
+                                         "/" + config_name + ".yaml");
   if (edit) edit(&config);
   EurocStream stream(ds, config.NeedsSensorDepth());
   VioSystem vio(stream.rig(), stream.imu_calibration(), config);
