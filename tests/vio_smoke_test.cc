@@ -198,18 +198,12 @@ TEST_F(VioSmoke, OmniOverlapInitializesAndTracksDrivingCase1) {
   EXPECT_EQ(m.max_resets, 0);         // none on any seed
   // 0.5 % of the 37.3 m path: 0.014-0.069 m; median 0.016 m, 0.04 % (0.189 m)
   EXPECT_LT(m.ate_m, 0.005 * 37.3);
-}
-
-// Tracks that slide off their landmark (corners on depth edges, followed by the tracker) pull
-// the estimate: ending each where its newest observation is more than 1 px off its solved
-// landmark (estimator.slide_px, on in omni_overlap) lowers the median ATE. Measured (Intel
-// host, 2026-12-20), seeds 0-2: off 0.075-0.204 m, median 0.080 m; on 0.014-0.069 m.
-TEST_F(VioSmoke, EndingSlidingTracksLowersTheAte) {
-  const SmokeMedians on = RunSeeds("omni_overlap");
+  // Tracks that slide off their landmark (corners on depth edges, followed by the tracker) pull
+  // the estimate: without ending them (estimator.slide_px) the median is higher. Measured
+  // without: 0.075-0.204 m, median 0.080 m.
   const SmokeMedians off =
       RunSeeds("omni_overlap", [](SystemConfig* c) { c->estimator.slide_px = 0.0; });
-  EXPECT_LT(on.ate_m, off.ate_m);
-  EXPECT_EQ(on.max_resets, 0);
+  EXPECT_LT(m.ate_m, off.ate_m);
 }
 
 TEST_F(VioSmoke, FrontInitializesAndTracksDrivingCase1) {

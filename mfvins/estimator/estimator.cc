@@ -891,10 +891,12 @@ void Estimator::RejectOutliers() {
   // with slide_median_factor, stands out from the newest frame's other tracks) ends before
   // that observation.
   if (live.empty()) return;
-  std::vector<double> sorted = live_px;
-  std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
-  const double limit =
-      std::max(options_.slide_px, options_.slide_median_factor * sorted[sorted.size() / 2]);
+  double limit = options_.slide_px;
+  if (options_.slide_median_factor > 0) {
+    std::vector<double> sorted = live_px;
+    std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+    limit = std::max(limit, options_.slide_median_factor * sorted[sorted.size() / 2]);
+  }
   for (size_t i = 0; i < live.size(); ++i) {
     if (live_px[i] <= limit) continue;
     live[i].second->obs.pop_back();
