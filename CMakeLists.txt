@@ -42,6 +42,7 @@ find_package(embree 3 REQUIRED)
 find_package(opengv REQUIRED)
 find_package(CLI11 2 REQUIRED)
 find_package(Threads REQUIRED)
+find_package(ZLIB REQUIRED)  # PNG chunk CRCs: a broken image is named before decoding
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 

@@ -17,6 +17,7 @@
 
 #include "apps/bench_executor.h"
 #include "apps/frontend_run.h"
+#include "apps/stop_signals.h"
 #include "apps/vio_run.h"
 #include "mfvins/io/euroc_dataset.h"
 #include "sim/euroc_writer.h"
@@ -331,9 +332,10 @@ class Sweep {
     if (eo.work.empty()) eo.work = (fs::path(o_.out) / "jobs").string();
     const std::vector<JobFailure> failures = RunBenchJobs(jobs, eo);
     for (const auto& f : failures) {
-      std::printf("[bench] failed: %s: %s (log %s)\n", f.name.c_str(), f.reason.c_str(),
-                  f.log.c_str());
-      failed_.push_back(f.name + ": " + f.reason + " (log " + f.log + ")");
+      const std::string line =
+          f.name + ": " + f.reason + (f.log.empty() ? "" : " (log " + f.log + ")");
+      std::printf("[bench] failed: %s\n", line.c_str());
+      failed_.push_back(line);
     }
     std::vector<JobResult> out;
     for (auto& r : runs_) {
@@ -345,7 +347,8 @@ class Sweep {
           r.result.failed = true;
           r.result.run.summary = "failed: " + why;
           for (const auto& f : failures)
-            if (f.name == jobs[r.job].name) r.result.run.summary = "failed: " + f.reason;
+            if (f.name == jobs[r.job].name)
+              r.result.run.summary = "failed: " + f.reason + "; " + why;
         }
       }
       std::printf("[bench] %s %s seed %llu: %s\n", r.result.scenario.c_str(),
@@ -389,6 +392,11 @@ class Sweep {
     }
     try {
       const YAML::Node n = YAML::LoadFile(p.string());
+      if (n["interrupted"] && n["interrupted"].as<bool>()) {
+        *why = p.string() + ": the run was interrupted (" +
+               n["interrupted_by"].as<std::string>("a signal") + ")";
+        return false;
+      }
       r->summary = n["summary"].as<std::string>();
       r->initialized = n["initialized"].as<bool>();
       r->init_after_s = n["initialized_after_s"].as<double>();
@@ -440,6 +448,14 @@ std::string Failures(const Sweep& sweep) {
 }
 
 void Finish(const Sweep& sweep) {
+  if (const int sig = StopSignals::Received()) {
+    // Stopped: every finished job is in the tables and kept for --reuse; the rest is named.
+    std::fprintf(stderr,
+                 "error: the bench was stopped by %s; %zu jobs did not finish (rerun with "
+                 "--reuse: only they run)\n",
+                 SignalName(sig).c_str(), sweep.failed().size());
+    throw ExitStatus{128 + sig};
+  }
   if (!sweep.failed().empty())
     throw std::runtime_error(std::to_string(sweep.failed().size()) +
                              " bench jobs failed; their logs are named above");
@@ -894,6 +910,8 @@ void AddBenchCommand(CLI::App& app) {
       ->check(CLI::Range(1, 256))
       ->capture_default_str();
   cmd->callback([o]() {
+    StopSignals stop;  // SIGINT / SIGTERM: passed on to the jobs; finished ones are kept
+    o->exec.stop_signal = [] { return StopSignals::Received(); };
     // Jobs may run anywhere (another node's working directory): every path they get is absolute.
     o->root = fs::absolute(o->root).lexically_normal().string();
     o->cache = fs::absolute(o->cache).lexically_normal().string();

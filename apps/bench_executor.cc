@@ -1,10 +1,12 @@
 #include "apps/bench_executor.h"
 
 #include <fcntl.h>
+#include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -69,6 +71,11 @@ pid_t Spawn(const BenchJob& j, const std::string& log) {
   _exit(127);
 }
 
+std::string NotRun(int sig) {
+  return "not run: the bench was stopped (" + std::string(sig == SIGINT ? "SIGINT" : "SIGTERM") +
+         ")";
+}
+
 std::vector<JobFailure> RunLocal(const std::vector<BenchJob>& jobs, const ExecutorOptions& o) {
   std::vector<JobFailure> failed;
   const fs::path logs = fs::path(o.work) / "logs";
@@ -76,6 +83,7 @@ std::vector<JobFailure> RunLocal(const std::vector<BenchJob>& jobs, const Execut
   int last_stage = 0;
   for (const auto& j : jobs) last_stage = std::max(last_stage, j.stage);
   size_t done = 0;
+  int stopping = 0;  // the signal passed on to the jobs
   for (int stage = 0; stage <= last_stage; ++stage) {
     std::vector<size_t> todo;
     for (size_t i = 0; i < jobs.size(); ++i)
@@ -83,6 +91,18 @@ std::vector<JobFailure> RunLocal(const std::vector<BenchJob>& jobs, const Execut
     std::map<pid_t, size_t> running;
     size_t next = 0;
     while (next < todo.size() || !running.empty()) {
+      const int sig = o.stop_signal ? o.stop_signal() : 0;
+      if (sig && !stopping) {
+        stopping = sig;
+        std::printf("[bench] %s: passed on to the %zu running jobs; no new job starts\n",
+                    sig == SIGINT ? "SIGINT" : "SIGTERM", running.size());
+        std::fflush(stdout);
+        for (const auto& [pid, i] : running) kill(pid, sig);
+      }
+      if (stopping) {
+        for (; next < todo.size(); ++next)
+          failed.push_back({jobs[todo[next]].name, NotRun(stopping), ""});
+      }
       while (next < todo.size() && static_cast<int>(running.size()) < std::max(1, o.jobs)) {
         const size_t i = todo[next++];
         const std::string log = (logs / LogName(jobs[i], i)).string();
@@ -96,8 +116,14 @@ std::vector<JobFailure> RunLocal(const std::vector<BenchJob>& jobs, const Execut
         running[pid] = i;
       }
       if (running.empty()) continue;
+      // Polled, not blocking: a stop request is seen within 0.1 s, whatever the jobs do.
       int st = 0;
-      const pid_t pid = waitpid(-1, &st, 0);
+      const pid_t pid = waitpid(-1, &st, WNOHANG);
+      if (pid == 0 || (pid < 0 && errno == EINTR)) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(100));
+        continue;
+      }
+      if (pid < 0) break;  // no children left to wait for (cannot happen while running)
       auto it = running.find(pid);
       if (it == running.end()) continue;
       const size_t i = it->second;
@@ -238,6 +264,7 @@ std::vector<JobFailure> RunSlurm(const std::vector<BenchJob>& jobs, const Execut
   // Wait: a task is over when its status file exists, or when it left the queue without one.
   std::vector<JobFailure> failed;
   size_t last_done = static_cast<size_t>(-1);
+  int stopping = 0;
   for (;;) {
     size_t done = 0, total = 0;
     bool queued_any = false;
@@ -252,6 +279,23 @@ std::vector<JobFailure> RunSlurm(const std::vector<BenchJob>& jobs, const Execut
         else if (std::find(queued.begin(), queued.end(), static_cast<int>(k)) == queued.end())
           vanished.push_back({s, k});
       }
+    }
+    const int sig = o.stop_signal ? o.stop_signal() : 0;
+    if (sig && !stopping) {
+      // Passed on to every running task and all its processes (--full: the batch shell's
+      // children too); pending tasks are cancelled. Finished tasks keep their results.
+      stopping = sig;
+      std::string ids;
+      for (auto& [s, st] : stages) ids += " " + st.id;
+      const std::string name = sig == SIGINT ? "INT" : "TERM";
+      const Captured c = Capture("scancel --full --signal=" + name + ids);
+      Capture("scancel --state=PENDING" + ids);
+      std::printf(
+          "[bench] slurm: SIG%s passed on to the running tasks (scancel%s); pending "
+          "tasks cancelled%s\n",
+          name.c_str(), ids.c_str(),
+          c.status == 0 ? "" : (": scancel said " + FirstLine(c.out)).c_str());
+      std::fflush(stdout);
     }
     if (done != last_done) {
       std::printf("[bench] slurm: %zu of %zu tasks done\n", done, total);
@@ -276,7 +320,9 @@ std::vector<JobFailure> RunSlurm(const std::vector<BenchJob>& jobs, const Execut
         // Its dependency broke: a job of an earlier stage failed.
         const bool earlier_failed = !failed_stages.empty() && *failed_stages.begin() < s;
         std::string why;
-        if (fs::exists(log))
+        if (stopping && !fs::exists(log))
+          why = NotRun(stopping);
+        else if (fs::exists(log))
           why = "ended without an exit status (cancelled, or over its time or memory limit)";
         else if (earlier_failed)
           why = "not run: a job of an earlier stage failed (Slurm cancelled the dependent array)";

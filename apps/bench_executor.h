@@ -11,6 +11,7 @@
 //
 // Jobs of stage s may read what jobs of stages < s wrote; jobs within a stage are independent.
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -30,6 +31,10 @@ struct ExecutorOptions {
   std::string partition, time, mem;
   int cpus_per_task = 1;
   double poll_s = 2.0;  // slurm: how often the queue and the status files are read
+  // Polled while jobs run: a non-zero value (a signal the bench received) is passed on to the
+  // running jobs (locally with kill(), on Slurm with scancel --signal), no new job starts, and
+  // the jobs that never started come back as failures "not run". Null: never stops early.
+  std::function<int()> stop_signal;
 };
 
 struct JobFailure {

@@ -11,6 +11,7 @@
 #include "apps/render_command.h"
 #include "apps/run_command.h"
 #include "apps/sim_command.h"
+#include "apps/stop_signals.h"
 #include "apps/track_command.h"
 #include "apps/vocab_command.h"
 
@@ -36,6 +37,9 @@ int main(int argc, char** argv) {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
+  } catch (const mfvins::app::ExitStatus& e) {
+    std::fflush(stdout);
+    return e.code;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 1;

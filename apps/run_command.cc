@@ -2,6 +2,7 @@
 
 #include <cstdio>
 
+#include "apps/stop_signals.h"
 #include "apps/vio_run.h"
 
 namespace mfvins::app {
@@ -63,8 +64,11 @@ void AddRunCommand(CLI::App& app) {
       const bool on = *loop == "on";
       o->tweak = [on](SystemConfig& c) { c.loop.enabled = on; };
     }
+    StopSignals stop;  // SIGINT / SIGTERM: stop between frames and keep what was computed
+    o->stop_signal = [] { return StopSignals::Received(); };
     const VioRunOutput r = RunVioJob(*o);
     std::printf("%s -> %s/result.json\n", r.summary.c_str(), o->out.c_str());
+    if (r.interrupted_by) throw ExitStatus{128 + r.interrupted_by};
   });
 }
 

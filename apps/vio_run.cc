@@ -12,6 +12,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <sstream>
 
+#include "apps/stop_signals.h"
 #include "mfvins/eval/track_oracle.h"
 #include "mfvins/eval/trajectory_plot.h"
 #include "mfvins/frontend/frontend_debug.h"
@@ -43,6 +44,19 @@ int64_t SimulatedNoiseSeed(const std::string& dataset) {
     return n["noise_seed"] ? n["noise_seed"].as<int64_t>() : 0;
   } catch (const YAML::Exception& e) {
     throw std::runtime_error(info.string() + ": unreadable (" + e.what() + ")");
+  }
+}
+
+// Unreadable images: the first few named in result.json and on stderr, the rest counted.
+constexpr size_t kListedUnreadable = 20;
+
+void ReportUnreadable(const std::vector<std::string>& warnings, size_t* reported) {
+  for (; *reported < warnings.size(); ++*reported) {
+    if (*reported < kListedUnreadable)
+      std::fprintf(stderr, "warning: %s; that camera's image is skipped\n",
+                   warnings[*reported].c_str());
+    else if (*reported == kListedUnreadable)
+      std::fprintf(stderr, "warning: more unreadable images; result.json counts them\n");
   }
 }
 
@@ -154,14 +168,32 @@ VioRunOutput RunVioJob(const VioRunInput& in) {
       cv::imwrite((fs::path(in.debug_frames) / name).string(), DrawFrontendMosaic(f.images, ff));
     };
   }
-  const auto t0 = std::chrono::steady_clock::now();
-  RunVio(*stream, vio, [&](int frames, double t) {
-    if (!in.quiet)
-      std::fprintf(stderr, "\r[run %s] %d frames, %.1f s of data%s", config.name.c_str(), frames,
-                   t - vio.first_frame_s(), vio.estimator().initialized() ? "" : " (initializing)");
-  });
-  if (!in.quiet) std::fprintf(stderr, "\n");
+  // Images that data.csv lists but that cannot be read: one line each as the run meets them.
+  const auto* euroc = dynamic_cast<const EurocStream*>(stream.get());
+  size_t reported_unreadable = 0;
+  // The trajectory goes to its file as it is estimated, so that a stopped run keeps it.
+  TumTrajectoryWriter trajectory_file((fs::path(in.out) / "trajectory.tum").string());
   VioRunOutput out;
+  const auto t0 = std::chrono::steady_clock::now();
+  RunVio(
+      *stream, vio,
+      [&](int frames, double t) {
+        if (!in.quiet)
+          std::fprintf(stderr, "\r[run %s] %d frames, %.1f s of data%s", config.name.c_str(),
+                       frames, t - vio.first_frame_s(),
+                       vio.estimator().initialized() ? "" : " (initializing)");
+      },
+      [&]() {
+        trajectory_file.Append(vio.trajectory());
+        if (euroc) ReportUnreadable(euroc->warnings(), &reported_unreadable);
+        if (in.stop_signal) out.interrupted_by = in.stop_signal();
+        return out.interrupted_by == 0;
+      });
+  if (!in.quiet) std::fprintf(stderr, "\n");
+  if (out.interrupted_by)
+    std::fprintf(stderr, "[run %s] %s: stopped after %.1f s of data; writing what was computed\n",
+                 config.name.c_str(), SignalName(out.interrupted_by).c_str(),
+                 vio.frontend().Metrics().duration_s);
   out.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const auto& traj = vio.trajectory();
   const VioTimings& vt = vio.timings();
@@ -173,7 +205,7 @@ VioRunOutput RunVioJob(const VioRunInput& in) {
   out.initialized = !traj.empty();
   out.resets = vio.estimator().resets();
   if (vio.initialized_at_s() >= 0) out.init_after_s = vio.initialized_at_s() - vio.first_frame_s();
-  WriteTumTrajectory((fs::path(in.out) / "trajectory.tum").string(), traj);
+  trajectory_file.Append(traj);  // the poses Finish() added
   WriteStates((fs::path(in.out) / "states.csv").string(), vio.states());
   if (!gt.empty()) WriteTumTrajectory((fs::path(in.out) / "groundtruth.tum").string(), gt);
   out.has_ground_truth = !gt.empty() && traj.size() >= 3;
@@ -256,8 +288,13 @@ VioRunOutput RunVioJob(const VioRunInput& in) {
     fj << "{\"reader\": {\"imu_out_of_order\": " << reader_drops[0]
        << ", \"imu_non_finite\": " << reader_drops[1]
        << ", \"frames_out_of_order\": " << reader_drops[2];
-    if (auto* es = dynamic_cast<EurocStream*>(stream.get()))
-      fj << ", \"unreadable_images\": " << es->warnings().size();
+    if (euroc) {
+      ReportUnreadable(euroc->warnings(), &reported_unreadable);
+      fj << ", \"unreadable_images\": " << euroc->warnings().size() << ", \"unreadable\": [";
+      for (size_t i = 0; i < euroc->warnings().size() && i < kListedUnreadable; ++i)
+        fj << (i ? ", " : "") << "\"" << JsonEscape(euroc->warnings()[i]) << "\"";
+      fj << "]";
+    }
     fj << "}, \"imu\": {\"duplicates_dropped\": " << f.imu_duplicates
        << ", \"out_of_order_dropped\": " << f.imu_out_of_order
        << ", \"non_finite_dropped\": " << f.imu_non_finite
@@ -308,6 +345,11 @@ VioRunOutput RunVioJob(const VioRunInput& in) {
                   out.resets, out.realtime_factor);
   }
   out.summary = line;
+  if (out.interrupted_by) {
+    std::snprintf(line, sizeof(line), "; interrupted by %s after %.1f s of data",
+                  SignalName(out.interrupted_by).c_str(), out.data_s);
+    out.summary += line;
+  }
   if (out.loop_enabled) {
     std::snprintf(line, sizeof(line), "; loop closure: %d loops accepted (%d false by the truth)",
                   out.loop.accepted, out.loops_false);
@@ -330,6 +372,10 @@ VioRunOutput RunVioJob(const VioRunInput& in) {
   for (size_t i = 0; i < in.overrides.size(); ++i)
     j << (i ? ", " : "") << "\"" << JsonEscape(in.overrides[i]) << "\"";
   j << "],\n";
+  j << "  \"interrupted\": " << (out.interrupted_by ? "true" : "false");
+  if (out.interrupted_by)
+    j << ",\n  \"interrupted_by\": \"" << SignalName(out.interrupted_by) << "\"";
+  j << ",\n";
   j << "  \"noise_seed\": " << (noise_seed >= 0 ? std::to_string(noise_seed) : "null") << ",\n";
   if (oracle) {
     const TrackOracleStats& st = oracle->stats();

@@ -1,7 +1,8 @@
 #pragma once
 // One odometry run, as `mfvins run` and `mfvins bench` do it: a dataset folder (or a
 // scenario simulated in memory), a configuration file, and an output folder that receives
-//   trajectory.tum   body pose in the estimator's world at every frame (TUM, seconds)
+//   trajectory.tum   body pose in the estimator's world at every frame (TUM, seconds),
+//                    written and flushed as the run goes
 //   result.json      configuration, timings, real-time factor, feature metrics, ATE/RPE
 //   trajectory.png   top view of the estimate (aligned, posyaw) against ground truth
 // and, with loop closure on,
@@ -40,6 +41,9 @@ struct VioRunInput {
   double track_noise_px = 0.0;      // exact: added white noise [px per axis]
   double track_max_error_px = 2.0;  // inliers: a track ends beyond this [px]
   double track_max_range_spread = std::numeric_limits<double>::infinity();  // see TrackOracle
+  // Polled after every frame: a non-zero value (the signal received) stops the run there; what
+  // it computed is written as after a whole run, and result.json says "interrupted".
+  std::function<int()> stop_signal;
 };
 
 struct VioRunOutput {
@@ -48,6 +52,7 @@ struct VioRunOutput {
   EvalResult eval;
   double wall_s = 0.0, data_s = 0.0, processing_s = 0.0, realtime_factor = 0.0;
   double init_after_s = -1.0;  // data seconds from the first frame to initialization
+  int interrupted_by = 0;      // the signal that stopped the run before the data's end, or 0
   int resets = 0;
   std::string summary;  // one line
   std::string config_name;

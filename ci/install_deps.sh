@@ -7,7 +7,7 @@ PACKAGES=(
   build-essential cmake ninja-build ccache pkg-config git clang-format
   libeigen3-dev libceres-dev libopencv-dev libembree-dev libosmesa6-dev
   libyaml-cpp-dev libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev
-  libopengv-dev libtbb-dev libgl-dev libtorch-dev
+  libopengv-dev libtbb-dev libgl-dev libtorch-dev zlib1g-dev
   slurm-wlm munge
 )
 

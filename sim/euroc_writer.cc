@@ -93,18 +93,28 @@ ExportSummary ExportEuroc(Simulation& sim, const ExportOptions& o) {
   ExportSummary summary;
 
   // Calibration as the estimator will read it.
-  SaveCamchain(sim.rig(), (root / "camchain-imucam.yaml").string());
+  // Under a scenario's calibration_error this is the perturbed calibration a user would have;
+  // the rig that rendered the images is then under truth/.
+  const bool miscalibrated = !sim.scenario().calibration_error.empty();
+  SaveCamchain(sim.handed_rig(), (root / "camchain-imucam.yaml").string());
+  if (miscalibrated) {
+    fs::create_directories(root / "truth");
+    SaveCamchain(sim.rig(), (root / "truth" / "camchain-imucam.yaml").string());
+  }
   SaveImuCalibration(sim.imu_calibration(), (root / "imu.yaml").string());
   {
     char buf[1024];
     std::snprintf(
         buf, sizeof(buf),
         "scenario: %s\nscenario_file: %s\nworld_seed: %llu\nnoise_seed: %llu\nduration: %.6f\n"
-        "path_length: %.4f\ntime_base_ns: %lld\ndepth: range_along_ray_mm\n",
+        "path_length: %.4f\ntime_base_ns: %lld\ndepth: range_along_ray_mm\n%s",
         sim.scenario().name.c_str(), sim.scenario().file.c_str(),
         static_cast<unsigned long long>(sim.scenario().world.seed),
         static_cast<unsigned long long>(sim.scenario().noise_seed), sim.duration(),
-        sim.trajectory().DistanceAt(sim.duration()), static_cast<long long>(sim.ToNs(0.0)));
+        sim.trajectory().DistanceAt(sim.duration()), static_cast<long long>(sim.ToNs(0.0)),
+        miscalibrated ? "calibration: perturbed by the scenario's calibration_error (the rig "
+                        "that rendered the images: truth/camchain-imucam.yaml)\n"
+                      : "");
     WriteText(root / "sim_info.yaml", buf);
   }
 
@@ -171,10 +181,10 @@ ExportSummary ExportEuroc(Simulation& sim, const ExportOptions& o) {
   }
 
   // Cameras (and their range images).
-  const size_t ncam = sim.rig().cameras.size();
+  const size_t ncam = sim.handed_rig().cameras.size();
   std::vector<FILE*> cam_csv, depth_csv;
   for (size_t i = 0; i < ncam; ++i) {
-    const CameraCalibration& c = sim.rig().cameras[i];
+    const CameraCalibration& c = sim.handed_rig().cameras[i];
     const fs::path cam = mav0 / ("cam" + std::to_string(i));
     fs::create_directories(cam / "data");
     cam_csv.push_back(OpenCsv(cam / "data.csv", "#timestamp [ns],filename"));

@@ -7,6 +7,7 @@
 #include <random>
 #include <stdexcept>
 
+#include "mfvins/geometry/so3.h"
 #include "mfvins/io/config_error.h"
 
 namespace mfvins::sim {
@@ -46,6 +47,35 @@ void ReadSensor(const YAML::Node& node, const std::string& path, SensorSettings*
   Get(node, "exposure", &sensor->exposure, path, "sensor/");
 }
 
+// A number or a list of numbers.
+std::vector<double> NumberOrList(const YAML::Node& node, const std::string& key,
+                                 const std::string& file) {
+  try {
+    if (node.IsSequence()) return node.as<std::vector<double>>();
+    return {node.as<double>()};
+  } catch (const YAML::Exception&) {
+    throw ConfigError(file, key, "expected a number or a list of numbers");
+  }
+}
+
+void ReadCalibrationError(const YAML::Node& node, const std::string& path, CalibrationError* e) {
+  const std::string prefix = "calibration_error/";
+  CheckKnown(node, {"timeshift_ms", "rotation_deg", "translation_mm", "seed"}, path, prefix);
+  if (node["timeshift_ms"]) {
+    if (!node["timeshift_ms"].IsSequence())
+      throw ConfigError(path, prefix + "timeshift_ms", "expected a list, one value per camera");
+    e->timeshift_ms = NumberOrList(node["timeshift_ms"], prefix + "timeshift_ms", path);
+  }
+  if (node["rotation_deg"])
+    e->rotation_deg = NumberOrList(node["rotation_deg"], prefix + "rotation_deg", path);
+  if (node["translation_mm"])
+    e->translation_mm = NumberOrList(node["translation_mm"], prefix + "translation_mm", path);
+  Get(node, "seed", &e->seed, path, prefix);
+  for (const auto* v : {&e->timeshift_ms, &e->rotation_deg, &e->translation_mm})
+    for (double x : *v)
+      if (!std::isfinite(x)) throw ConfigError(path, prefix, "values must be finite");
+}
+
 std::string Resolve(const std::string& root, const std::string& p) {
   return std::filesystem::path(p).is_absolute() ? p : (std::filesystem::path(root) / p).string();
 }
@@ -64,7 +94,7 @@ Scenario LoadScenario(const std::string& path, const std::string& root) {
   }
   CheckKnown(doc,
              {"name", "description", "world", "trajectory", "duration", "rig", "sensor", "extends",
-              "occluder", "faults"},
+              "occluder", "faults", "calibration_error"},
              path, "");
   Scenario sc;
   if (doc["extends"]) {
@@ -87,6 +117,8 @@ Scenario LoadScenario(const std::string& path, const std::string& root) {
   Get(doc, "duration", &sc.duration, path, "");
   if (sc.duration < 0) throw ConfigError(path, "duration", "must be >= 0");
   if (doc["faults"]) sc.faults = ParseFaults(doc["faults"], path);
+  if (doc["calibration_error"])
+    ReadCalibrationError(doc["calibration_error"], path, &sc.calibration_error);
   if (doc["extends"]) {
     if (doc["sensor"]) ReadSensor(doc["sensor"], path, &sc.sensor);
     return sc;
@@ -197,6 +229,44 @@ void ApplyNoiseSeed(Scenario* sc, uint64_t noise_seed) {
   sc->world.noise_seed = NoiseSeedFor(sc->world.seed, noise_seed);
   std::mt19937_64 rng(NoiseSeedFor(0x6A17ull, noise_seed));
   sc->occluder.gait_phase = std::uniform_real_distribution<double>(0.0, 2 * M_PI)(rng);
+}
+
+CameraRig HandedCalibration(const CameraRig& truth, const CalibrationError& error) {
+  const size_t n = truth.cameras.size();
+  auto value = [n](const std::vector<double>& v, size_t i, const char* what) {
+    if (v.size() != 1 && v.size() != n)
+      throw std::invalid_argument(std::string("calibration_error/") + what + ": " +
+                                  std::to_string(v.size()) + " values for " + std::to_string(n) +
+                                  " cameras (give one, or one per camera)");
+    return v.size() == 1 ? v[0] : v[i];
+  };
+  if (!error.timeshift_ms.empty() && error.timeshift_ms.size() != n)
+    throw std::invalid_argument(
+        "calibration_error/timeshift_ms: " + std::to_string(error.timeshift_ms.size()) +
+        " values for " + std::to_string(n) + " cameras");
+  std::mt19937_64 rng(NoiseSeedFor(0xCA11Bull, error.seed));
+  std::normal_distribution<double> normal(0.0, 1.0);
+  auto draw = [&](const std::vector<double>& v, size_t i, const char* what) -> Vec3 {
+    if (v.empty()) return Vec3::Zero();
+    const Vec3 g(normal(rng), normal(rng), normal(rng));
+    const double x = value(v, i, what);
+    // One value: a sigma per axis. One per camera: that size in a random direction.
+    return v.size() == 1 && n > 1 ? x * g : x * g.normalized();
+  };
+  CameraRig handed = truth;
+  if (error.empty()) return handed;  // bit for bit the truth
+  for (size_t i = 0; i < n; ++i) {
+    CameraCalibration& c = handed.cameras[i];
+    if (!error.timeshift_ms.empty()) c.timeshift_cam_imu += error.timeshift_ms[i] * 1e-3;
+    const Vec3 rot = draw(error.rotation_deg, i, "rotation_deg") * (M_PI / 180.0);
+    const Vec3 trans = draw(error.translation_mm, i, "translation_mm") * 1e-3;
+    if (error.rotation_deg.empty() && error.translation_mm.empty()) continue;  // T_c_b as given
+    // The camera in the body moved by the error, expressed in the body frame.
+    const SE3 T_b_c = c.T_b_c();
+    const SE3 T_b_c_handed(ExpQuat(rot) * T_b_c.rotation(), T_b_c.translation() + trans);
+    c.T_c_b = T_b_c_handed.Inverse();
+  }
+  return handed;
 }
 
 }  // namespace mfvins::sim

@@ -36,10 +36,16 @@
 //     noise_std_dn: 1.5
 //     vignetting: 0.2
 //     exposure: [1.0, 1.0, 1.0, 1.0]
+//   calibration_error:   # optional (allowed in variants): see CalibrationError
+//     timeshift_ms: [5, -10, 15, 20]
+//     rotation_deg: [1, 1, 1, 1]
+//     translation_mm: 10
+//     seed: 3
 
 #include <string>
 #include <vector>
 
+#include "mfvins/io/kalibr_yaml.h"
 #include "sim/faults.h"
 #include "sim/parking_garage.h"
 #include "sim/trajectory.h"
@@ -54,6 +60,28 @@ struct SensorSettings {
   // (renderer/true_lens.h). 0: the images are rendered through exactly the calibrated model.
   double lens_unmodelled_px = 2.0;
 };
+
+// How the calibration handed to MFVINS differs from the rig that rendered the data: a real
+// rig is never calibrated exactly (each camera's time offset drifts with its driver and
+// exposure, mounts flex). The images are rendered with the true rig (the scenario's camchain);
+// `mfvins sim` writes the perturbed calibration beside mav0/ and the true one under truth/.
+//   timeshift_ms    per camera [ms], added to its timeshift_cam_imu
+//   rotation_deg    per camera: a rotation of that angle about a seeded random axis; or one
+//                   value: each camera's rotation drawn with that sigma per axis
+//   translation_mm  the same for the camera's position in the body
+//   seed            the draws of axes, directions and sigmas (its own stream)
+// Empty lists: no error of that kind.
+struct CalibrationError {
+  std::vector<double> timeshift_ms, rotation_deg, translation_mm;
+  uint64_t seed = 1;
+  bool empty() const {
+    return timeshift_ms.empty() && rotation_deg.empty() && translation_mm.empty();
+  }
+};
+
+// The calibration a rig is handed under `error` (throws std::invalid_argument when a list
+// does not have one value or one per camera).
+CameraRig HandedCalibration(const CameraRig& truth, const CalibrationError& error);
 
 struct OccluderOptions {
   bool enabled = false;
@@ -74,6 +102,7 @@ struct Scenario {
   SensorSettings sensor;
   OccluderOptions occluder;
   FaultPlan faults;
+  CalibrationError calibration_error;
   // 0: the noise the world seed gives (every dataset rendered before noise seeds existed).
   // K > 0: the same world, textures and path, with every noise stream redrawn. Set by
   // ApplyNoiseSeed (`--noise-seed K`), never in the scenario file: K is how a sweep repeats a

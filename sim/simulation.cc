@@ -74,6 +74,11 @@ Simulation::Simulation(Scenario scenario, SimulationOptions options)
     extra.push_back(MakeOccluder(trajectory_, scenario_.occluder, -1));
   scene_ = std::make_unique<render::Scene>(BuildParkingGarage(scenario_.world, std::move(extra)));
   rig_ = LoadCamchain(scenario_.camchain);
+  try {
+    handed_rig_ = HandedCalibration(rig_, scenario_.calibration_error);
+  } catch (const std::invalid_argument& e) {
+    throw ConfigError(scenario_.file, "calibration_error", e.what());
+  }
   imu_calibration_ = LoadImuCalibration(scenario_.imu);
   if (!options_.lidar_config.empty()) lidar_ = LoadLidarOptions(options_.lidar_config);
 

@@ -50,7 +50,11 @@ class Simulation {
 
   const Scenario& scenario() const { return scenario_; }
   const Trajectory& trajectory() const { return *trajectory_; }
+  // The rig that renders the images (the scenario's camchain: the truth).
   const CameraRig& rig() const { return rig_; }
+  // The calibration handed to MFVINS: rig() under the scenario's calibration_error (the same
+  // rig when it has none). SimulatedStream and the EuRoC export give this one.
+  const CameraRig& handed_rig() const { return handed_rig_; }
   const ImuCalibration& imu_calibration() const { return imu_calibration_; }
   const LidarOptions& lidar() const { return lidar_; }
   double duration() const { return duration_; }
@@ -73,7 +77,7 @@ class Simulation {
   SimulationOptions options_;
   std::shared_ptr<Trajectory> trajectory_;
   std::unique_ptr<render::Scene> scene_;
-  CameraRig rig_;
+  CameraRig rig_, handed_rig_;
   ImuCalibration imu_calibration_;
   LidarOptions lidar_;
   double duration_ = 0.0;
@@ -87,7 +91,7 @@ class SimulatedStream : public SensorStream {
  public:
   explicit SimulatedStream(Simulation& sim, bool with_depth = false);
   std::optional<SensorEvent> Next() override;
-  const CameraRig& rig() const override { return sim_.rig(); }
+  const CameraRig& rig() const override { return sim_.handed_rig(); }
   const ImuCalibration& imu_calibration() const override { return sim_.imu_calibration(); }
 
  private:

@@ -79,6 +79,12 @@ foreach(seed 1 2)
   set_tests_properties(sim_smoke_dataset_noise${seed} PROPERTIES LABELS accuracy COST 400
                        FIXTURES_SETUP smoke_seeds FIXTURES_REQUIRED smoke_dataset)
 endforeach()
+# A run and a bench stopped part-way by SIGINT / SIGTERM keep what they computed.
+add_test(NAME interrupt_test
+         COMMAND bash ${PROJECT_SOURCE_DIR}/tests/interrupt_test.sh $<TARGET_FILE:mfvins>
+                 ${PROJECT_SOURCE_DIR} ${MFVINS_SMOKE_DATASET} ${CMAKE_BINARY_DIR}/interrupt)
+set_tests_properties(interrupt_test PROPERTIES LABELS integration COST 120
+                     FIXTURES_REQUIRED smoke_dataset)
 mfvins_test(vio_smoke_test LABEL accuracy SOURCES vio_smoke_test.cc LIBS mfvins_system mfvins_sim
             PROPS FIXTURES_REQUIRED smoke_seeds
                   ENVIRONMENT MFVINS_SMOKE_DATASET=${MFVINS_SMOKE_DATASET})

@@ -114,6 +114,119 @@ TEST(Occluder, CoversAFifthOfTheFrontCamerasCentralView) {
   }
 }
 
+// The angle between two rotations [deg].
+double AngleDeg(const Quat& a, const Quat& b) {
+  return 2.0 * std::asin(std::min(1.0, (a.conjugate() * b).vec().norm())) * 180.0 / M_PI;
+}
+
+TEST(CalibrationError, TheHandedRigDiffersFromTheTruthByWhatTheScenarioSays) {
+  const sim::Scenario sc = sim::LoadScenario(
+      test::SourceDir() + "/scenarios/calibration/driving_case1_smoke_miscalibrated.yaml",
+      test::SourceDir());
+  const CameraRig truth = LoadCamchain(sc.camchain);
+  const CameraRig handed = sim::HandedCalibration(truth, sc.calibration_error);
+  ASSERT_EQ(handed.cameras.size(), 4u);
+  const std::vector<double> shift_ms = {5, -10, 15, 20};
+  for (size_t i = 0; i < 4; ++i) {
+    const CameraCalibration &t = truth.cameras[i], &h = handed.cameras[i];
+    EXPECT_NEAR((h.timeshift_cam_imu - t.timeshift_cam_imu) * 1e3, shift_ms[i], 1e-9);
+    EXPECT_NEAR(AngleDeg(h.T_b_c().rotation(), t.T_b_c().rotation()), 1.0, 1e-9) << i;
+    EXPECT_NEAR((h.T_b_c().translation() - t.T_b_c().translation()).norm(), 0.010, 1e-12) << i;
+    EXPECT_EQ(h.intrinsics, t.intrinsics);
+  }
+  // Each camera gets its own direction, drawn from the seed: the same seed, the same rig.
+  const Vec3 d0 = handed.cameras[0].T_b_c().translation() - truth.cameras[0].T_b_c().translation();
+  const Vec3 d1 = handed.cameras[1].T_b_c().translation() - truth.cameras[1].T_b_c().translation();
+  EXPECT_LT(d0.normalized().dot(d1.normalized()), 0.99);
+  EXPECT_EQ(sim::HandedCalibration(truth, sc.calibration_error).cameras[2].T_c_b.translation(),
+            handed.cameras[2].T_c_b.translation());
+  sim::CalibrationError other = sc.calibration_error;
+  other.seed = 2;
+  EXPECT_NE(sim::HandedCalibration(truth, other).cameras[2].T_c_b.translation(),
+            handed.cameras[2].T_c_b.translation());
+  // One value is a sigma per axis: every camera off by a different amount.
+  sim::CalibrationError sigma;
+  sigma.rotation_deg = {1.0};
+  const CameraRig drawn = sim::HandedCalibration(truth, sigma);
+  const double a0 =
+      AngleDeg(drawn.cameras[0].T_b_c().rotation(), truth.cameras[0].T_b_c().rotation());
+  const double a1 =
+      AngleDeg(drawn.cameras[1].T_b_c().rotation(), truth.cameras[1].T_b_c().rotation());
+  EXPECT_GT(a0, 0.0);
+  EXPECT_NE(a0, a1);
+  EXPECT_EQ(drawn.cameras[0].timeshift_cam_imu, truth.cameras[0].timeshift_cam_imu);
+  // No error: the rig itself.
+  EXPECT_EQ(sim::HandedCalibration(truth, {}).cameras[3].T_c_b.translation(),
+            truth.cameras[3].T_c_b.translation());
+  // A list of the wrong length is refused.
+  sim::CalibrationError wrong;
+  wrong.timeshift_ms = {5, 10};
+  EXPECT_THROW(sim::HandedCalibration(truth, wrong), std::invalid_argument);
+}
+
+TEST(CalibrationError, TheExportHandsThePerturbedRigAndKeepsTheTruth) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("mfvins_miscalibrated_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  sim::SimulationOptions so;
+  so.duration = 0.5;
+  so.render = false;
+  sim::Simulation sim(
+      sim::LoadScenario(
+          test::SourceDir() + "/scenarios/calibration/driving_case1_smoke_time_offsets.yaml",
+          test::SourceDir()),
+      so);
+  sim::ExportOptions eo;
+  eo.out = dir.string();
+  eo.images = false;
+  eo.progress = false;
+  sim::ExportEuroc(sim, eo);
+  const CameraRig handed = LoadCamchain((dir / "camchain-imucam.yaml").string());
+  const CameraRig truth = LoadCamchain((dir / "truth" / "camchain-imucam.yaml").string());
+  EXPECT_NEAR((handed.cameras[1].timeshift_cam_imu - truth.cameras[1].timeshift_cam_imu) * 1e3,
+              -10.0, 1e-9);
+  EXPECT_NEAR(truth.cameras[1].timeshift_cam_imu, sim.rig().cameras[1].timeshift_cam_imu, 1e-15);
+  std::ifstream info(dir / "sim_info.yaml");
+  const std::string text((std::istreambuf_iterator<char>(info)), {});
+  EXPECT_NE(text.find("calibration: perturbed"), std::string::npos) << text;
+  // The in-memory stream hands the same perturbed calibration.
+  sim::SimulatedStream stream(sim);
+  EXPECT_EQ(stream.rig().cameras[1].timeshift_cam_imu, handed.cameras[1].timeshift_cam_imu);
+  fs::remove_all(dir);
+}
+
+TEST(CalibrationError, BadKeysAndValuesAreOneLine) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("mfvins_bad_calib_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const std::string base = test::SourceDir() + "/scenarios/driving_case1_smoke.yaml";
+  auto error_of = [&](const std::string& body) {
+    std::ofstream(dir / "s.yaml") << "name: s\nextends: " << base << "\n" << body;
+    try {
+      sim::Simulation sim(sim::LoadScenario((dir / "s.yaml").string(), test::SourceDir()), [] {
+        sim::SimulationOptions so;
+        so.duration = 0.2;
+        so.render = false;
+        return so;
+      }());
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  std::string e = error_of("calibration_error: {rotation_degs: 1}\n");
+  EXPECT_NE(e.find("calibration_error/rotation_degs"), std::string::npos) << e;
+  EXPECT_NE(e.find("did you mean 'rotation_deg'"), std::string::npos) << e;
+  e = error_of("calibration_error: {timeshift_ms: 5}\n");
+  EXPECT_NE(e.find("one value per camera"), std::string::npos) << e;
+  e = error_of("calibration_error: {translation_mm: [1, 2, 3]}\n");
+  EXPECT_NE(e.find("3 values for 4 cameras"), std::string::npos) << e;
+  e = error_of("calibration_error: {rotation_deg: [a]}\n");
+  EXPECT_NE(e.find("expected a number"), std::string::npos) << e;
+  EXPECT_EQ(e.find('\n'), std::string::npos) << e;
+  fs::remove_all(dir);
+}
+
 class Exported : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
@@ -353,18 +466,29 @@ TEST(EurocReader, CorruptAndMissingImagesAreSkippedWithOneLineEach) {
     std::ifstream in(data / "100.png", std::ios::binary);
     std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
     std::ofstream(data / "150.png", std::ios::binary) << bytes.substr(0, 200);
+    // ... and whole, with one byte of its image data flipped
+    std::string flipped = bytes;
+    flipped[bytes.size() / 2] = static_cast<char>(flipped[bytes.size() / 2] ^ 0x10);
+    std::ofstream(data / "250.png", std::ios::binary) << flipped;
   }
   std::ofstream(dir / "mav0" / "cam0" / "data.csv")
-      << "#t,f\n100,100.png\n150,150.png\n200,200.png\n";
-  std::ofstream(dir / "mav0" / "imu0" / "data.csv") << "#t\n90,0,0,0,0,0,9.8\n210,0,0,0,0,0,9.8\n";
+      << "#t,f\n100,100.png\n150,150.png\n200,200.png\n250,250.png\n";
+  std::ofstream(dir / "mav0" / "imu0" / "data.csv") << "#t\n90,0,0,0,0,0,9.8\n260,0,0,0,0,0,9.8\n";
   EurocStream stream(LoadEurocDataset(dir.string()));
   std::vector<bool> has_image;
+  // The lines are the reader's own: neither libpng nor OpenCV prints anything.
+  testing::internal::CaptureStderr();
   while (auto e = stream.Next())
     if (e->type == SensorEvent::Type::kFrame) has_image.push_back(!e->frame.images[0].empty());
-  EXPECT_EQ(has_image, (std::vector<bool>{true, false, false}));  // the run goes on
-  ASSERT_EQ(stream.warnings().size(), 2u);
+  EXPECT_EQ(testing::internal::GetCapturedStderr(), "");
+  EXPECT_EQ(has_image, (std::vector<bool>{true, false, false, false}));  // the run goes on
+  ASSERT_EQ(stream.warnings().size(), 3u);
   EXPECT_NE(stream.warnings()[0].find("150.png"), std::string::npos) << stream.warnings()[0];
+  EXPECT_NE(stream.warnings()[0].find("truncated PNG"), std::string::npos) << stream.warnings()[0];
   EXPECT_NE(stream.warnings()[1].find("200.png"), std::string::npos) << stream.warnings()[1];
+  EXPECT_NE(stream.warnings()[1].find("missing"), std::string::npos) << stream.warnings()[1];
+  EXPECT_NE(stream.warnings()[2].find("250.png"), std::string::npos) << stream.warnings()[2];
+  EXPECT_NE(stream.warnings()[2].find("corrupt PNG"), std::string::npos) << stream.warnings()[2];
   for (const std::string& w : stream.warnings()) EXPECT_EQ(w.find('\n'), std::string::npos) << w;
   fs::remove_all(dir);
 }

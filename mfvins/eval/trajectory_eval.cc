@@ -90,17 +90,42 @@ std::vector<StampedPose> ReadTumTrajectory(const std::string& path) {
   return out;
 }
 
+namespace {
+
+void WriteTumLine(std::FILE* f, const StampedPose& p) {
+  const Quat& q = p.T_w_b.rotation();
+  const Vec3& t = p.T_w_b.translation();
+  std::fprintf(f, "%.9f %.9f %.9f %.9f %.9f %.9f %.9f %.9f\n", p.t, t.x(), t.y(), t.z(), q.x(),
+               q.y(), q.z(), q.w());
+}
+
+constexpr const char* kTumHeader = "# t x y z qx qy qz qw\n";
+
+}  // namespace
+
 void WriteTumTrajectory(const std::string& path, const std::vector<StampedPose>& poses) {
   FILE* f = std::fopen(path.c_str(), "w");
   if (!f) throw ConfigError(path, "", "cannot write file");
-  std::fprintf(f, "# t x y z qx qy qz qw\n");
-  for (const auto& p : poses) {
-    const Quat& q = p.T_w_b.rotation();
-    const Vec3& t = p.T_w_b.translation();
-    std::fprintf(f, "%.9f %.9f %.9f %.9f %.9f %.9f %.9f %.9f\n", p.t, t.x(), t.y(), t.z(), q.x(),
-                 q.y(), q.z(), q.w());
-  }
+  std::fputs(kTumHeader, f);
+  for (const auto& p : poses) WriteTumLine(f, p);
   std::fclose(f);
+}
+
+TumTrajectoryWriter::TumTrajectoryWriter(const std::string& path)
+    : path_(path), file_(std::fopen(path.c_str(), "w")) {
+  if (!file_) throw ConfigError(path, "", "cannot write file");
+  std::fputs(kTumHeader, file_);
+  std::fflush(file_);
+}
+
+TumTrajectoryWriter::~TumTrajectoryWriter() {
+  if (file_) std::fclose(file_);
+}
+
+void TumTrajectoryWriter::Append(const std::vector<StampedPose>& poses) {
+  if (poses.size() <= written_) return;
+  for (; written_ < poses.size(); ++written_) WriteTumLine(file_, poses[written_]);
+  if (std::fflush(file_) != 0) throw ConfigError(path_, "", "cannot write file");
 }
 
 std::vector<StampedPose> ReadEurocGroundTruth(const std::string& path) {

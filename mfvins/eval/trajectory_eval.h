@@ -10,6 +10,7 @@
 //   sim3    scale + rotation + translation (7 DoF, for monocular scale drift)
 //   none    identity
 
+#include <cstdio>
 #include <optional>
 #include <string>
 #include <vector>
@@ -30,6 +31,24 @@ std::string AlignModeName(AlignMode mode);
 // TUM files: "t x y z qx qy qz qw" (seconds; '#' comments). Errors name file and line.
 std::vector<StampedPose> ReadTumTrajectory(const std::string& path);
 void WriteTumTrajectory(const std::string& path, const std::vector<StampedPose>& poses);
+
+// A TUM file written as poses arrive, each line flushed at once, so that a run that is
+// stopped or killed leaves every pose it gave (VINS-Mono's and OpenVINS's outputs do the same).
+class TumTrajectoryWriter {
+ public:
+  explicit TumTrajectoryWriter(const std::string& path);  // truncates; throws ConfigError
+  ~TumTrajectoryWriter();
+  TumTrajectoryWriter(const TumTrajectoryWriter&) = delete;
+  TumTrajectoryWriter& operator=(const TumTrajectoryWriter&) = delete;
+  // Appends poses[written()..] and flushes.
+  void Append(const std::vector<StampedPose>& poses);
+  size_t written() const { return written_; }
+
+ private:
+  std::string path_;
+  std::FILE* file_ = nullptr;
+  size_t written_ = 0;
+};
 // EuRoC state_groundtruth_estimate0/data.csv (ns; p, q w-first, ...).
 std::vector<StampedPose> ReadEurocGroundTruth(const std::string& path);
 // Either of the two, told apart by content (a csv with ns stamps or a TUM file).

@@ -1,8 +1,10 @@
 #include "mfvins/io/euroc_dataset.h"
 
 #include <yaml-cpp/yaml.h>
+#include <zlib.h>
 
 #include <algorithm>
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
@@ -75,6 +77,52 @@ void ForEachRow(const std::string& file, size_t columns, F&& f) {
     }
     f(cells, n);
   }
+}
+
+// What is wrong with a PNG file's chunk structure, or "" when it is whole: every chunk's
+// length fits the file, its CRC matches, and IEND closes it (PNG specification, section 5).
+// Checked before decoding so that a broken image is named in one line of ours: a decoder
+// would print the library's own message ("libpng error: Read Error") and nothing else.
+std::string PngDefect(const std::string& bytes) {
+  static const char kSignature[] = "\x89PNG\r\n\x1a\n";
+  if (bytes.size() < 8 || bytes.compare(0, 8, kSignature, 8) != 0) return "not a PNG file";
+  auto u32 = [&](size_t at) {
+    const auto* b = reinterpret_cast<const unsigned char*>(bytes.data() + at);
+    return (uint32_t(b[0]) << 24) | (uint32_t(b[1]) << 16) | (uint32_t(b[2]) << 8) | b[3];
+  };
+  size_t at = 8;
+  while (at + 12 <= bytes.size()) {
+    const uint32_t length = u32(at);
+    if (length > bytes.size() - at - 12)
+      return "truncated PNG (" + std::to_string(bytes.size()) + " bytes, a chunk at byte " +
+             std::to_string(at) + " runs past the end)";
+    const auto* type = reinterpret_cast<const Bytef*>(bytes.data() + at + 4);
+    const uLong crc = crc32(crc32(0L, Z_NULL, 0), type, 4 + length);
+    if (crc != u32(at + 8 + length))
+      return "corrupt PNG (CRC mismatch in the chunk at byte " + std::to_string(at) + ")";
+    if (bytes.compare(at + 4, 4, "IEND") == 0) return "";
+    at += 12 + length;
+  }
+  return "truncated PNG (" + std::to_string(bytes.size()) + " bytes, no IEND chunk)";
+}
+
+// An image file decoded, or a ConfigError naming it and what is wrong, in one line.
+cv::Mat ReadImageFile(const std::string& path) {
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec))
+    throw ConfigError(path, "", "image listed in data.csv is missing");
+  std::ifstream in(path, std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (!in.good() && !in.eof()) throw ConfigError(path, "", "image cannot be read");
+  if (bytes.empty()) throw ConfigError(path, "", "image file is empty");
+  if (bytes.compare(0, 4, "\x89PNG") == 0) {
+    const std::string defect = PngDefect(bytes);
+    if (!defect.empty()) throw ConfigError(path, "", defect);
+  }
+  const cv::Mat raw(1, static_cast<int>(bytes.size()), CV_8U, const_cast<char*>(bytes.data()));
+  cv::Mat img = cv::imdecode(raw, cv::IMREAD_UNCHANGED);
+  if (img.empty()) throw ConfigError(path, "", "not a readable image");
+  return img;
 }
 
 constexpr size_t kMaxWarnings = 20;
@@ -259,8 +307,7 @@ EurocDataset LoadEurocDataset(const std::string& dir_in) {
 cv::Mat EurocDataset::LoadImage(size_t cam, size_t index) const {
   const ImageList& list = cameras.at(cam);
   const std::string path = (fs::path(list.folder) / "data" / list.frames.at(index).second).string();
-  cv::Mat img = cv::imread(path, cv::IMREAD_UNCHANGED);
-  if (img.empty()) throw ConfigError(path, "", "missing or unreadable image");
+  cv::Mat img = ReadImageFile(path);
   if (img.channels() == 3) cv::cvtColor(img, img, cv::COLOR_BGR2GRAY);
   if (img.depth() == CV_16U) img.convertTo(img, CV_8U, 1.0 / 256.0);
   return img;
@@ -270,9 +317,8 @@ cv::Mat EurocDataset::LoadDepth(size_t cam, size_t index) const {
   if (depth.empty()) return cv::Mat();
   const ImageList& list = depth.at(cam);
   const std::string path = (fs::path(list.folder) / "data" / list.frames.at(index).second).string();
-  const cv::Mat mm = cv::imread(path, cv::IMREAD_UNCHANGED);
-  if (mm.empty() || mm.depth() != CV_16U)
-    throw ConfigError(path, "", "missing or not a 16-bit depth image");
+  const cv::Mat mm = ReadImageFile(path);
+  if (mm.depth() != CV_16U) throw ConfigError(path, "", "not a 16-bit depth image");
   cv::Mat m;
   mm.convertTo(m, CV_32F, 1e-3);
   return m;

@@ -249,18 +249,25 @@ void VioSystem::Estimate(const Tracked& t) {
   if (on_frame) on_frame(frame, t.features);
 }
 
-void RunVio(SensorStream& stream, VioSystem& system,
-            const std::function<void(int, double)>& progress) {
+bool RunVio(SensorStream& stream, VioSystem& system,
+            const std::function<void(int, double)>& progress,
+            const std::function<bool()>& keep_going) {
   int frames = 0;
+  bool whole = true;
   while (auto e = stream.Next()) {
     if (e->type == SensorEvent::Type::kImu) {
       system.AddImu(e->imu);
     } else {
       system.AddFrame(e->frame);
       if (++frames % 100 == 0 && progress) progress(frames, e->frame.t_ns * 1e-9);
+      if (keep_going && !keep_going()) {
+        whole = false;
+        break;
+      }
     }
   }
   system.Finish();
+  return whole;
 }
 
 }  // namespace mfvins

@@ -116,8 +116,12 @@ class VioSystem {
   double first_frame_s_ = -1.0, initialized_at_s_ = -1.0;
 };
 
-// Runs a whole stream; `progress` (may be null) is called every 100 frames.
-void RunVio(SensorStream& stream, VioSystem& system,
-            const std::function<void(int frames, double t_s)>& progress = nullptr);
+// Runs a stream; `progress` (may be null) is called every 100 frames. `keep_going` (may be
+// null) is called after every frame: when it returns false the run stops there, the frames
+// already read are finished (VioSystem::Finish) and RunVio returns false. Returns true when
+// the whole stream was read.
+bool RunVio(SensorStream& stream, VioSystem& system,
+            const std::function<void(int frames, double t_s)>& progress = nullptr,
+            const std::function<bool()>& keep_going = nullptr);
 
 }  // namespace mfvins
