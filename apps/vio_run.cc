@@ -47,6 +47,78 @@ int64_t SimulatedNoiseSeed(const std::string& dataset) {
   }
 }
 
+// The calibration a run ends with (the estimator's, where it estimates any) against the one it
+// was handed and, for a simulated rig, the truth: result.json "calibration", and a Kalibr
+// camchain of the configured cameras beside the trajectory.
+struct CalibrationSample {
+  double t = 0.0;  // data seconds from the first frame
+  std::vector<double> shift_s;
+  std::vector<SE3> T_b_c;
+};
+
+double AngleDeg(const Quat& a, const Quat& b) {
+  return 2.0 * std::asin(std::min(1.0, (a.conjugate() * b).vec().norm())) * 180.0 / M_PI;
+}
+
+std::string JsonList(const std::vector<double>& v, double scale) {
+  std::string s = "[";
+  char b[32];
+  for (size_t i = 0; i < v.size(); ++i) {
+    std::snprintf(b, sizeof(b), "%s%.4f", i ? ", " : "", v[i] * scale);
+    s += b;
+  }
+  return s + "]";
+}
+
+// Errors of a calibration sample against a rig: time shift [s], rotation [deg], translation [m].
+void CalibrationErrors(const CalibrationSample& c, const CameraRig& truth, std::vector<double>* dt,
+                       std::vector<double>* rot, std::vector<double>* trans) {
+  for (size_t k = 0; k < c.shift_s.size() && k < truth.cameras.size(); ++k) {
+    const SE3 T = truth.cameras[k].T_b_c();
+    dt->push_back(c.shift_s[k] - truth.cameras[k].timeshift_cam_imu);
+    rot->push_back(AngleDeg(c.T_b_c[k].rotation(), T.rotation()));
+    trans->push_back((c.T_b_c[k].translation() - T.translation()).norm());
+  }
+}
+
+std::string CalibrationJson(const CameraRig& handed, const CalibrationSample& final_c,
+                            const std::vector<CalibrationSample>& over_time,
+                            const CameraRig* truth, const EstimatorOptions& eo) {
+  std::ostringstream j;
+  j << "{\"estimated\": {\"time_offsets\": " << (eo.estimate_time_offsets ? "true" : "false")
+    << ", \"extrinsics\": " << (eo.estimate_extrinsics ? "true" : "false")
+    << "}, \"truth\": " << (truth ? "true" : "false");
+  CalibrationSample h;
+  for (const CameraCalibration& c : handed.cameras) {
+    h.shift_s.push_back(c.timeshift_cam_imu);
+    h.T_b_c.push_back(c.T_b_c());
+  }
+  j << ", \"timeshift_ms\": {\"handed\": " << JsonList(h.shift_s, 1e3)
+    << ", \"final\": " << JsonList(final_c.shift_s, 1e3) << "}";
+  auto errors = [&](const CalibrationSample& c, const CameraRig& against) {
+    std::vector<double> dt, rot, trans;
+    CalibrationErrors(c, against, &dt, &rot, &trans);
+    return "{\"timeshift_ms\": " + JsonList(dt, 1e3) + ", \"rotation_deg\": " +
+           JsonList(rot, 1.0) + ", \"translation_mm\": " + JsonList(trans, 1e3) + "}";
+  };
+  j << ", \"final_from_handed\": " << errors(final_c, handed);
+  if (truth) {
+    j << ", \"handed_error\": " << errors(h, *truth)
+      << ", \"final_error\": " << errors(final_c, *truth);
+  }
+  j << ", \"over_time\": [";
+  for (size_t i = 0; i < over_time.size(); ++i) {
+    char t[32];
+    std::snprintf(t, sizeof(t), "%.1f", over_time[i].t);
+    j << (i ? ",\n    " : "\n    ") << "{\"t\": " << t
+      << ", \"timeshift_ms\": " << JsonList(over_time[i].shift_s, 1e3);
+    if (truth) j << ", \"error\": " << errors(over_time[i], *truth);
+    j << "}";
+  }
+  j << "]}";
+  return j.str();
+}
+
 // Unreadable images: the first few named in result.json and on stderr, the rest counted.
 constexpr size_t kListedUnreadable = 20;
 
@@ -168,6 +240,39 @@ VioRunOutput RunVioJob(const VioRunInput& in) {
       cv::imwrite((fs::path(in.debug_frames) / name).string(), DrawFrontendMosaic(f.images, ff));
     };
   }
+  // The rig that made the data, where it is known: a simulated dataset's truth/ (written when
+  // its calibration was perturbed), else its own calibration; a scenario's camchain.
+  std::unique_ptr<CameraRig> truth_rig;
+  {
+    CameraRig full;
+    bool known = false;
+    if (simulation) {
+      full = simulation->rig();
+      known = true;
+    } else if (noise_seed >= 0) {
+      const fs::path root = fs::path(in.dataset).filename() == "mav0"
+                                ? fs::path(in.dataset).parent_path()
+                                : fs::path(in.dataset);
+      const fs::path t = root / "truth" / "camchain-imucam.yaml";
+      if (fs::exists(t)) {
+        full = LoadCamchain(t.string());
+      } else {
+        full = stream->rig();  // rendered with the calibration it hands
+      }
+      known = true;
+    }
+    if (known) {
+      truth_rig = std::make_unique<CameraRig>();
+      for (int c : config.cameras)
+        if (c >= 0 && static_cast<size_t>(c) < full.cameras.size())
+          truth_rig->cameras.push_back(full.cameras[c]);
+      if (truth_rig->cameras.size() != vio.rig().cameras.size()) truth_rig.reset();
+    }
+  }
+  std::vector<CalibrationSample> calibration_over_time;
+  auto sample_calibration = [&vio](double t) {
+    return CalibrationSample{t, vio.estimator().TimeShifts(), vio.estimator().Extrinsics()};
+  };
   // Images that data.csv lists but that cannot be read: one line each as the run meets them.
   const auto* euroc = dynamic_cast<const EurocStream*>(stream.get());
   size_t reported_unreadable = 0;
@@ -186,6 +291,9 @@ VioRunOutput RunVioJob(const VioRunInput& in) {
       [&]() {
         trajectory_file.Append(vio.trajectory());
         if (euroc) ReportUnreadable(euroc->warnings(), &reported_unreadable);
+        const double t = vio.frontend().Metrics().duration_s;
+        if (calibration_over_time.empty() || t >= calibration_over_time.back().t + 1.0)
+          calibration_over_time.push_back(sample_calibration(t));
         if (in.stop_signal) out.interrupted_by = in.stop_signal();
         return out.interrupted_by == 0;
       });
@@ -442,6 +550,21 @@ VioRunOutput RunVioJob(const VioRunInput& in) {
     j << "  \"final_state\": {\"velocity\": " << v3(st.v_w)
       << ", \"accel_bias\": " << v3(st.accel_bias) << ", \"gyro_bias\": " << v3(st.gyro_bias)
       << "},\n";
+  }
+  {
+    const CalibrationSample final_c = sample_calibration(out.data_s);
+    j << "  \"calibration\": "
+      << CalibrationJson(vio.rig(), final_c, calibration_over_time, truth_rig.get(),
+                         config.estimator)
+      << ",\n";
+    if (config.estimator.estimate_time_offsets || config.estimator.estimate_extrinsics) {
+      CameraRig estimated = vio.rig();
+      for (size_t k = 0; k < estimated.cameras.size(); ++k) {
+        estimated.cameras[k].timeshift_cam_imu = final_c.shift_s[k];
+        estimated.cameras[k].T_c_b = final_c.T_b_c[k].Inverse();
+      }
+      SaveCamchain(estimated, (fs::path(in.out) / "camchain_estimated.yaml").string());
+    }
   }
   j << "  \"events\": [";
   const auto& ev = vio.estimator().events();

@@ -112,8 +112,8 @@ ExportSummary ExportEuroc(Simulation& sim, const ExportOptions& o) {
         static_cast<unsigned long long>(sim.scenario().world.seed),
         static_cast<unsigned long long>(sim.scenario().noise_seed), sim.duration(),
         sim.trajectory().DistanceAt(sim.duration()), static_cast<long long>(sim.ToNs(0.0)),
-        miscalibrated ? "calibration: perturbed by the scenario's calibration_error (the rig "
-                        "that rendered the images: truth/camchain-imucam.yaml)\n"
+        miscalibrated ? "calibration: perturbed  # by the scenario's calibration_error\n"
+                        "true_camchain: truth/camchain-imucam.yaml  # the rig that rendered it\n"
                       : "");
     WriteText(root / "sim_info.yaml", buf);
   }

@@ -30,7 +30,7 @@ mfvins_test(renderer_test LABEL integration SOURCES renderer_test.cc
             LIBS mfvins_sim mfvins_renderer opencv_features2d opencv_imgproc)
 mfvins_test(sim_trajectory_test LABEL unit SOURCES sim_trajectory_test.cc LIBS mfvins_sim)
 mfvins_test(noise_seed_test LABEL unit SOURCES noise_seed_test.cc LIBS mfvins_sim mfvins_renderer)
-mfvins_test(sim_dataset_test LABEL integration SOURCES sim_dataset_test.cc LIBS mfvins_sim)
+mfvins_test(sim_dataset_test LABEL integration SOURCES sim_dataset_test.cc LIBS mfvins_sim yaml-cpp)
 mfvins_test(frontend_test LABEL integration SOURCES frontend_test.cc
             LIBS mfvins_frontend mfvins_sim opencv_imgcodecs opencv_features2d)
 mfvins_test(reference_patch_test LABEL unit SOURCES reference_patch_test.cc

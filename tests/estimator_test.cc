@@ -22,20 +22,30 @@ struct BackendRun {
   ImuConsistency imu;
   TrackRejections rejected;
   double max_climb_m = 0;  // largest |z - z_0| of the estimate
+  // Per camera: the true time shift, and the window's at 15 s and at the end [s].
+  std::vector<double> true_shift_s, shift_at_15s, final_shift_s;
 };
 
+// `shift_error_s` (one per camera, or empty): added to each camera's time shift in the
+// calibration the estimator is handed (the tracks follow the true one).
 BackendRun RunBackend(const std::string& scenario, double duration,
-                      const test::SyntheticTrackOptions& to, EstimatorOptions eo = {}) {
+                      const test::SyntheticTrackOptions& to, EstimatorOptions eo = {},
+                      const std::vector<double>& shift_error_s = {}) {
   sim::SimulationOptions so;
   so.render = false;
   so.duration = duration;
   sim::Simulation sim(
       sim::LoadScenario(test::SourceDir() + "/scenarios/" + scenario, test::SourceDir()), so);
   test::SyntheticTracks tracks(sim, to);
-  Estimator est(tracks.rig(), sim.imu_calibration(), eo);
+  CameraRig handed = tracks.rig();
+  BackendRun run;
+  for (size_t c = 0; c < handed.cameras.size(); ++c) {
+    run.true_shift_s.push_back(handed.cameras[c].timeshift_cam_imu);
+    if (c < shift_error_s.size()) handed.cameras[c].timeshift_cam_imu += shift_error_s[c];
+  }
+  Estimator est(handed, sim.imu_calibration(), eo);
   std::vector<StampedPose> traj, gt;
   size_t imu_i = 0;
-  BackendRun run;
   const auto& imu = sim.imu();
   for (double t_cam : sim.FrameTimes()) {
     // The IMU up to the latest exposure of this frame (the largest shift is below 5 ms).
@@ -43,7 +53,13 @@ BackendRun RunBackend(const std::string& scenario, double duration,
       est.AddImu({sim.ToNs(imu[imu_i].t), imu[imu_i].gyro, imu[imu_i].accel});
       ++imu_i;
     }
+    // The IMU up to the latest exposure: the handed shifts may be later than the true ones.
+    while (imu_i < imu.size() && imu[imu_i].t <= t_cam + 0.03) {
+      est.AddImu({sim.ToNs(imu[imu_i].t), imu[imu_i].gyro, imu[imu_i].accel});
+      ++imu_i;
+    }
     est.AddFrame(tracks.Frame(t_cam));
+    if (run.shift_at_15s.empty() && t_cam >= 15.0) run.shift_at_15s = est.TimeShifts();
     const EstimatorState s = est.State();
     if (s.initialized) {
       if (run.init_after_s < 0) {
@@ -56,6 +72,7 @@ BackendRun RunBackend(const std::string& scenario, double duration,
   }
   for (double t = 0; t <= sim.duration(); t += 0.01) gt.push_back({t, sim.trajectory().Pose(t)});
   run.resets = est.resets();
+  run.final_shift_s = est.TimeShifts();
   run.events = est.events();
   run.imu = est.imu_consistency();
   run.rejected = est.track_rejections();
@@ -113,6 +130,56 @@ TEST(EstimatorBackend, NoiselessTracksGiveCentimetres) {
   EXPECT_LT(r.eval.ate_rmse_m, 0.15);  // measured 0.066 m
   ASSERT_FALSE(r.eval.rpe.empty());
   EXPECT_LT(r.eval.rpe[0].trans_mean_pct, 0.2);  // measured 0.06 %
+}
+
+// Online time offsets (the calibration issue): one camera of four handed a shift 10 ms off
+// the true one. With estimate_time_offsets the window finds every camera's shift within 1 ms
+// by 15 s, and its ATE is that of the exact calibration within 10 %.
+TEST(EstimatorBackend, RecoversATenMillisecondOffsetOnOneCameraOfFour) {
+  test::SyntheticTrackOptions to;
+  to.per_camera = 60;
+  EstimatorOptions eo;
+  const std::vector<double> error = {0.0, 0.010, 0.0, 0.0};
+  const BackendRun exact = RunBackend("driving_case1_smoke.yaml", 30.0, to, eo);
+  const BackendRun off = RunBackend("driving_case1_smoke.yaml", 30.0, to, eo, error);
+  eo.estimate_time_offsets = true;
+  const BackendRun est = RunBackend("driving_case1_smoke.yaml", 30.0, to, eo, error);
+  const BackendRun est_exact = RunBackend("driving_case1_smoke.yaml", 30.0, to, eo);
+  std::printf("ATE: exact calibration %.3f m, 10 ms off %.3f m, estimated %.3f m (%.3f m from "
+              "the exact one)\n",
+              exact.eval.ate_rmse_m, off.eval.ate_rmse_m, est.eval.ate_rmse_m,
+              est_exact.eval.ate_rmse_m);
+  ASSERT_EQ(est.shift_at_15s.size(), 4u);
+  for (size_t c = 0; c < 4; ++c) {
+    std::printf("camera %zu: true %.2f ms, handed %.2f ms, estimated %.2f ms at 15 s, %.2f ms at "
+                "the end\n",
+                c, 1e3 * est.true_shift_s[c], 1e3 * (est.true_shift_s[c] + error[c]),
+                1e3 * est.shift_at_15s[c], 1e3 * est.final_shift_s[c]);
+    EXPECT_NEAR(est.shift_at_15s[c], est.true_shift_s[c], 1e-3) << c;
+    EXPECT_NEAR(est.final_shift_s[c], est.true_shift_s[c], 1e-3) << c;
+    EXPECT_NEAR(est_exact.final_shift_s[c], est_exact.true_shift_s[c], 1e-3) << c;
+  }
+  EXPECT_EQ(est.resets, 0);
+  EXPECT_LT(est.eval.ate_rmse_m, 1.1 * exact.eval.ate_rmse_m);
+}
+
+TEST(EstimatorBackend, ScratchTimeOffsets) {
+  const char* sc = std::getenv("SCRATCH_SCENARIO");
+  if (!sc) GTEST_SKIP();
+  test::SyntheticTrackOptions to;
+  to.per_camera = std::atoi(std::getenv("SCRATCH_PER_CAMERA"));
+  to.pixel_sigma = std::atof(std::getenv("SCRATCH_SIGMA"));
+  EstimatorOptions eo;
+  eo.estimate_time_offsets = true;
+  if (std::getenv("SCRATCH_PRIOR_MS")) eo.time_offset_prior_ms = std::atof(std::getenv("SCRATCH_PRIOR_MS"));
+  if (std::getenv("SCRATCH_LIVE")) eo.marginalize_live_tracks = false;
+  const std::vector<double> error = {0.0, 0.010, 0.0, 0.0};
+  const BackendRun est = RunBackend(sc, 30.0, to, eo, error);
+  std::printf("%s %d %.2f ATE %.3f\n", sc, to.per_camera, to.pixel_sigma, est.eval.ate_rmse_m);
+  for (size_t c = 0; c < 4; ++c)
+    std::printf("  camera %zu: err at 15 s %.2f ms, at end %.2f ms\n", c,
+                1e3 * (est.shift_at_15s[c] - est.true_shift_s[c]),
+                1e3 * (est.final_shift_s[c] - est.true_shift_s[c]));
 }
 
 // Tracks that slide off their landmark (a fifth of them lag 10 % behind their landmark's

@@ -168,28 +168,37 @@ TEST(ReprojectionFactor, TwoFramesFourCamerasRecoverAPerturbedPose) {
 // An analytic factor against its automatic-differentiation twin at one state: the residuals'
 // difference and the worst relative difference of the tangent-space Jacobians (ambient
 // Jacobian times the manifold's PlusJacobian; the last block is the inverse depth).
+// Blocks of size 7 are poses (compared in their tangent space), the others Euclidean.
 std::pair<double, double> AnalyticVersusAutomatic(const ceres::CostFunction& a,
                                                   const ceres::CostFunction& b,
                                                   const std::vector<const double*>& params) {
   std::unique_ptr<ceres::Manifold> manifold(MakePoseManifold());
-  const size_t poses = params.size() - 1;
-  std::vector<Eigen::Matrix<double, 2, 7, Eigen::RowMajor>> Ja(poses), Jb(poses);
-  Vec2 la, lb, ra, rb;
+  const std::vector<int32_t>& sizes = a.parameter_block_sizes();
+  std::vector<std::vector<double>> Ja(sizes.size()), Jb(sizes.size());
   std::vector<double*> jac_a, jac_b;
-  for (size_t k = 0; k < poses; ++k) {
+  for (size_t k = 0; k < sizes.size(); ++k) {
+    Ja[k].assign(2 * sizes[k], 0.0);
+    Jb[k].assign(2 * sizes[k], 0.0);
     jac_a.push_back(Ja[k].data());
     jac_b.push_back(Jb[k].data());
   }
-  jac_a.push_back(la.data());
-  jac_b.push_back(lb.data());
+  Vec2 ra, rb;
   EXPECT_TRUE(a.Evaluate(params.data(), ra.data(), jac_a.data()));
   EXPECT_TRUE(b.Evaluate(params.data(), rb.data(), jac_b.data()));
-  double worst_j = (la - lb).norm() / std::max(1.0, lb.norm());
-  for (size_t k = 0; k < poses; ++k) {
-    Eigen::Matrix<double, 7, 6, Eigen::RowMajor> P;
-    manifold->PlusJacobian(params[k], P.data());
-    const Eigen::Matrix<double, 2, 6> ta = Ja[k] * P, tb = Jb[k] * P;
-    worst_j = std::max(worst_j, (ta - tb).norm() / std::max(1.0, tb.norm()));
+  double worst_j = 0.0;
+  for (size_t k = 0; k < sizes.size(); ++k) {
+    if (sizes[k] == 7) {
+      using RowJ = Eigen::Matrix<double, 2, 7, Eigen::RowMajor>;
+      Eigen::Matrix<double, 7, 6, Eigen::RowMajor> P;
+      manifold->PlusJacobian(params[k], P.data());
+      const Eigen::Matrix<double, 2, 6> ta = Eigen::Map<RowJ>(Ja[k].data()) * P,
+                                        tb = Eigen::Map<RowJ>(Jb[k].data()) * P;
+      worst_j = std::max(worst_j, (ta - tb).norm() / std::max(1.0, tb.norm()));
+    } else {
+      const Eigen::Map<Eigen::VectorXd> ja(Ja[k].data(), Ja[k].size()),
+          jb(Jb[k].data(), Jb[k].size());
+      worst_j = std::max(worst_j, (ja - jb).norm() / std::max(1.0, jb.norm()));
+    }
   }
   return {(ra - rb).norm(), worst_j};
 }
@@ -242,6 +251,71 @@ TEST(ReprojectionFactor, AnalyticJacobiansMatchAutomaticDifferentiation) {
     std::printf("%s, analytic vs automatic: residual %.1e, tangent Jacobian %.1e (relative)\n",
                 k == 0 ? "same camera" : "two cameras", worst_r[k], worst_j[k]);
   }
+}
+
+// The time-offset factor (online per-camera offsets): analytic against its AutoDiff twin,
+// the same as the same-camera factor at dt = 0, and zero where the offset moves both bearings
+// onto the point's true rays.
+TEST(ReprojectionFactor, TimeOffsetFactorMatchesItsTwinAndFindsTheOffset) {
+  std::mt19937 rng(11);
+  std::normal_distribution<double> n;
+  double worst_r = 0, worst_j = 0;
+  for (int trial = 0; trial < 200; ++trial) {
+    auto random_pose = [&](double s) {
+      return SE3(ExpQuat(Vec3(n(rng), n(rng), n(rng)) * 0.7), Vec3(n(rng), n(rng), n(rng)) * s);
+    };
+    double pi[7], pj[7], ex[7];
+    ToBlock(random_pose(2.0), pi);
+    ToBlock(random_pose(2.0), pj);
+    ToBlock(random_pose(0.3), ex);
+    const Vec3 f_i = Vec3(n(rng), n(rng), n(rng)).normalized();
+    const Vec3 f_j = Vec3(n(rng), n(rng), n(rng)).normalized();
+    const Vec3 g_i = Vec3(n(rng), n(rng), n(rng)) * 0.5, g_j = Vec3(n(rng), n(rng), n(rng)) * 0.5;
+    const double lambda = 0.05 + 0.5 * std::abs(n(rng)), dt = 0.02 * n(rng);
+    std::unique_ptr<ceres::CostFunction> f(
+        MakeTimeOffsetReprojectionFactor(f_i, g_i, f_j, g_j, 0.005));
+    std::unique_ptr<ceres::CostFunction> f_ad(
+        MakeTimeOffsetReprojectionFactorAutoDiff(f_i, g_i, f_j, g_j, 0.005));
+    const auto d = AnalyticVersusAutomatic(*f, *f_ad, {pi, pj, ex, &lambda, &dt});
+    worst_r = std::max(worst_r, d.first);
+    worst_j = std::max(worst_j, d.second);
+    // At dt = 0 it is the same-camera factor.
+    std::unique_ptr<ceres::CostFunction> same(MakeSameCameraReprojectionFactor(f_i, f_j, 0.005));
+    const double zero = 0.0;
+    const double* with_dt[5] = {pi, pj, ex, &lambda, &zero};
+    const double* without[4] = {pi, pj, ex, &lambda};
+    Vec2 r_dt, r_same;
+    ASSERT_TRUE(f->Evaluate(with_dt, r_dt.data(), nullptr));
+    ASSERT_TRUE(same->Evaluate(without, r_same.data(), nullptr));
+    EXPECT_LT((r_dt - r_same).norm(), 1e-12);
+  }
+  EXPECT_LT(worst_r, 1e-12);
+  EXPECT_LT(worst_j, 1e-9);
+  std::printf("time offset, analytic vs automatic: residual %.1e, tangent Jacobian %.1e\n",
+              worst_r, worst_j);
+  // A point seen from two poses, each bearing measured 15 ms late along its rate: the residual
+  // vanishes at dt = 0.015 and not at 0.
+  const SE3 T_i(ExpQuat(Vec3(0.0, 0.1, 0.0)), Vec3(0, 0, 0)), T_j(Quat::Identity(), Vec3(1, 0, 0));
+  const Vec3 P_w(0.5, 0.3, 4.0);
+  const Vec3 b_i = (T_i.Inverse() * P_w).normalized(), b_j = (T_j.Inverse() * P_w).normalized();
+  const Vec3 g_i = Vec3(0.3, -0.2, 0.1) - b_i * b_i.dot(Vec3(0.3, -0.2, 0.1));
+  const Vec3 g_j = Vec3(-0.1, 0.4, 0.2) - b_j * b_j.dot(Vec3(-0.1, 0.4, 0.2));
+  const double true_dt = 0.015;
+  const Vec3 m_i = (b_i - g_i * true_dt).normalized(), m_j = (b_j - g_j * true_dt).normalized();
+  std::unique_ptr<ceres::CostFunction> f(MakeTimeOffsetReprojectionFactor(m_i, g_i, m_j, g_j, 1.0));
+  double pose_i[7], pose_j[7], ex[7];
+  ToBlock(T_i, pose_i);
+  ToBlock(T_j, pose_j);
+  ToBlock(SE3(Quat::Identity(), Vec3::Zero()), ex);
+  const double lambda = 1.0 / (T_i.Inverse() * P_w).norm();
+  auto residual = [&](double dt) {
+    const double* x[5] = {pose_i, pose_j, ex, &lambda, &dt};
+    Vec2 r;
+    EXPECT_TRUE(f->Evaluate(x, r.data(), nullptr));
+    return r.norm();
+  };
+  EXPECT_GT(residual(0.0), 1e-3);
+  EXPECT_LT(residual(true_dt), 2e-4);  // first order in dt: |g| dt^2 terms remain
 }
 
 TEST(ReprojectionFactor, FixedRigDepthFactorMatchesTheTwoCameraSameFrameFactor) {

@@ -2,6 +2,7 @@
 // -> mfvins reader, plus the reader on the real EuRoC excerpt.
 #include <gtest/gtest.h>
 #include <unistd.h>
+#include <yaml-cpp/yaml.h>
 
 #include <filesystem>
 #include <fstream>
@@ -189,6 +190,7 @@ TEST(CalibrationError, TheExportHandsThePerturbedRigAndKeepsTheTruth) {
   std::ifstream info(dir / "sim_info.yaml");
   const std::string text((std::istreambuf_iterator<char>(info)), {});
   EXPECT_NE(text.find("calibration: perturbed"), std::string::npos) << text;
+  EXPECT_NO_THROW(YAML::LoadFile((dir / "sim_info.yaml").string())) << text;
   // The in-memory stream hands the same perturbed calibration.
   sim::SimulatedStream stream(sim);
   EXPECT_EQ(stream.rig().cameras[1].timeshift_cam_imu, handed.cameras[1].timeshift_cam_imu);

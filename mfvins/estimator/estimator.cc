@@ -144,6 +144,38 @@ struct BiasPriorResidual {
   Vec3 bg0_;  // a standing start measures the gyro bias: the prior is centred there
 };
 
+// The calibration priors (EstimatorOptions::estimate_*): a time offset about its mean, an
+// extrinsic pose about its mean (translation, and the rotation's small angle).
+struct TimeOffsetPriorResidual {
+  TimeOffsetPriorResidual(double mean, double sigma) : mean_(mean), w_(1.0 / sigma) {}
+  template <typename T>
+  bool operator()(const T* dt, T* r) const {
+    r[0] = (dt[0] - T(mean_)) * T(w_);
+    return true;
+  }
+  double mean_, w_;
+};
+
+struct ExtrinsicPriorResidual {
+  ExtrinsicPriorResidual(const double* mean, double sigma_rad, double sigma_m)
+      : t0_(mean[0], mean[1], mean[2]),
+        q0_(mean[6], mean[3], mean[4], mean[5]),
+        wr_(1.0 / sigma_rad),
+        wt_(1.0 / sigma_m) {}
+  template <typename T>
+  bool operator()(const T* ex, T* r) const {
+    for (int i = 0; i < 3; ++i) r[i] = (ex[i] - T(t0_[i])) * T(wt_);
+    const Eigen::Quaternion<T> q(ex[6], ex[3], ex[4], ex[5]);
+    const Eigen::Quaternion<T> d = q0_.cast<T>().conjugate() * q;
+    const T s = d.w() < T(0) ? T(-2.0) : T(2.0);
+    for (int i = 0; i < 3; ++i) r[3 + i] = s * d.vec()[i] * T(wr_);
+    return true;
+  }
+  Vec3 t0_;
+  Quat q0_;
+  double wr_, wt_;
+};
+
 }  // namespace
 
 struct Estimator::Observation {
@@ -179,6 +211,7 @@ struct Estimator::Frame {
   double pose[7] = {0, 0, 0, 0, 0, 0, 1};
   double sb[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
   std::unique_ptr<ImuPreintegration> pre;  // previous window frame -> this one
+  Vec3 gyro = Vec3::Zero();  // estimate_time_offsets: the mean gyro reading at the stamp
   bool stationary = false;                 // the interval from the previous frame
 };
 
@@ -198,6 +231,9 @@ Estimator::Estimator(const CameraRig& rig, const ImuCalibration& imu,
     SE3ToBlock(cal.T_b_c(), ex.data());
     extrinsics_.push_back(ex);
   }
+  dt_.assign(rig.cameras.size(), 0.0);
+  dt_prior_ = dt_;
+  extrinsics_prior_ = extrinsics_;
   if (!rig.cameras.empty() && !rig.cameras[0].intrinsics.empty())
     focal_ = rig.cameras[0].intrinsics[0];
   options_.window = std::max(options_.window, 4);
@@ -306,6 +342,11 @@ void Estimator::AddFrame(const FeatureFrame& ff, const std::vector<cv::Mat>& dep
       std::copy(prev.pose, prev.pose + 7, frame->pose);
     }
     if (frame->t - prev.t > 1.0) Event("no frame for more than a second");
+  }
+  if (options_.estimate_time_offsets) {
+    Vec3 accel;
+    constexpr int64_t kHalfSpan = 10000000;  // [ns]
+    MeanImu(frame->t_ns - kHalfSpan, frame->t_ns + kHalfSpan, &accel, &frame->gyro);
   }
   const SE3 predicted = BlockToSE3(frame->pose);
   frames_.push_back(std::move(frame));
@@ -690,7 +731,7 @@ void Estimator::TriangulateTracks() {
     if (!P) continue;
     const Vec3 P_c = T_w_c[0].Inverse() * *P;
     const double r = P_c.norm();
-    if (P_c.dot(t.obs[0].bearing) <= 0.0 || r < options_.min_depth || r > options_.max_depth)
+    if (P_c.dot(f[0]) <= 0.0 || r < options_.min_depth || r > options_.max_depth)
       continue;
     t.inv_depth = 1.0 / r;
     t.solved = true;
@@ -713,6 +754,9 @@ void Estimator::Optimize(int iterations) {
     problem.AddParameterBlock(ex.data(), 7, pose_manifold_.get());
     if (!options_.estimate_extrinsics) problem.SetParameterBlockConstant(ex.data());
   }
+  if (options_.estimate_time_offsets)
+    for (double& dt : dt_) problem.AddParameterBlock(&dt, 1);
+  for (CrossFactor& x : CalibrationPriors()) problem.AddResidualBlock(x.cost, nullptr, x.blocks);
   if (!prior_) {
     problem.SetParameterBlockConstant(frames_[0]->pose);  // the gauge at the start
   } else {
@@ -748,12 +792,9 @@ void Estimator::Optimize(int iterations) {
   }
   for (auto& [id, t] : tracks_) {
     if (!t.solved || t.Views() < 2) continue;
-    const double sigma = options_.sigma_px / rig_.cameras[t.camera].intrinsics[0];
     for (size_t j = 1; j < t.obs.size(); ++j) {
-      problem.AddResidualBlock(
-          MakeSameCameraReprojectionFactor(t.obs[0].bearing, t.obs[j].bearing, sigma), loss_.get(),
-          frames_[t.start]->pose, frames_[t.start + j]->pose, extrinsics_[t.camera].data(),
-          &t.inv_depth);
+      CrossFactor x = TrackFactor(t, j);
+      problem.AddResidualBlock(x.cost, loss_.get(), x.blocks);
     }
     for (CrossFactor& x : CrossFactors(t)) problem.AddResidualBlock(x.cost, loss_.get(), x.blocks);
     if (options_.depth_sigma_rel > 0 && t.from_depth) {
@@ -789,6 +830,73 @@ void Estimator::Optimize(int iterations) {
   timings_.iterations += static_cast<int>(summary.iterations.size());
   timings_.solve_ms += MsSince(t0);
   if (initialized_) UpdateImuConsistency();
+}
+
+Estimator::CrossFactor Estimator::TrackFactor(Track& t, size_t j) {
+  const double sigma = options_.sigma_px / rig_.cameras[t.camera].intrinsics[0];
+  std::vector<double*> blocks = {frames_[t.start]->pose, frames_[t.start + j]->pose,
+                                 extrinsics_[t.camera].data(), &t.inv_depth};
+  if (!options_.estimate_time_offsets)
+    return {MakeSameCameraReprojectionFactor(t.obs[0].bearing, t.obs[j].bearing, sigma), blocks};
+  blocks.push_back(&dt_[t.camera]);
+  const Vec3 P_w = CameraPose(t.start, t.camera) * (t.obs[0].bearing / t.inv_depth);
+  return {MakeTimeOffsetReprojectionFactor(t.obs[0].bearing, BearingRate(t.start, t.camera, P_w),
+                                           t.obs[j].bearing,
+                                           BearingRate(t.start + j, t.camera, P_w), sigma),
+          blocks};
+}
+
+Vec3 Estimator::BearingRate(size_t k, int camera, const Vec3& P_w) const {
+  const Frame& f = *frames_[k];
+  const SE3 T_w_b = BlockToSE3(f.pose);
+  const SE3 T_b_c = BlockToSE3(extrinsics_[camera].data());
+  const Vec3 w_b = f.gyro - Vec3(f.sb + 6);
+  // The camera centre's velocity: the body's, and the lever arm turning with it.
+  const Vec3 v_w = Vec3(f.sb) + T_w_b.rotation() * w_b.cross(T_b_c.translation());
+  const Quat R_c_w = (T_w_b.rotation() * T_b_c.rotation()).conjugate();
+  const Vec3 P_c = (T_w_b * T_b_c).Inverse() * P_w;
+  const double r = P_c.norm();
+  if (!(r > 1e-9)) return Vec3::Zero();
+  const Vec3 dP_c = -(T_b_c.rotation().conjugate() * w_b).cross(P_c) - R_c_w * v_w;
+  const Vec3 f_c = P_c / r;
+  return -(dP_c - f_c * f_c.dot(dP_c)) / r;
+}
+
+std::vector<Estimator::CrossFactor> Estimator::CalibrationPriors() {
+  std::vector<CrossFactor> out;
+  if (!calibration_prior_pending_) return out;
+  for (size_t c = 0; c < extrinsics_.size(); ++c) {
+    if (options_.estimate_extrinsics)
+      out.push_back({new ceres::AutoDiffCostFunction<ExtrinsicPriorResidual, 6, 7>(
+                         new ExtrinsicPriorResidual(extrinsics_prior_[c].data(),
+                                                    options_.extrinsic_prior_deg * M_PI / 180.0,
+                                                    options_.extrinsic_prior_mm * 1e-3)),
+                     {extrinsics_[c].data()}});
+    if (options_.estimate_time_offsets)
+      out.push_back({new ceres::AutoDiffCostFunction<TimeOffsetPriorResidual, 1, 1>(
+                         new TimeOffsetPriorResidual(dt_prior_[c],
+                                                     options_.time_offset_prior_ms * 1e-3)),
+                     {&dt_[c]}});
+  }
+  return out;
+}
+
+Vec3 Estimator::Bearing(const Track& t, size_t j, const Vec3& P_w) const {
+  const Vec3& f = t.obs[j].bearing;
+  if (!options_.estimate_time_offsets || dt_[t.camera] == 0.0) return f;
+  return (f + BearingRate(t.start + j, t.camera, P_w) * dt_[t.camera]).normalized();
+}
+
+std::vector<double> Estimator::TimeShifts() const {
+  std::vector<double> s = shift_s_;
+  for (size_t c = 0; c < s.size(); ++c) s[c] += dt_[c];
+  return s;
+}
+
+std::vector<SE3> Estimator::Extrinsics() const {
+  std::vector<SE3> out;
+  for (const auto& ex : extrinsics_) out.push_back(BlockToSE3(ex.data()));
+  return out;
 }
 
 std::vector<Estimator::CrossFactor> Estimator::CrossFactors(Track& t) {
@@ -856,7 +964,7 @@ void Estimator::RejectOutliers() {
         double last_px = 0.0;
         for (size_t j = 1; j < t.obs.size() && !bad; ++j) {
           const Vec3 P_c = CameraPose(t.start + j, t.camera).Inverse() * P_w;
-          const Vec3& f = t.obs[j].bearing;
+          const Vec3 f = Bearing(t, j, P_w);
           last_px = std::atan2(P_c.cross(f).norm(), P_c.dot(f)) * fx;
           if (last_px > options_.outlier_px) bad = true;
         }
@@ -1023,6 +1131,10 @@ void Estimator::MarginalizeOldest() {
                      nullptr,
                      {f0.sb}});
     }
+    // The calibration priors live in the marginalization prior from now on.
+    for (CrossFactor& x : CalibrationPriors())
+      res.push_back({std::shared_ptr<ceres::CostFunction>(x.cost), nullptr, x.blocks});
+    calibration_prior_pending_ = false;
     const ImuPreintegration* pre = frames_[1]->pre.get();
     if (pre && pre->dt() > 0 && pre->dt() <= 10.0) {
       res.push_back({std::shared_ptr<ceres::CostFunction>(MakeImuFactor(pre, options_.gravity)),
@@ -1033,12 +1145,9 @@ void Estimator::MarginalizeOldest() {
       if (t.start != 0 || !t.solved || t.Views() < 2) continue;
       if (!options_.marginalize_live_tracks && t.obs.size() >= frames_.size()) continue;
       marginalized.insert(id);
-      const double sigma = options_.sigma_px / rig_.cameras[t.camera].intrinsics[0];
       for (size_t j = 1; j < t.obs.size(); ++j) {
-        res.push_back({std::shared_ptr<ceres::CostFunction>(MakeSameCameraReprojectionFactor(
-                           t.obs[0].bearing, t.obs[j].bearing, sigma)),
-                       loss,
-                       {f0.pose, frames_[j]->pose, extrinsics_[t.camera].data(), &t.inv_depth}});
+        CrossFactor x = TrackFactor(t, j);
+        res.push_back({std::shared_ptr<ceres::CostFunction>(x.cost), loss, x.blocks});
       }
       for (CrossFactor& x : CrossFactors(t))
         res.push_back({std::shared_ptr<ceres::CostFunction>(x.cost), loss, x.blocks});
@@ -1121,6 +1230,10 @@ ceres::CostFunction* Estimator::MakeBiasPrior() const {
 }
 
 void Estimator::Reset() {
+  // The calibration learned so far survives; its prior restarts about it.
+  calibration_prior_pending_ = true;
+  dt_prior_ = dt_;
+  extrinsics_prior_ = extrinsics_;
   bias_prior_sb_ = nullptr;
   gyro_prior_mean_ = Vec3::Zero();
   frames_.clear();

@@ -87,7 +87,17 @@ struct EstimatorOptions {
   // Initialization takes its scale from landmarks the structure-from-motion camera shares
   // with another camera in one frame, when at least this many agree (0: from the IMU alone).
   int init_min_cross_landmarks = 20;
+  // Online calibration: the extrinsics T_b_c (estimate_extrinsics) and each camera's time
+  // offset (estimate_time_offsets: VINS-Mono's td, one per camera, the error of the given
+  // timeshift_cam_imu, seen through each feature's image velocity) are states of the window.
+  // A prior holds each near the calibration it was given (after a reset: near its estimate
+  // then) until the first marginalization absorbs it, so that what the motion does not observe
+  // (a translation along a straight drive) stays where it was.
   bool estimate_extrinsics = false;
+  bool estimate_time_offsets = false;
+  double time_offset_prior_ms = 30.0;  // sigma of each camera's offset error
+  double extrinsic_prior_deg = 2.0;    // sigma per axis
+  double extrinsic_prior_mm = 30.0;    // sigma per axis
   // Depth hook.
   bool use_depth = false;
   double depth_delta = 20.0;     // [m] a range is adopted when 0 < D < delta
@@ -234,6 +244,10 @@ class Estimator {
   std::function<void(const WindowKeyframe&)> on_keyframe_marginalized;
   // The frames still in the window (oldest first), as keyframes; empty before initialization.
   std::vector<WindowKeyframe> WindowKeyframes() const;
+  // The calibration as the window has it, per camera: timeshift_cam_imu [s] (the given one
+  // plus the estimated offset) and T_b_c. The given ones unless estimated.
+  std::vector<double> TimeShifts() const;
+  std::vector<SE3> Extrinsics() const;
   // Tracks with a solved depth in the current window (for debugging and tests).
   int SolvedTracks() const;
   // Inverse-depth anchored world points of the solved tracks (debug view).
@@ -262,6 +276,19 @@ class Estimator {
   };
   // The factors of a track's cross-camera views (see cross_camera_all_views); caller owns.
   std::vector<CrossFactor> CrossFactors(Track& track);
+  // The factor of observation j > 0 of a track in its own camera; caller owns.
+  CrossFactor TrackFactor(Track& track, size_t j);
+  // The priors of the estimated calibration (empty once a marginalization absorbed them).
+  std::vector<CrossFactor> CalibrationPriors();
+  // d bearing / d offset of camera `camera` in window frame k looking at the static point P_w:
+  // minus the bearing's rate of change under the frame's motion (its velocity, and its gyro
+  // reading less the bias). From the states, not the tracker's image velocity: that one
+  // carries the same pixel noise as the observation it would move, and the offset would fit
+  // the noise (biased by +18 ms on synthetic tracks with 0.5 px of noise).
+  //   dP_c/dt = -w_c x P_c - v_c,  df/dt = (I - f f^T) dP_c/dt / |P_c|
+  Vec3 BearingRate(size_t k, int camera, const Vec3& P_w) const;
+  // Observation j of a track at its camera's estimated time offset (P_w: its landmark).
+  Vec3 Bearing(const Track& t, size_t j, const Vec3& P_w) const;
   void Optimize(int iterations = 0);
   void UpdateImuConsistency();  // after a solve of an initialized window
   void RejectOutliers();
@@ -292,6 +319,11 @@ class Estimator {
   std::vector<std::unique_ptr<CameraModel>> models_;
   std::vector<double> shift_s_;
   std::vector<std::array<double, 7>> extrinsics_;  // T_b_c per camera
+  std::vector<double> dt_;                         // time offset errors per camera [s]
+  // The calibration priors' means, and whether the window still holds them as factors.
+  std::vector<std::array<double, 7>> extrinsics_prior_;
+  std::vector<double> dt_prior_;
+  bool calibration_prior_pending_ = true;
   double focal_ = 196.0;                           // for pixel thresholds
 
   std::vector<ImuSample> imu_;  // recent samples

@@ -53,6 +53,30 @@ struct SameCameraResidual {
   ReprojectionResidual r_;
 };
 
+// SameCameraResidual with the time offset (see MakeTimeOffsetReprojectionFactor).
+struct TimeOffsetResidual {
+  TimeOffsetResidual(const Vec3& f_i, const Vec3& g_i, const Vec3& f_j, const Vec3& g_j,
+                     double sigma)
+      : f_i_(f_i), g_i_(g_i), f_j_(f_j), g_j_(g_j), B_(TangentBasis(f_j) / sigma) {}
+  template <typename T>
+  bool operator()(const T* pose_i, const T* pose_j, const T* ex, const T* lambda, const T* dt,
+                  T* residual) const {
+    using V3 = Eigen::Matrix<T, 3, 1>;
+    using Q = Eigen::Quaternion<T>;
+    const Eigen::Map<const V3> p_i(pose_i), p_j(pose_j), t_c(ex);
+    const Eigen::Map<const Q> q_i(pose_i + 3), q_j(pose_j + 3), q_c(ex + 3);
+    const V3 f_i = (f_i_.cast<T>() + g_i_.cast<T>() * dt[0]).normalized();
+    const V3 f_j = (f_j_.cast<T>() + g_j_.cast<T>() * dt[0]).normalized();
+    const V3 P_w = q_i * (q_c * (f_i / lambda[0]) + t_c) + p_i;
+    const V3 P_cj = q_c.conjugate() * (q_j.conjugate() * (P_w - p_j) - t_c);
+    Eigen::Map<Eigen::Matrix<T, 2, 1>> out(residual);
+    out = B_.cast<T>() * (P_cj.normalized() - f_j);
+    return true;
+  }
+  Vec3 f_i_, g_i_, f_j_, g_j_;
+  Eigen::Matrix<double, 2, 3> B_;
+};
+
 // Two cameras of one frame (a cross-camera match): the body pose cancels, blocks T_b_ca,
 // T_b_cb and lambda.
 struct SameFrameResidual {
@@ -129,6 +153,45 @@ void BodyPoseJacobians(const Eigen::Matrix<double, 2, 3>& M, const Vec3& RP_bi, 
   }
 }
 
+// SameCameraResidual with analytic Jacobians, for bearings f_i, f_j (unit) and the whitened
+// basis B: the residual, the Jacobians of the blocks jac[0..3] asks for, and (if not null)
+// d r / d P_ci, the anchor camera's point.
+bool EvaluateSameCamera(const Vec3& f_i, const Vec3& f_j, const Eigen::Matrix<double, 2, 3>& B,
+                        double const* const* x, double* residuals, double** jac,
+                        Eigen::Matrix<double, 2, 3>* dr_dP_ci) {
+  const Eigen::Map<const Vec3> p_i(x[0]), p_j(x[1]), t_bc(x[2]);
+  const Quat q_i(x[0][6], x[0][3], x[0][4], x[0][5]), q_j(x[1][6], x[1][3], x[1][4], x[1][5]),
+      q_bc(x[2][6], x[2][3], x[2][4], x[2][5]);
+  const double lambda = x[3][0];
+  const Mat3 R_i = q_i.toRotationMatrix(), R_j = q_j.toRotationMatrix(),
+             R_bc = q_bc.toRotationMatrix();
+  const Vec3 P_ci = f_i / lambda;
+  const Vec3 P_bi = R_bc * P_ci + t_bc;
+  const Vec3 P_w = R_i * P_bi + p_i;
+  const Vec3 P_bj = R_j.transpose() * (P_w - p_j);
+  const Vec3 P_cj = R_bc.transpose() * (P_bj - t_bc);
+  const double norm = P_cj.norm();
+  const Vec3 n = P_cj / norm;
+  Eigen::Map<Vec2>{residuals} = B * (n - f_j);
+  if (!jac && !dr_dP_ci) return true;
+  const Eigen::Matrix<double, 2, 3> A = B * (Mat3::Identity() - n * n.transpose()) / norm;
+  const Eigen::Matrix<double, 2, 3> M = A * R_bc.transpose() * R_j.transpose();  // d r / d P_w
+  if (dr_dP_ci) *dr_dP_ci = M * R_i * R_bc;
+  if (!jac) return true;
+  BodyPoseJacobians(M, R_i * P_bi, q_i, P_w - p_j, q_j, jac[0], jac[1]);
+  using RowJ = Eigen::Matrix<double, 2, 7, Eigen::RowMajor>;
+  if (jac[2]) {
+    Eigen::Map<RowJ> J(jac[2]);
+    const Eigen::Matrix<double, 2, 3> A_bc = A * R_bc.transpose();
+    J.leftCols<3>() = M * R_i - A_bc;
+    J.rightCols<4>() = QuatAmbient(-M * R_i * Hat(R_bc * P_ci) + A_bc * Hat(P_bj - t_bc), q_bc);
+  }
+  if (jac[3]) {
+    Eigen::Map<Vec2>{jac[3]} = M * R_i * R_bc * (-f_i / (lambda * lambda));
+  }
+  return true;
+}
+
 // Analytic version of SameCameraResidual (the window's hot loop): the same residual with
 // hand-derived Jacobians, checked against the automatic ones in the tests.
 class SameCameraFactor final : public ceres::SizedCostFunction<2, 7, 7, 7, 1> {
@@ -137,39 +200,43 @@ class SameCameraFactor final : public ceres::SizedCostFunction<2, 7, 7, 7, 1> {
       : f_i_(f_i.normalized()), f_j_(f_j.normalized()), B_(TangentBasis(f_j) / sigma) {}
 
   bool Evaluate(double const* const* x, double* residuals, double** jac) const override {
-    const Eigen::Map<const Vec3> p_i(x[0]), p_j(x[1]), t_bc(x[2]);
-    const Quat q_i(x[0][6], x[0][3], x[0][4], x[0][5]), q_j(x[1][6], x[1][3], x[1][4], x[1][5]),
-        q_bc(x[2][6], x[2][3], x[2][4], x[2][5]);
-    const double lambda = x[3][0];
-    const Mat3 R_i = q_i.toRotationMatrix(), R_j = q_j.toRotationMatrix(),
-               R_bc = q_bc.toRotationMatrix();
-    const Vec3 P_ci = f_i_ / lambda;
-    const Vec3 P_bi = R_bc * P_ci + t_bc;
-    const Vec3 P_w = R_i * P_bi + p_i;
-    const Vec3 P_bj = R_j.transpose() * (P_w - p_j);
-    const Vec3 P_cj = R_bc.transpose() * (P_bj - t_bc);
-    const double norm = P_cj.norm();
-    const Vec3 n = P_cj / norm;
-    Eigen::Map<Vec2>{residuals} = B_ * (n - f_j_);
-    if (!jac) return true;
-    const Eigen::Matrix<double, 2, 3> A = B_ * (Mat3::Identity() - n * n.transpose()) / norm;
-    const Eigen::Matrix<double, 2, 3> M = A * R_bc.transpose() * R_j.transpose();  // d r / d P_w
-    BodyPoseJacobians(M, R_i * P_bi, q_i, P_w - p_j, q_j, jac[0], jac[1]);
-    using RowJ = Eigen::Matrix<double, 2, 7, Eigen::RowMajor>;
-    if (jac[2]) {
-      Eigen::Map<RowJ> J(jac[2]);
-      const Eigen::Matrix<double, 2, 3> A_bc = A * R_bc.transpose();
-      J.leftCols<3>() = M * R_i - A_bc;
-      J.rightCols<4>() = QuatAmbient(-M * R_i * Hat(R_bc * P_ci) + A_bc * Hat(P_bj - t_bc), q_bc);
-    }
-    if (jac[3]) {
-      Eigen::Map<Vec2>{jac[3]} = M * R_i * R_bc * (-f_i_ / (lambda * lambda));
+    return EvaluateSameCamera(f_i_, f_j_, B_, x, residuals, jac, nullptr);
+  }
+
+ private:
+  Vec3 f_i_, f_j_;
+  Eigen::Matrix<double, 2, 3> B_;
+};
+
+// Analytic version of TimeOffsetResidual: SameCameraFactor at the moved bearings, and the
+// offset's column through them: d u / d dt = (I - u u^T) g / |f + g dt| for u = (f + g dt) / |.|,
+//   d r / d dt = (d r / d P_ci) (d f_i / d dt) / lambda - B (d f_j / d dt).
+class TimeOffsetFactor final : public ceres::SizedCostFunction<2, 7, 7, 7, 1, 1> {
+ public:
+  TimeOffsetFactor(const Vec3& f_i, const Vec3& g_i, const Vec3& f_j, const Vec3& g_j,
+                   double sigma)
+      : f_i_(f_i), g_i_(g_i), f_j_(f_j), g_j_(g_j), B_(TangentBasis(f_j) / sigma) {}
+
+  bool Evaluate(double const* const* x, double* residuals, double** jac) const override {
+    const double dt = x[4][0];
+    const Vec3 a = f_i_ + g_i_ * dt, b = f_j_ + g_j_ * dt;
+    const double na = a.norm(), nb = b.norm();
+    if (!(na > 1e-12) || !(nb > 1e-12)) return false;
+    const Vec3 u_i = a / na, u_j = b / nb;
+    Eigen::Matrix<double, 2, 3> dr_dP_ci;
+    const bool want_dt = jac && jac[4];
+    if (!EvaluateSameCamera(u_i, u_j, B_, x, residuals, jac, want_dt ? &dr_dP_ci : nullptr))
+      return false;
+    if (want_dt) {
+      const Vec3 du_i = (g_i_ - u_i * u_i.dot(g_i_)) / na;
+      const Vec3 du_j = (g_j_ - u_j * u_j.dot(g_j_)) / nb;
+      Eigen::Map<Vec2>{jac[4]} = dr_dP_ci * du_i / x[3][0] - B_ * du_j;
     }
     return true;
   }
 
  private:
-  Vec3 f_i_, f_j_;
+  Vec3 f_i_, g_i_, f_j_, g_j_;
   Eigen::Matrix<double, 2, 3> B_;
 };
 
@@ -264,6 +331,19 @@ Vec2 ReprojectionResidualAt(const Vec3& f_i, const Vec3& f_j, double sigma_rad,
   Vec2 r;
   ReprojectionResidual(f_i, f_j, sigma_rad)(pose_i, pose_j, ex_a, ex_b, &lambda, r.data());
   return r;
+}
+
+ceres::CostFunction* MakeTimeOffsetReprojectionFactor(const Vec3& f_i, const Vec3& g_i,
+                                                      const Vec3& f_j, const Vec3& g_j,
+                                                      double sigma_rad) {
+  return new TimeOffsetFactor(f_i, g_i, f_j, g_j, sigma_rad);
+}
+
+ceres::CostFunction* MakeTimeOffsetReprojectionFactorAutoDiff(const Vec3& f_i, const Vec3& g_i,
+                                                              const Vec3& f_j, const Vec3& g_j,
+                                                              double sigma_rad) {
+  return new ceres::AutoDiffCostFunction<TimeOffsetResidual, 2, 7, 7, 7, 1, 1>(
+      new TimeOffsetResidual(f_i, g_i, f_j, g_j, sigma_rad));
 }
 
 }  // namespace mfvins

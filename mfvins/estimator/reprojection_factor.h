@@ -33,6 +33,20 @@ ceres::CostFunction* MakeSameCameraReprojectionFactor(const Vec3& f_i, const Vec
 ceres::CostFunction* MakeSameCameraReprojectionFactorAutoDiff(const Vec3& f_i, const Vec3& f_j,
                                                               double sigma_rad);
 
+// The same-camera factor with the camera's time offset as a fifth block (VINS-Mono's
+// ProjectionTdFactor, on the unit sphere): the offset dt [s] is the error of the calibrated
+// shift, and each bearing moves along its rate g = df/d(dt) (from the feature's image
+// velocity, see Estimator), the anchor's and the observation's alike:
+//   f_i(dt) = (f_i + g_i dt) / |.|,  f_j(dt) = (f_j + g_j dt) / |.|
+// Blocks pose_i, pose_j, T_b_c, lambda, dt. Analytic Jacobians (B stays the basis at the
+// measured f_j); the AutoDiff twin is the tests' reference.
+ceres::CostFunction* MakeTimeOffsetReprojectionFactor(const Vec3& f_i, const Vec3& g_i,
+                                                      const Vec3& f_j, const Vec3& g_j,
+                                                      double sigma_rad);
+ceres::CostFunction* MakeTimeOffsetReprojectionFactorAutoDiff(const Vec3& f_i, const Vec3& g_i,
+                                                              const Vec3& f_j, const Vec3& g_j,
+                                                              double sigma_rad);
+
 // Camera a and camera b != a in the same frame (a cross-camera match, bearing f_a anchoring
 // the track and f_b its sighting by b): the body pose cancels; blocks T_b_ca, T_b_cb, lambda.
 // With the extrinsics held it constrains the inverse depth alone: metric depth at once.

@@ -233,6 +233,10 @@ SystemConfig LoadSystemConfig(const std::string& path, const std::vector<std::st
                     "cross_camera_all_views",
                     "init_min_cross_landmarks",
                     "estimate_extrinsics",
+                    "estimate_time_offsets",
+                    "time_offset_prior_ms",
+                    "extrinsic_prior_deg",
+                    "extrinsic_prior_mm",
                     "use_depth",
                     "depth_delta",
                     "depth_sigma_rel",
@@ -284,6 +288,10 @@ SystemConfig LoadSystemConfig(const std::string& path, const std::vector<std::st
   es.Get("cross_camera_all_views", &e.cross_camera_all_views);
   es.Get("init_min_cross_landmarks", &e.init_min_cross_landmarks);
   es.Get("estimate_extrinsics", &e.estimate_extrinsics);
+  es.Get("estimate_time_offsets", &e.estimate_time_offsets);
+  es.Get("time_offset_prior_ms", &e.time_offset_prior_ms);
+  es.Get("extrinsic_prior_deg", &e.extrinsic_prior_deg);
+  es.Get("extrinsic_prior_mm", &e.extrinsic_prior_mm);
   es.Get("use_depth", &e.use_depth);
   es.Get("depth_delta", &e.depth_delta);
   es.Get("depth_sigma_rel", &e.depth_sigma_rel);
