@@ -3,6 +3,8 @@
 #  1. `mfvins run` stopped by SIGINT and by SIGTERM after its first poses: the exit status is
 #     128 + the signal, result.json says "interrupted" and by which signal, and the trajectory
 #     of the frames so far reads back (`mfvins eval`), as many poses as result.json counts;
+#     The SIGTERM run estimates the time offsets and extrinsics: the Kalibr camchain it
+#     writes beside the trajectory reads back with `mfvins calib`, four cameras;
 #  2. `mfvins bench` stopped by SIGTERM while its second job runs: the signal reaches the job,
 #     the bench exits 143, and a rerun with --reuse reuses the finished job and runs only the
 #     interrupted one.
@@ -31,7 +33,9 @@ frames=$(grep -vc '^#' "$DATA/mav0/cam0/data.csv")
 echo "== 1. mfvins run, stopped by SIGINT and by SIGTERM"
 for sig in INT TERM; do
   out="$WORK/run_$sig"
-  "$MFVINS" run --dataset "$DATA" --config "$ROOT/config/omni.yaml" --out "$out" --quiet \
+  calib=()
+  [ "$sig" = TERM ] && calib=(--set estimator.estimate_time_offsets=true --set estimator.estimate_extrinsics=true)
+  "$MFVINS" run --dataset "$DATA" --config "$ROOT/config/omni.yaml" "${calib[@]}" --out "$out" --quiet \
     > "$WORK/run_$sig.log" 2>&1 &
   pid=$!
   # 40 poses on disk: the estimator has initialized and the file is written as the run goes.
@@ -52,6 +56,10 @@ for sig in INT TERM; do
   grep -q "\"poses\": $n," "$out/result.json" || fail "SIG$sig: result.json does not count the $n poses on disk"
   echo "SIG$sig: exit $rc, $n of $frames frames' poses kept; $(cat "$out/eval.log")"
 done
+"$MFVINS" calib --camchain "$WORK/run_TERM/camchain_estimated.yaml" > "$WORK/calib.log" 2>&1 \
+  || { cat "$WORK/calib.log" >&2; fail "the estimated camchain does not read back"; }
+grep -q "4 camera(s)" "$WORK/calib.log" || fail "the estimated camchain does not hold four cameras"
+echo "the estimated camchain reads back: $(head -1 "$WORK/calib.log")"
 
 echo "== 2. mfvins bench, stopped by SIGTERM while its second job runs"
 bench=(bench --table 2 --quick --scenarios driving_case1 --configs front,omni --jobs 1
