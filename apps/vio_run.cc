@@ -82,8 +82,8 @@ void CalibrationErrors(const CalibrationSample& c, const CameraRig& truth, std::
 }
 
 std::string CalibrationJson(const CameraRig& handed, const CalibrationSample& final_c,
-                            const std::vector<CalibrationSample>& over_time,
-                            const CameraRig* truth, const EstimatorOptions& eo) {
+                            const std::vector<CalibrationSample>& over_time, const CameraRig* truth,
+                            const EstimatorOptions& eo) {
   std::ostringstream j;
   j << "{\"estimated\": {\"time_offsets\": " << (eo.estimate_time_offsets ? "true" : "false")
     << ", \"extrinsics\": " << (eo.estimate_extrinsics ? "true" : "false")
@@ -98,8 +98,8 @@ std::string CalibrationJson(const CameraRig& handed, const CalibrationSample& fi
   auto errors = [&](const CalibrationSample& c, const CameraRig& against) {
     std::vector<double> dt, rot, trans;
     CalibrationErrors(c, against, &dt, &rot, &trans);
-    return "{\"timeshift_ms\": " + JsonList(dt, 1e3) + ", \"rotation_deg\": " +
-           JsonList(rot, 1.0) + ", \"translation_mm\": " + JsonList(trans, 1e3) + "}";
+    return "{\"timeshift_ms\": " + JsonList(dt, 1e3) + ", \"rotation_deg\": " + JsonList(rot, 1.0) +
+           ", \"translation_mm\": " + JsonList(trans, 1e3) + "}";
   };
   j << ", \"final_from_handed\": " << errors(final_c, handed);
   if (truth) {

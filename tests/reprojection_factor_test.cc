@@ -291,8 +291,8 @@ TEST(ReprojectionFactor, TimeOffsetFactorMatchesItsTwinAndFindsTheOffset) {
   }
   EXPECT_LT(worst_r, 1e-12);
   EXPECT_LT(worst_j, 1e-9);
-  std::printf("time offset, analytic vs automatic: residual %.1e, tangent Jacobian %.1e\n",
-              worst_r, worst_j);
+  std::printf("time offset, analytic vs automatic: residual %.1e, tangent Jacobian %.1e\n", worst_r,
+              worst_j);
   // A point seen from two poses, each bearing measured 15 ms late along its rate: the residual
   // vanishes at dt = 0.015 and not at 0.
   const SE3 T_i(ExpQuat(Vec3(0.0, 0.1, 0.0)), Vec3(0, 0, 0)), T_j(Quat::Identity(), Vec3(1, 0, 0));

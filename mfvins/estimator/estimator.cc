@@ -212,7 +212,7 @@ struct Estimator::Frame {
   double sb[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
   std::unique_ptr<ImuPreintegration> pre;  // previous window frame -> this one
   Vec3 gyro = Vec3::Zero();  // estimate_time_offsets: the mean gyro reading at the stamp
-  bool stationary = false;                 // the interval from the previous frame
+  bool stationary = false;   // the interval from the previous frame
 };
 
 Estimator::Estimator(const CameraRig& rig, const ImuCalibration& imu,
@@ -731,8 +731,7 @@ void Estimator::TriangulateTracks() {
     if (!P) continue;
     const Vec3 P_c = T_w_c[0].Inverse() * *P;
     const double r = P_c.norm();
-    if (P_c.dot(f[0]) <= 0.0 || r < options_.min_depth || r > options_.max_depth)
-      continue;
+    if (P_c.dot(f[0]) <= 0.0 || r < options_.min_depth || r > options_.max_depth) continue;
     t.inv_depth = 1.0 / r;
     t.solved = true;
     t.from_depth = false;
@@ -867,16 +866,16 @@ std::vector<Estimator::CrossFactor> Estimator::CalibrationPriors() {
   if (!calibration_prior_pending_) return out;
   for (size_t c = 0; c < extrinsics_.size(); ++c) {
     if (options_.estimate_extrinsics)
-      out.push_back({new ceres::AutoDiffCostFunction<ExtrinsicPriorResidual, 6, 7>(
-                         new ExtrinsicPriorResidual(extrinsics_prior_[c].data(),
-                                                    options_.extrinsic_prior_deg * M_PI / 180.0,
-                                                    options_.extrinsic_prior_mm * 1e-3)),
-                     {extrinsics_[c].data()}});
+      out.push_back(
+          {new ceres::AutoDiffCostFunction<ExtrinsicPriorResidual, 6, 7>(new ExtrinsicPriorResidual(
+               extrinsics_prior_[c].data(), options_.extrinsic_prior_deg * M_PI / 180.0,
+               options_.extrinsic_prior_mm * 1e-3)),
+           {extrinsics_[c].data()}});
     if (options_.estimate_time_offsets)
-      out.push_back({new ceres::AutoDiffCostFunction<TimeOffsetPriorResidual, 1, 1>(
-                         new TimeOffsetPriorResidual(dt_prior_[c],
-                                                     options_.time_offset_prior_ms * 1e-3)),
-                     {&dt_[c]}});
+      out.push_back(
+          {new ceres::AutoDiffCostFunction<TimeOffsetPriorResidual, 1, 1>(
+               new TimeOffsetPriorResidual(dt_prior_[c], options_.time_offset_prior_ms * 1e-3)),
+           {&dt_[c]}});
   }
   return out;
 }

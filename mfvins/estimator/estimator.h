@@ -324,7 +324,7 @@ class Estimator {
   std::vector<std::array<double, 7>> extrinsics_prior_;
   std::vector<double> dt_prior_;
   bool calibration_prior_pending_ = true;
-  double focal_ = 196.0;                           // for pixel thresholds
+  double focal_ = 196.0;  // for pixel thresholds
 
   std::vector<ImuSample> imu_;  // recent samples
   std::deque<std::unique_ptr<Frame>> frames_;

@@ -213,8 +213,7 @@ class SameCameraFactor final : public ceres::SizedCostFunction<2, 7, 7, 7, 1> {
 //   d r / d dt = (d r / d P_ci) (d f_i / d dt) / lambda - B (d f_j / d dt).
 class TimeOffsetFactor final : public ceres::SizedCostFunction<2, 7, 7, 7, 1, 1> {
  public:
-  TimeOffsetFactor(const Vec3& f_i, const Vec3& g_i, const Vec3& f_j, const Vec3& g_j,
-                   double sigma)
+  TimeOffsetFactor(const Vec3& f_i, const Vec3& g_i, const Vec3& f_j, const Vec3& g_j, double sigma)
       : f_i_(f_i), g_i_(g_i), f_j_(f_j), g_j_(g_j), B_(TangentBasis(f_j) / sigma) {}
 
   bool Evaluate(double const* const* x, double* residuals, double** jac) const override {
