@@ -318,6 +318,49 @@ TEST(ReprojectionFactor, TimeOffsetFactorMatchesItsTwinAndFindsTheOffset) {
   EXPECT_LT(residual(true_dt), 2e-4);  // first order in dt: |g| dt^2 terms remain
 }
 
+// The cross-camera factors with both cameras' time offsets are the plain ones at zero
+// offsets, and vanish at the offsets that moved each camera's bearing off the point.
+TEST(ReprojectionFactor, CrossCameraTimeOffsetFactorsReduceToThePlainOnes) {
+  const SE3 T_b_ca(ExpQuat(Vec3(0.0, 0.3, 0.1)), Vec3(0.1, 0.0, 0.0));
+  const SE3 T_b_cb(ExpQuat(Vec3(0.0, -0.4, 0.0)), Vec3(-0.05, 0.1, 0.0));
+  const Vec3 P_b(0.4, 2.0, 3.0);
+  const Vec3 a = (T_b_ca.Inverse() * P_b).normalized(), b = (T_b_cb.Inverse() * P_b).normalized();
+  const Vec3 g_a = Vec3(0.2, 0.1, -0.3) - a * a.dot(Vec3(0.2, 0.1, -0.3));
+  const Vec3 g_b = Vec3(-0.3, 0.2, 0.1) - b * b.dot(Vec3(-0.3, 0.2, 0.1));
+  const double dt_a = 0.012, dt_b = -0.008;
+  const Vec3 m_a = (a - g_a * dt_a).normalized(), m_b = (b - g_b * dt_b).normalized();
+  const SE3 T_cb_ca = T_b_cb.Inverse() * T_b_ca;
+  const double lambda = 1.0 / (T_b_ca.Inverse() * P_b).norm();
+  double ex_a[7], ex_b[7];
+  ToBlock(T_b_ca, ex_a);
+  ToBlock(T_b_cb, ex_b);
+  std::unique_ptr<ceres::CostFunction> fixed(
+      MakeFixedRigDepthTimeOffsetFactor(m_a, g_a, m_b, g_b, T_cb_ca, 0.01));
+  std::unique_ptr<ceres::CostFunction> same(
+      MakeSameFrameTimeOffsetFactor(m_a, g_a, m_b, g_b, 0.01));
+  std::unique_ptr<ceres::CostFunction> plain(MakeFixedRigDepthFactor(m_a, m_b, T_cb_ca, 0.01));
+  auto eval_fixed = [&](double da, double db) {
+    const double* x[3] = {&lambda, &da, &db};
+    Vec2 r;
+    EXPECT_TRUE(fixed->Evaluate(x, r.data(), nullptr));
+    return r;
+  };
+  auto eval_same = [&](double da, double db) {
+    const double* x[5] = {ex_a, ex_b, &lambda, &da, &db};
+    Vec2 r;
+    EXPECT_TRUE(same->Evaluate(x, r.data(), nullptr));
+    return r;
+  };
+  const double* xp[1] = {&lambda};
+  Vec2 r_plain;
+  ASSERT_TRUE(plain->Evaluate(xp, r_plain.data(), nullptr));
+  EXPECT_LT((eval_fixed(0, 0) - r_plain).norm(), 1e-12);
+  EXPECT_LT((eval_same(0, 0) - r_plain).norm(), 1e-9);
+  EXPECT_GT(r_plain.norm(), 1e-2);
+  EXPECT_LT(eval_fixed(dt_a, dt_b).norm(), 1e-2 * r_plain.norm());
+  EXPECT_LT(eval_same(dt_a, dt_b).norm(), 1e-2 * r_plain.norm());
+}
+
 TEST(ReprojectionFactor, FixedRigDepthFactorMatchesTheTwoCameraSameFrameFactor) {
   // The analytic depth-only factor of a cross-camera match against the automatic one on the
   // two extrinsics and the depth: same residual, same derivative in lambda.

@@ -905,7 +905,22 @@ std::vector<Estimator::CrossFactor> Estimator::CrossFactors(Track& t) {
       const double sigma = options_.sigma_px / rig_.cameras[v.camera].intrinsics[0];
       double* ex_a = extrinsics_[t.camera].data();
       double* ex_b = extrinsics_[v.camera].data();
-      if (j == 0 && !options_.estimate_extrinsics) {
+      if (j == 0 && options_.estimate_time_offsets) {
+        // Both cameras' clocks: each bearing along the rate the states predict.
+        const Vec3 P_w = CameraPose(t.start, t.camera) * (t.obs[0].bearing / t.inv_depth);
+        const Vec3 g_a = BearingRate(t.start, t.camera, P_w);
+        const Vec3 g_b = BearingRate(t.start, v.camera, P_w);
+        if (!options_.estimate_extrinsics) {
+          const SE3 T_cb_ca = BlockToSE3(ex_b).Inverse() * BlockToSE3(ex_a);
+          out.push_back({MakeFixedRigDepthTimeOffsetFactor(t.obs[0].bearing, g_a, v.bearing, g_b,
+                                                           T_cb_ca, sigma),
+                         {&t.inv_depth, &dt_[t.camera], &dt_[v.camera]}});
+        } else {
+          out.push_back(
+              {MakeSameFrameTimeOffsetFactor(t.obs[0].bearing, g_a, v.bearing, g_b, sigma),
+               {ex_a, ex_b, &t.inv_depth, &dt_[t.camera], &dt_[v.camera]}});
+        }
+      } else if (j == 0 && !options_.estimate_extrinsics) {
         const SE3 T_cb_ca = BlockToSE3(ex_b).Inverse() * BlockToSE3(ex_a);
         out.push_back(
             {MakeFixedRigDepthFactor(t.obs[0].bearing, v.bearing, T_cb_ca, sigma), {&t.inv_depth}});

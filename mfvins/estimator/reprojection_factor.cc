@@ -53,11 +53,29 @@ struct SameCameraResidual {
   ReprojectionResidual r_;
 };
 
+// The time-offset factors' common part: two measured bearings f_a, f_b with their rates
+// g = df/d(dt), each moved along its rate, and the residual on the plane tangent to the
+// sphere at the measured f_b: r = B (P / |P| - u_b).
+struct MovedBearings {
+  MovedBearings(const Vec3& f_a, const Vec3& g_a, const Vec3& f_b, const Vec3& g_b, double sigma)
+      : f_a_(f_a), g_a_(g_a), f_b_(f_b), g_b_(g_b), B_(TangentBasis(f_b) / sigma) {}
+  template <typename T>
+  Eigen::Matrix<T, 3, 1> A(const T& dt) const {
+    return (f_a_.cast<T>() + g_a_.cast<T>() * dt).normalized();
+  }
+  template <typename T>
+  void Residual(const Eigen::Matrix<T, 3, 1>& P_cb, const T& dt_b, T* residual) const {
+    const Eigen::Matrix<T, 3, 1> u_b = (f_b_.cast<T>() + g_b_.cast<T>() * dt_b).normalized();
+    Eigen::Map<Eigen::Matrix<T, 2, 1>> r(residual);
+    r = B_.cast<T>() * (P_cb.normalized() - u_b);
+  }
+  Vec3 f_a_, g_a_, f_b_, g_b_;
+  Eigen::Matrix<double, 2, 3> B_;
+};
+
 // SameCameraResidual with the time offset (see MakeTimeOffsetReprojectionFactor).
-struct TimeOffsetResidual {
-  TimeOffsetResidual(const Vec3& f_i, const Vec3& g_i, const Vec3& f_j, const Vec3& g_j,
-                     double sigma)
-      : f_i_(f_i), g_i_(g_i), f_j_(f_j), g_j_(g_j), B_(TangentBasis(f_j) / sigma) {}
+struct TimeOffsetResidual : MovedBearings {
+  using MovedBearings::MovedBearings;
   template <typename T>
   bool operator()(const T* pose_i, const T* pose_j, const T* ex, const T* lambda, const T* dt,
                   T* residual) const {
@@ -65,16 +83,42 @@ struct TimeOffsetResidual {
     using Q = Eigen::Quaternion<T>;
     const Eigen::Map<const V3> p_i(pose_i), p_j(pose_j), t_c(ex);
     const Eigen::Map<const Q> q_i(pose_i + 3), q_j(pose_j + 3), q_c(ex + 3);
-    const V3 f_i = (f_i_.cast<T>() + g_i_.cast<T>() * dt[0]).normalized();
-    const V3 f_j = (f_j_.cast<T>() + g_j_.cast<T>() * dt[0]).normalized();
-    const V3 P_w = q_i * (q_c * (f_i / lambda[0]) + t_c) + p_i;
-    const V3 P_cj = q_c.conjugate() * (q_j.conjugate() * (P_w - p_j) - t_c);
-    Eigen::Map<Eigen::Matrix<T, 2, 1>> out(residual);
-    out = B_.cast<T>() * (P_cj.normalized() - f_j);
+    const V3 P_w = q_i * (q_c * (A(dt[0]) / lambda[0]) + t_c) + p_i;
+    Residual<T>(q_c.conjugate() * (q_j.conjugate() * (P_w - p_j) - t_c), dt[0], residual);
     return true;
   }
-  Vec3 f_i_, g_i_, f_j_, g_j_;
-  Eigen::Matrix<double, 2, 3> B_;
+};
+
+// A cross-camera match in its anchor frame with both cameras' time offsets (see
+// MakeSameFrameTimeOffsetFactor): blocks T_b_ca, T_b_cb, lambda, dt_a, dt_b.
+struct SameFrameTimeOffsetResidual : MovedBearings {
+  using MovedBearings::MovedBearings;
+  template <typename T>
+  bool operator()(const T* ex_a, const T* ex_b, const T* lambda, const T* dt_a, const T* dt_b,
+                  T* residual) const {
+    using V3 = Eigen::Matrix<T, 3, 1>;
+    using Q = Eigen::Quaternion<T>;
+    const Eigen::Map<const V3> t_a(ex_a), t_b(ex_b);
+    const Eigen::Map<const Q> q_a(ex_a + 3), q_b(ex_b + 3);
+    Residual<T>(q_b.conjugate() * (q_a * (A(dt_a[0]) / lambda[0]) + t_a - t_b), dt_b[0], residual);
+    return true;
+  }
+};
+
+// The same with the extrinsics held: blocks lambda, dt_a, dt_b.
+struct FixedRigTimeOffsetResidual : MovedBearings {
+  FixedRigTimeOffsetResidual(const Vec3& f_a, const Vec3& g_a, const Vec3& f_b, const Vec3& g_b,
+                             const SE3& T_cb_ca, double sigma)
+      : MovedBearings(f_a, g_a, f_b, g_b, sigma),
+        R_(T_cb_ca.rotation().toRotationMatrix()),
+        t_(T_cb_ca.translation()) {}
+  template <typename T>
+  bool operator()(const T* lambda, const T* dt_a, const T* dt_b, T* residual) const {
+    Residual<T>(R_.cast<T>() * (A(dt_a[0]) / lambda[0]) + t_.cast<T>(), dt_b[0], residual);
+    return true;
+  }
+  Mat3 R_;
+  Vec3 t_;
 };
 
 // Two cameras of one frame (a cross-camera match): the body pose cancels, blocks T_b_ca,
@@ -343,6 +387,20 @@ ceres::CostFunction* MakeTimeOffsetReprojectionFactorAutoDiff(const Vec3& f_i, c
                                                               double sigma_rad) {
   return new ceres::AutoDiffCostFunction<TimeOffsetResidual, 2, 7, 7, 7, 1, 1>(
       new TimeOffsetResidual(f_i, g_i, f_j, g_j, sigma_rad));
+}
+
+ceres::CostFunction* MakeSameFrameTimeOffsetFactor(const Vec3& f_a, const Vec3& g_a,
+                                                   const Vec3& f_b, const Vec3& g_b,
+                                                   double sigma_rad) {
+  return new ceres::AutoDiffCostFunction<SameFrameTimeOffsetResidual, 2, 7, 7, 1, 1, 1>(
+      new SameFrameTimeOffsetResidual(f_a, g_a, f_b, g_b, sigma_rad));
+}
+
+ceres::CostFunction* MakeFixedRigDepthTimeOffsetFactor(const Vec3& f_a, const Vec3& g_a,
+                                                       const Vec3& f_b, const Vec3& g_b,
+                                                       const SE3& T_cb_ca, double sigma_rad) {
+  return new ceres::AutoDiffCostFunction<FixedRigTimeOffsetResidual, 2, 1, 1, 1>(
+      new FixedRigTimeOffsetResidual(f_a, g_a, f_b, g_b, T_cb_ca, sigma_rad));
 }
 
 }  // namespace mfvins

@@ -58,6 +58,17 @@ ceres::CostFunction* MakeSameFrameReprojectionFactor(const Vec3& f_a, const Vec3
 ceres::CostFunction* MakeFixedRigDepthFactor(const Vec3& f_a, const Vec3& f_b, const SE3& T_cb_ca,
                                              double sigma_rad);
 
+// The two cross-camera factors of a landmark's anchor frame with both cameras' time offsets
+// (estimate_time_offsets): each bearing moved along its rate as in
+// MakeTimeOffsetReprojectionFactor. Blocks T_b_ca, T_b_cb, lambda, dt_a, dt_b; and, with the
+// extrinsics held, lambda, dt_a, dt_b. Automatic differentiation (one factor per landmark).
+ceres::CostFunction* MakeSameFrameTimeOffsetFactor(const Vec3& f_a, const Vec3& g_a,
+                                                   const Vec3& f_b, const Vec3& g_b,
+                                                   double sigma_rad);
+ceres::CostFunction* MakeFixedRigDepthTimeOffsetFactor(const Vec3& f_a, const Vec3& g_a,
+                                                       const Vec3& f_b, const Vec3& g_b,
+                                                       const SE3& T_cb_ca, double sigma_rad);
+
 // The whitened residual at given states (tests, consistency checks).
 Vec2 ReprojectionResidualAt(const Vec3& f_i, const Vec3& f_j, double sigma_rad,
                             const double* pose_i, const double* pose_j, const double* ex_a,
