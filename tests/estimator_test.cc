@@ -167,6 +167,24 @@ TEST(EstimatorBackend, RecoversATenMillisecondOffsetOnOneCameraOfFour) {
   EXPECT_LT(est.eval.ate_rmse_m, 1.1 * exact.eval.ate_rmse_m);
 }
 
+// time_offset_settle_s: before it has passed since initialization the offsets are no states
+// (they stay exactly as handed, and no factor of the prior carries them); after it they move.
+TEST(EstimatorBackend, TimeOffsetsWaitForTheirSettlingTime) {
+  test::SyntheticTrackOptions to;
+  to.per_camera = 40;
+  EstimatorOptions eo;
+  eo.estimate_time_offsets = true;
+  eo.time_offset_settle_s = 1000.0;
+  const std::vector<double> error = {0.0, 0.010, 0.0, 0.0};
+  const BackendRun held = RunBackend("rotational_square_smoke.yaml", 8.0, to, eo, error);
+  eo.time_offset_settle_s = 0.0;
+  const BackendRun moved = RunBackend("rotational_square_smoke.yaml", 8.0, to, eo, error);
+  ASSERT_EQ(held.final_shift_s.size(), 4u);
+  for (size_t c = 0; c < 4; ++c)
+    EXPECT_EQ(held.final_shift_s[c], held.true_shift_s[c] + error[c]) << c;
+  EXPECT_GT(std::abs(moved.final_shift_s[1] - (moved.true_shift_s[1] + error[1])), 1e-3);
+}
+
 // Tracks that slide off their landmark (a fifth of them lag 10 % behind their landmark's
 // flow, as corners on depth edges do) bend the estimate; ending each where its newest
 // observation leaves the solved landmark by slide_px gives the accuracy of tracks without

@@ -753,7 +753,8 @@ void Estimator::Optimize(int iterations) {
     problem.AddParameterBlock(ex.data(), 7, pose_manifold_.get());
     if (!options_.estimate_extrinsics) problem.SetParameterBlockConstant(ex.data());
   }
-  if (options_.estimate_time_offsets)
+  if (initialized_ && initialized_t_ < 0) initialized_t_ = frames_.back()->t;
+  if (OffsetsActive())
     for (double& dt : dt_) problem.AddParameterBlock(&dt, 1);
   for (CrossFactor& x : CalibrationPriors()) problem.AddResidualBlock(x.cost, nullptr, x.blocks);
   if (!prior_) {
@@ -835,7 +836,7 @@ Estimator::CrossFactor Estimator::TrackFactor(Track& t, size_t j) {
   const double sigma = options_.sigma_px / rig_.cameras[t.camera].intrinsics[0];
   std::vector<double*> blocks = {frames_[t.start]->pose, frames_[t.start + j]->pose,
                                  extrinsics_[t.camera].data(), &t.inv_depth};
-  if (!options_.estimate_time_offsets)
+  if (!OffsetsActive())
     return {MakeSameCameraReprojectionFactor(t.obs[0].bearing, t.obs[j].bearing, sigma), blocks};
   blocks.push_back(&dt_[t.camera]);
   const Vec3 P_w = CameraPose(t.start, t.camera) * (t.obs[0].bearing / t.inv_depth);
@@ -861,17 +862,21 @@ Vec3 Estimator::BearingRate(size_t k, int camera, const Vec3& P_w) const {
   return -(dP_c - f_c * f_c.dot(dP_c)) / r;
 }
 
+bool Estimator::OffsetsActive() const {
+  return options_.estimate_time_offsets && initialized_ && !frames_.empty() &&
+         initialized_t_ >= 0 && frames_.back()->t - initialized_t_ >= options_.time_offset_settle_s;
+}
+
 std::vector<Estimator::CrossFactor> Estimator::CalibrationPriors() {
   std::vector<CrossFactor> out;
-  if (!calibration_prior_pending_) return out;
   for (size_t c = 0; c < extrinsics_.size(); ++c) {
-    if (options_.estimate_extrinsics)
+    if (options_.estimate_extrinsics && extrinsic_prior_pending_)
       out.push_back(
           {new ceres::AutoDiffCostFunction<ExtrinsicPriorResidual, 6, 7>(new ExtrinsicPriorResidual(
                extrinsics_prior_[c].data(), options_.extrinsic_prior_deg * M_PI / 180.0,
                options_.extrinsic_prior_mm * 1e-3)),
            {extrinsics_[c].data()}});
-    if (options_.estimate_time_offsets)
+    if (OffsetsActive() && offset_prior_pending_)
       out.push_back(
           {new ceres::AutoDiffCostFunction<TimeOffsetPriorResidual, 1, 1>(
                new TimeOffsetPriorResidual(dt_prior_[c], options_.time_offset_prior_ms * 1e-3)),
@@ -882,7 +887,7 @@ std::vector<Estimator::CrossFactor> Estimator::CalibrationPriors() {
 
 Vec3 Estimator::Bearing(const Track& t, size_t j, const Vec3& P_w) const {
   const Vec3& f = t.obs[j].bearing;
-  if (!options_.estimate_time_offsets || dt_[t.camera] == 0.0) return f;
+  if (!OffsetsActive() || dt_[t.camera] == 0.0) return f;
   return (f + BearingRate(t.start + j, t.camera, P_w) * dt_[t.camera]).normalized();
 }
 
@@ -905,7 +910,7 @@ std::vector<Estimator::CrossFactor> Estimator::CrossFactors(Track& t) {
       const double sigma = options_.sigma_px / rig_.cameras[v.camera].intrinsics[0];
       double* ex_a = extrinsics_[t.camera].data();
       double* ex_b = extrinsics_[v.camera].data();
-      if (j == 0 && options_.estimate_time_offsets) {
+      if (j == 0 && OffsetsActive()) {
         // Both cameras' clocks: each bearing along the rate the states predict.
         const Vec3 P_w = CameraPose(t.start, t.camera) * (t.obs[0].bearing / t.inv_depth);
         const Vec3 g_a = BearingRate(t.start, t.camera, P_w);
@@ -1148,7 +1153,8 @@ void Estimator::MarginalizeOldest() {
     // The calibration priors live in the marginalization prior from now on.
     for (CrossFactor& x : CalibrationPriors())
       res.push_back({std::shared_ptr<ceres::CostFunction>(x.cost), nullptr, x.blocks});
-    calibration_prior_pending_ = false;
+    if (options_.estimate_extrinsics) extrinsic_prior_pending_ = false;
+    if (OffsetsActive()) offset_prior_pending_ = false;
     const ImuPreintegration* pre = frames_[1]->pre.get();
     if (pre && pre->dt() > 0 && pre->dt() <= 10.0) {
       res.push_back({std::shared_ptr<ceres::CostFunction>(MakeImuFactor(pre, options_.gravity)),
@@ -1245,7 +1251,8 @@ ceres::CostFunction* Estimator::MakeBiasPrior() const {
 
 void Estimator::Reset() {
   // The calibration learned so far survives; its prior restarts about it.
-  calibration_prior_pending_ = true;
+  extrinsic_prior_pending_ = offset_prior_pending_ = true;
+  initialized_t_ = -1.0;
   dt_prior_ = dt_;
   extrinsics_prior_ = extrinsics_;
   bias_prior_sb_ = nullptr;

@@ -96,6 +96,10 @@ struct EstimatorOptions {
   bool estimate_extrinsics = false;
   bool estimate_time_offsets = false;
   double time_offset_prior_ms = 30.0;  // sigma of each camera's offset error
+  // The offsets become states this long after initialization [s]: the marginalization prior
+  // keeps its linearization, and one made while the first window's states are still settling
+  // holds the offsets near where they were then (0: at once).
+  double time_offset_settle_s = 0.0;
   double extrinsic_prior_deg = 2.0;    // sigma per axis
   double extrinsic_prior_mm = 30.0;    // sigma per axis
   // Depth hook.
@@ -323,7 +327,10 @@ class Estimator {
   // The calibration priors' means, and whether the window still holds them as factors.
   std::vector<std::array<double, 7>> extrinsics_prior_;
   std::vector<double> dt_prior_;
-  bool calibration_prior_pending_ = true;
+  bool extrinsic_prior_pending_ = true, offset_prior_pending_ = true;
+  double initialized_t_ = -1.0;  // [s] the first solve of the initialized window
+  // Whether the offsets are states now (estimate_time_offsets, after the settling time).
+  bool OffsetsActive() const;
   double focal_ = 196.0;  // for pixel thresholds
 
   std::vector<ImuSample> imu_;  // recent samples

@@ -235,6 +235,7 @@ SystemConfig LoadSystemConfig(const std::string& path, const std::vector<std::st
                     "estimate_extrinsics",
                     "estimate_time_offsets",
                     "time_offset_prior_ms",
+                    "time_offset_settle_s",
                     "extrinsic_prior_deg",
                     "extrinsic_prior_mm",
                     "use_depth",
@@ -290,6 +291,7 @@ SystemConfig LoadSystemConfig(const std::string& path, const std::vector<std::st
   es.Get("estimate_extrinsics", &e.estimate_extrinsics);
   es.Get("estimate_time_offsets", &e.estimate_time_offsets);
   es.Get("time_offset_prior_ms", &e.time_offset_prior_ms);
+  es.Get("time_offset_settle_s", &e.time_offset_settle_s);
   es.Get("extrinsic_prior_deg", &e.extrinsic_prior_deg);
   es.Get("extrinsic_prior_mm", &e.extrinsic_prior_mm);
   es.Get("use_depth", &e.use_depth);
