@@ -136,10 +136,10 @@ TEST(EstimatorBackend, NoiselessTracksGiveCentimetres) {
 // the true one, on the rotational square (turns in place at up to 1.5 rad/s: a camera's
 // offset shows as a rotation of its view against the gyroscope's). With estimate_time_offsets
 // the window finds every camera's shift within 1 ms by 15 s and its ATE comes back to that of
-// the exact calibration. Measured (0.5 px): the shifts 0.92 ms off at most at 15 s, 0.55 ms at
-// the end. On driving_case1_smoke the same test leaves 1.9 ms (1.4 ms without pixel noise):
+// the exact calibration. Measured (0.5 px): the shifts 0.67 ms off at most at 15 s, 0.23 ms at
+// the end. On driving_case1_smoke the same test leaves 2.3 ms at 15 s and 2.0 ms at the end:
 // driving straight, a camera's offset looks like its own map moved along the drive, which its
-// own tracks cannot see; only the turns tell it (docs/results.md, "Online time offsets").
+// own tracks cannot see; only the turns tell it (docs/results.md, "Online calibration").
 TEST(EstimatorBackend, RecoversATenMillisecondOffsetOnOneCameraOfFour) {
   test::SyntheticTrackOptions to;
   to.per_camera = 60;
@@ -158,12 +158,12 @@ TEST(EstimatorBackend, RecoversATenMillisecondOffsetOnOneCameraOfFour) {
         "the end\n",
         c, 1e3 * est.true_shift_s[c], 1e3 * (est.true_shift_s[c] + error[c]),
         1e3 * est.shift_at_15s[c], 1e3 * est.final_shift_s[c]);
-    // The goal is 1 ms; the margin is for changes elsewhere in the window (measured 0.92).
+    // The goal is 1 ms; the margin is for changes elsewhere in the window (measured 0.67).
     EXPECT_NEAR(est.shift_at_15s[c], est.true_shift_s[c], 1.5e-3) << c;
     EXPECT_NEAR(est.final_shift_s[c], est.true_shift_s[c], 1.5e-3) << c;
   }
   EXPECT_EQ(est.resets, 0);
-  // Measured 0.075 m against 0.072 m with the exact calibration (0.086 m not estimated).
+  // Measured 0.076 m against 0.072 m with the exact calibration (0.086 m not estimated).
   EXPECT_LT(est.eval.ate_rmse_m, 1.1 * exact.eval.ate_rmse_m);
 }
 

@@ -231,7 +231,11 @@ Estimator::Estimator(const CameraRig& rig, const ImuCalibration& imu,
     SE3ToBlock(cal.T_b_c(), ex.data());
     extrinsics_.push_back(ex);
   }
-  dt_.assign(rig.cameras.size(), 0.0);
+  // Estimated offsets are the whole shifts, starting from the calibration's: each bearing is
+  // then moved by the rate the states predict, never by the tracker's image velocity (see
+  // fixed_compensation_).
+  fixed_compensation_ = options_.time_offset_compensation && !options_.estimate_time_offsets;
+  dt_ = options_.estimate_time_offsets ? shift_s_ : std::vector<double>(rig.cameras.size(), 0.0);
   dt_prior_ = dt_;
   extrinsics_prior_ = extrinsics_;
   if (!rig.cameras.empty() && !rig.cameras[0].intrinsics.empty())
@@ -366,7 +370,7 @@ void Estimator::AddFrame(const FeatureFrame& ff, const std::vector<cv::Mat>& dep
     Observation ob;
     ob.px = o.px;
     ob.bearing = o.bearing;
-    if (options_.time_offset_compensation && shift_s_[o.camera] != 0.0) {
+    if (fixed_compensation_ && shift_s_[o.camera] != 0.0) {
       const Vec2 px = o.px - o.velocity * shift_s_[o.camera];
       if (auto f = models_[o.camera]->Unproject(px)) ob.bearing = *f;
     }
@@ -399,7 +403,7 @@ void Estimator::AddFrame(const FeatureFrame& ff, const std::vector<cv::Mat>& dep
       Observation::CrossView v;
       v.camera = x.camera;
       v.bearing = x.bearing;  // the frontend has moved it to the bundle's time
-      if (!options_.time_offset_compensation) {
+      if (!fixed_compensation_) {
         if (auto f = models_[x.camera]->Unproject(x.px)) v.bearing = *f;
       }
       if (!v.bearing.allFinite()) continue;
@@ -892,9 +896,7 @@ Vec3 Estimator::Bearing(const Track& t, size_t j, const Vec3& P_w) const {
 }
 
 std::vector<double> Estimator::TimeShifts() const {
-  std::vector<double> s = shift_s_;
-  for (size_t c = 0; c < s.size(); ++c) s[c] += dt_[c];
-  return s;
+  return options_.estimate_time_offsets ? dt_ : shift_s_;
 }
 
 std::vector<SE3> Estimator::Extrinsics() const {

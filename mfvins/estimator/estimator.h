@@ -88,20 +88,20 @@ struct EstimatorOptions {
   // with another camera in one frame, when at least this many agree (0: from the IMU alone).
   int init_min_cross_landmarks = 20;
   // Online calibration: the extrinsics T_b_c (estimate_extrinsics) and each camera's time
-  // offset (estimate_time_offsets: VINS-Mono's td, one per camera, the error of the given
-  // timeshift_cam_imu, seen through each feature's image velocity) are states of the window.
+  // offset (estimate_time_offsets: VINS-Mono's td, one per camera, its timeshift_cam_imu,
+  // seen through the bearing's rate under the frame's motion) are states of the window.
   // A prior holds each near the calibration it was given (after a reset: near its estimate
   // then) until the first marginalization absorbs it, so that what the motion does not observe
   // (a translation along a straight drive) stays where it was.
   bool estimate_extrinsics = false;
-  bool estimate_time_offsets = false;
-  double time_offset_prior_ms = 30.0;  // sigma of each camera's offset error
+  bool estimate_time_offsets = false;  // replaces time_offset_compensation while on
+  double time_offset_prior_ms = 30.0;  // sigma of each camera's offset about the given shift
   // The offsets become states this long after initialization [s]: the marginalization prior
   // keeps its linearization, and one made while the first window's states are still settling
   // holds the offsets near where they were then (0: at once).
   double time_offset_settle_s = 0.0;
-  double extrinsic_prior_deg = 2.0;    // sigma per axis
-  double extrinsic_prior_mm = 30.0;    // sigma per axis
+  double extrinsic_prior_deg = 2.0;  // sigma per axis
+  double extrinsic_prior_mm = 30.0;  // sigma per axis
   // Depth hook.
   bool use_depth = false;
   double depth_delta = 20.0;     // [m] a range is adopted when 0 < D < delta
@@ -323,10 +323,15 @@ class Estimator {
   std::vector<std::unique_ptr<CameraModel>> models_;
   std::vector<double> shift_s_;
   std::vector<std::array<double, 7>> extrinsics_;  // T_b_c per camera
-  std::vector<double> dt_;                         // time offset errors per camera [s]
+  std::vector<double> dt_;                         // estimate_time_offsets: each camera's shift [s]
   // The calibration priors' means, and whether the window still holds them as factors.
   std::vector<std::array<double, 7>> extrinsics_prior_;
   std::vector<double> dt_prior_;
+  // The given shifts applied to every observation by its image velocity (px - v shift_c,
+  // time_offset_compensation). Off while the offsets are estimated: the tracker's velocity is
+  // a difference of the same noisy, lagging pixels, and with a shift 20 ms off it left the
+  // estimated offsets 4-5 ms from the truth on driving_case1_smoke (0.7 ms without it).
+  bool fixed_compensation_ = true;
   bool extrinsic_prior_pending_ = true, offset_prior_pending_ = true;
   double initialized_t_ = -1.0;  // [s] the first solve of the initialized window
   // Whether the offsets are states now (estimate_time_offsets, after the settling time).

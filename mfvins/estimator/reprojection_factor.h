@@ -34,9 +34,10 @@ ceres::CostFunction* MakeSameCameraReprojectionFactorAutoDiff(const Vec3& f_i, c
                                                               double sigma_rad);
 
 // The same-camera factor with the camera's time offset as a fifth block (VINS-Mono's
-// ProjectionTdFactor, on the unit sphere): the offset dt [s] is the error of the calibrated
-// shift, and each bearing moves along its rate g = df/d(dt) (from the feature's image
-// velocity, see Estimator), the anchor's and the observation's alike:
+// ProjectionTdFactor, on the unit sphere): the bearings are those of the image's stamp, dt
+// [s] the camera's shift to the IMU clock, and each bearing moves along its rate
+// g = df/d(dt) (from the window's states, see Estimator::BearingRate), the anchor's and the
+// observation's alike:
 //   f_i(dt) = (f_i + g_i dt) / |.|,  f_j(dt) = (f_j + g_j dt) / |.|
 // Blocks pose_i, pose_j, T_b_c, lambda, dt. Analytic Jacobians (B stays the basis at the
 // measured f_j); the AutoDiff twin is the tests' reference.
