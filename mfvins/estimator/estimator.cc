@@ -484,8 +484,11 @@ bool Estimator::IsKeyframe() const {
 int Estimator::MeanImu(int64_t t0_ns, int64_t t1_ns, Vec3* accel, Vec3* gyro) const {
   Vec3 a = Vec3::Zero(), w = Vec3::Zero();
   int n = 0;
-  for (const ImuSample& s : imu_) {
-    if (s.t_ns < t0_ns || s.t_ns > t1_ns) continue;
+  // The samples are in time order: start at the first one in the span.
+  const auto first = std::lower_bound(imu_.begin(), imu_.end(), t0_ns,
+                                      [](const ImuSample& s, int64_t t) { return s.t_ns < t; });
+  for (auto it = first; it != imu_.end() && it->t_ns <= t1_ns; ++it) {
+    const ImuSample& s = *it;
     a += s.accel;
     w += s.gyro;
     ++n;

@@ -197,41 +197,72 @@ void BodyPoseJacobians(const Eigen::Matrix<double, 2, 3>& M, const Vec3& RP_bi, 
   }
 }
 
+// The point chain both analytic reprojection factors share: the anchor's point
+// P_ca = f_i / lambda in camera a of frame i, into the body, the world, the body of frame j
+// and camera b; n = P_cb / |P_cb|, and A = B (I - n n^T) / |P_cb| = d r / d P_cb,
+// A_b = d r / d P_bj, M = d r / d P_w. Blocks are [p, q x y z w].
+struct PointChain {
+  PointChain(const Vec3& f_i, const Eigen::Matrix<double, 2, 3>& B, const double* pose_i,
+             const double* pose_j, const double* ex_a, const double* ex_b, double lambda)
+      : p_i(pose_i),
+        p_j(pose_j),
+        t_a(ex_a),
+        t_b(ex_b),
+        q_i(pose_i[6], pose_i[3], pose_i[4], pose_i[5]),
+        q_j(pose_j[6], pose_j[3], pose_j[4], pose_j[5]),
+        q_a(ex_a[6], ex_a[3], ex_a[4], ex_a[5]),
+        q_b(ex_b[6], ex_b[3], ex_b[4], ex_b[5]),
+        R_i(q_i.toRotationMatrix()),
+        R_j(q_j.toRotationMatrix()),
+        R_a(q_a.toRotationMatrix()),
+        R_b(q_b.toRotationMatrix()),
+        P_ca(f_i / lambda),
+        P_bi(R_a * P_ca + t_a),
+        P_w(R_i * P_bi + p_i),
+        P_bj(R_j.transpose() * (P_w - p_j)),
+        P_cb(R_b.transpose() * (P_bj - t_b)),
+        norm(P_cb.norm()),
+        n(P_cb / norm),
+        B_(B) {}
+  // The Jacobian factors (only when asked for).
+  void Linearize() {
+    A = B_ * (Mat3::Identity() - n * n.transpose()) / norm;
+    A_b = A * R_b.transpose();
+    M = A_b * R_j.transpose();
+  }
+  const Eigen::Map<const Vec3> p_i, p_j, t_a, t_b;
+  const Quat q_i, q_j, q_a, q_b;
+  const Mat3 R_i, R_j, R_a, R_b;
+  const Vec3 P_ca, P_bi, P_w, P_bj, P_cb;
+  const double norm;
+  const Vec3 n;
+  const Eigen::Matrix<double, 2, 3>& B_;
+  Eigen::Matrix<double, 2, 3> A, A_b, M;
+};
+
 // SameCameraResidual with analytic Jacobians, for bearings f_i, f_j (unit) and the whitened
 // basis B: the residual, the Jacobians of the blocks jac[0..3] asks for, and (if not null)
 // d r / d P_ci, the anchor camera's point.
 bool EvaluateSameCamera(const Vec3& f_i, const Vec3& f_j, const Eigen::Matrix<double, 2, 3>& B,
                         double const* const* x, double* residuals, double** jac,
                         Eigen::Matrix<double, 2, 3>* dr_dP_ci) {
-  const Eigen::Map<const Vec3> p_i(x[0]), p_j(x[1]), t_bc(x[2]);
-  const Quat q_i(x[0][6], x[0][3], x[0][4], x[0][5]), q_j(x[1][6], x[1][3], x[1][4], x[1][5]),
-      q_bc(x[2][6], x[2][3], x[2][4], x[2][5]);
   const double lambda = x[3][0];
-  const Mat3 R_i = q_i.toRotationMatrix(), R_j = q_j.toRotationMatrix(),
-             R_bc = q_bc.toRotationMatrix();
-  const Vec3 P_ci = f_i / lambda;
-  const Vec3 P_bi = R_bc * P_ci + t_bc;
-  const Vec3 P_w = R_i * P_bi + p_i;
-  const Vec3 P_bj = R_j.transpose() * (P_w - p_j);
-  const Vec3 P_cj = R_bc.transpose() * (P_bj - t_bc);
-  const double norm = P_cj.norm();
-  const Vec3 n = P_cj / norm;
-  Eigen::Map<Vec2>{residuals} = B * (n - f_j);
+  PointChain c(f_i, B, x[0], x[1], x[2], x[2], lambda);
+  Eigen::Map<Vec2>{residuals} = B * (c.n - f_j);
   if (!jac && !dr_dP_ci) return true;
-  const Eigen::Matrix<double, 2, 3> A = B * (Mat3::Identity() - n * n.transpose()) / norm;
-  const Eigen::Matrix<double, 2, 3> M = A * R_bc.transpose() * R_j.transpose();  // d r / d P_w
-  if (dr_dP_ci) *dr_dP_ci = M * R_i * R_bc;
+  c.Linearize();
+  if (dr_dP_ci) *dr_dP_ci = c.M * c.R_i * c.R_a;
   if (!jac) return true;
-  BodyPoseJacobians(M, R_i * P_bi, q_i, P_w - p_j, q_j, jac[0], jac[1]);
+  BodyPoseJacobians(c.M, c.R_i * c.P_bi, c.q_i, c.P_w - c.p_j, c.q_j, jac[0], jac[1]);
   using RowJ = Eigen::Matrix<double, 2, 7, Eigen::RowMajor>;
   if (jac[2]) {
     Eigen::Map<RowJ> J(jac[2]);
-    const Eigen::Matrix<double, 2, 3> A_bc = A * R_bc.transpose();
-    J.leftCols<3>() = M * R_i - A_bc;
-    J.rightCols<4>() = QuatAmbient(-M * R_i * Hat(R_bc * P_ci) + A_bc * Hat(P_bj - t_bc), q_bc);
+    J.leftCols<3>() = c.M * c.R_i - c.A_b;
+    J.rightCols<4>() =
+        QuatAmbient(-c.M * c.R_i * Hat(c.R_a * c.P_ca) + c.A_b * Hat(c.P_bj - c.t_a), c.q_a);
   }
   if (jac[3]) {
-    Eigen::Map<Vec2>{jac[3]} = M * R_i * R_bc * (-f_i / (lambda * lambda));
+    Eigen::Map<Vec2>{jac[3]} = c.M * c.R_i * c.R_a * (-f_i / (lambda * lambda));
   }
   return true;
 }
@@ -292,39 +323,25 @@ class TwoCameraFactor final : public ceres::SizedCostFunction<2, 7, 7, 7, 7, 1> 
       : f_i_(f_i.normalized()), f_j_(f_j.normalized()), B_(TangentBasis(f_j) / sigma) {}
 
   bool Evaluate(double const* const* x, double* residuals, double** jac) const override {
-    auto rotation = [](const double* b) { return Quat(b[6], b[3], b[4], b[5]); };
-    const Eigen::Map<const Vec3> p_i(x[0]), p_j(x[1]), t_a(x[2]), t_b(x[3]);
-    const Quat q_i = rotation(x[0]), q_j = rotation(x[1]), q_a = rotation(x[2]),
-               q_b = rotation(x[3]);
     const double lambda = x[4][0];
-    const Mat3 R_i = q_i.toRotationMatrix(), R_j = q_j.toRotationMatrix(),
-               R_a = q_a.toRotationMatrix(), R_b = q_b.toRotationMatrix();
-    const Vec3 P_ca = f_i_ / lambda;
-    const Vec3 P_bi = R_a * P_ca + t_a;
-    const Vec3 P_w = R_i * P_bi + p_i;
-    const Vec3 P_bj = R_j.transpose() * (P_w - p_j);
-    const Vec3 P_cb = R_b.transpose() * (P_bj - t_b);
-    const double norm = P_cb.norm();
-    const Vec3 n = P_cb / norm;
-    Eigen::Map<Vec2>{residuals} = B_ * (n - f_j_);
+    PointChain c(f_i_, B_, x[0], x[1], x[2], x[3], lambda);
+    Eigen::Map<Vec2>{residuals} = B_ * (c.n - f_j_);
     if (!jac) return true;
-    const Eigen::Matrix<double, 2, 3> A = B_ * (Mat3::Identity() - n * n.transpose()) / norm;
-    const Eigen::Matrix<double, 2, 3> A_b = A * R_b.transpose();  // d r / d P_bj
-    const Eigen::Matrix<double, 2, 3> M = A_b * R_j.transpose();  // d r / d P_w
-    BodyPoseJacobians(M, R_i * P_bi, q_i, P_w - p_j, q_j, jac[0], jac[1]);
+    c.Linearize();
+    BodyPoseJacobians(c.M, c.R_i * c.P_bi, c.q_i, c.P_w - c.p_j, c.q_j, jac[0], jac[1]);
     using RowJ = Eigen::Matrix<double, 2, 7, Eigen::RowMajor>;
     if (jac[2]) {
       Eigen::Map<RowJ> J(jac[2]);
-      J.leftCols<3>() = M * R_i;
-      J.rightCols<4>() = QuatAmbient(-M * R_i * Hat(R_a * P_ca), q_a);
+      J.leftCols<3>() = c.M * c.R_i;
+      J.rightCols<4>() = QuatAmbient(-c.M * c.R_i * Hat(c.R_a * c.P_ca), c.q_a);
     }
     if (jac[3]) {
       Eigen::Map<RowJ> J(jac[3]);
-      J.leftCols<3>() = -A_b;
-      J.rightCols<4>() = QuatAmbient(A_b * Hat(P_bj - t_b), q_b);
+      J.leftCols<3>() = -c.A_b;
+      J.rightCols<4>() = QuatAmbient(c.A_b * Hat(c.P_bj - c.t_b), c.q_b);
     }
     if (jac[4]) {
-      Eigen::Map<Vec2>{jac[4]} = M * R_i * R_a * (-f_i_ / (lambda * lambda));
+      Eigen::Map<Vec2>{jac[4]} = c.M * c.R_i * c.R_a * (-f_i_ / (lambda * lambda));
     }
     return true;
   }
