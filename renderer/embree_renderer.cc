@@ -5,6 +5,8 @@
 #include <tbb/parallel_for.h>
 
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <limits>
 #include <stdexcept>
 
@@ -16,9 +18,15 @@ constexpr float kNear = 0.01f;
 
 // log2 for mip selection, piecewise linear between powers of two (error < 0.09 levels):
 // cheaper than std::log2 and invisible after trilinear filtering.
+// x >= 1 (a footprint of at least one texel): the exponent and mantissa straight from the
+// bits, as std::frexp gives them (x = m 2^e, m in [0.5, 1)), without its library call.
 inline float MipLog2(float x) {
-  int e;
-  const float m = std::frexp(x, &e);  // x = m 2^e, m in [0.5, 1)
+  uint32_t bits;
+  std::memcpy(&bits, &x, sizeof bits);
+  const int e = static_cast<int>((bits >> 23) & 0xFFu) - 126;
+  bits = (bits & 0x807FFFFFu) | (126u << 23);
+  float m;
+  std::memcpy(&m, &bits, sizeof m);
   return static_cast<float>(e - 1) + 2.0f * (m - 0.5f);
 }
 }  // namespace

@@ -1,5 +1,7 @@
 #include "renderer/renderer.h"
 
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <cmath>
 #include <random>
@@ -9,6 +11,16 @@
 #include "renderer/osmesa_renderer.h"
 
 namespace mfvins::render {
+namespace {
+// std::clamp(std::lround(value), 0, 255) without the library call: rounds halves away from
+// zero, as lround does (the fraction is exact below 2^23).
+inline unsigned char RoundToDn(float value) {
+  if (!(value > 0.0f)) return 0;  // negative, zero and NaN
+  if (value >= 255.0f) return 255;
+  const int i = static_cast<int>(value);
+  return static_cast<unsigned char>(i + (value - static_cast<float>(i) >= 0.5f));
+}
+}  // namespace
 
 Renderer::Renderer(const Scene& scene, std::vector<RigCamera> rig, SensorOptions sensor)
     : scene_(scene), rig_(std::move(rig)), sensor_(std::move(sensor)) {
@@ -33,9 +45,11 @@ std::vector<CameraFrame> Renderer::RenderCameras(const std::vector<SE3>& T_w_c, 
     frames[i].valid = cv::Mat::zeros(h, w, CV_8U);
   }
   Trace(T_w_c, t, frames);
-  for (size_t i = 0; i < rig_.size(); ++i) {
+  // Each camera draws its own noise stream, so the cameras may go in parallel: the images are
+  // the same as one after the other.
+  tbb::parallel_for(size_t(0), rig_.size(), [&](size_t i) {
     ApplySensorModel(sensor_, static_cast<int>(i), t, bearings_[i], frames[i]);
-  }
+  });
   return frames;
 }
 
@@ -66,7 +80,7 @@ void ApplySensorModel(const SensorOptions& sensor, int camera_index, double t,
         value *= 1.0f - sensor.vignetting * (1.0f - cos_t * cos_t * cos_t * cos_t);
       }
       if (sensor.noise_std_dn > 0.0f) value += sensor.noise_std_dn * noise(rng);
-      out[u] = static_cast<unsigned char>(std::clamp(std::lround(value), 0l, 255l));
+      out[u] = RoundToDn(value);
     }
   }
 }

@@ -28,16 +28,32 @@ Texture Texture::FromImage(const std::string& name, const cv::Mat& image) {
 }
 
 namespace {
+constexpr float kExactInt = 16777216.0f;  // 2^24: every integer below it is a float
+
 float SampleLevel(const cv::Mat& img, float u, float v) {
   // Repeat-wrapped bilinear sample with texel centres at (i + 0.5) / size. Sizes are powers
   // of two, so wrapping is a mask (two's complement handles negative indices).
   const int n = img.cols, mask = n - 1;
   const float x = u * n - 0.5f, y = v * n - 0.5f;
-  const float fx = std::floor(x), fy = std::floor(y);
+  int ix, iy;
+  float fx, fy;
+  if (std::abs(x) < kExactInt && std::abs(y) < kExactInt) {
+    // floor by truncation (exact below 2^24), then wrap by the mask alone: the same texels
+    // and weights as the general path, without its divisions.
+    ix = static_cast<int>(x);
+    ix -= x < static_cast<float>(ix);
+    iy = static_cast<int>(y);
+    iy -= y < static_cast<float>(iy);
+    fx = static_cast<float>(ix);
+    fy = static_cast<float>(iy);
+  } else {
+    // Keep the integer part small before the cast: uv can be many tiles.
+    fx = std::floor(x);
+    fy = std::floor(y);
+    ix = static_cast<int>(fx - n * std::floor(fx / n));
+    iy = static_cast<int>(fy - n * std::floor(fy / n));
+  }
   const float ax = x - fx, ay = y - fy;
-  // Keep the integer part small before the cast: uv can be hundreds of tiles.
-  const int ix = static_cast<int>(fx - n * std::floor(fx / n));
-  const int iy = static_cast<int>(fy - n * std::floor(fy / n));
   const int x0 = ix & mask, x1 = (ix + 1) & mask;
   const int y0 = iy & mask, y1 = (iy + 1) & mask;
   const float* r0 = img.ptr<float>(y0);

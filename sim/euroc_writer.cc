@@ -1,12 +1,13 @@
 #include "sim/euroc_writer.h"
 
-#include <tbb/parallel_for.h>
+#include <tbb/task_group.h>
 #include <unistd.h>
 
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <opencv2/imgcodecs.hpp>
 #include <stdexcept>
 
@@ -217,35 +218,69 @@ ExportSummary ExportEuroc(Simulation& sim, const ExportOptions& o) {
   }
   const std::vector<double> frames = sim.FrameTimes();
   Progress progress(static_cast<int>(frames.size()), o.progress);
-  for (size_t k = 0; k < frames.size(); ++k) {
-    const long long ns = static_cast<long long>(sim.ToNs(frames[k]));
-    const std::string name = std::to_string(ns) + ".png";
-    const std::vector<render::CameraFrame> f = sim.RenderFrame(frames[k]);
+  // One frame's files are encoded while the next frame renders (the two share the task
+  // arena); its csv rows are written once its files are, so a row never names a missing file.
+  struct Pending {
+    long long ns = 0;
+    bool keep = false;
     FrameBundle bundle;
-    bundle.t_ns = ns;
-    for (const auto& c : f) bundle.images.push_back(c.gray.clone());
-    const bool keep = faults.Frame(bundle);
-    tbb::parallel_for(size_t(0), 2 * ncam, [&](size_t job) {
-      const size_t i = job / 2;
-      if (!keep || bundle.images[i].empty()) return;  // a dropped frame: no file, no row
-      if (job % 2 == 0) {
-        const fs::path p = mav0 / ("cam" + std::to_string(i)) / "data" / name;
-        if (!cv::imwrite(p.string(), bundle.images[i]))
-          throw std::runtime_error(p.string() + ": cannot write");
-      } else if (o.depth) {
-        cv::Mat mm;
-        f[i].range.convertTo(mm, CV_16U, 1000.0);  // saturates beyond 65.5 m; rounds to nearest
-        const fs::path p = mav0 / ("depth" + std::to_string(i)) / "data" / name;
-        if (!cv::imwrite(p.string(), mm)) throw std::runtime_error(p.string() + ": cannot write");
-      }
-    });
+    std::vector<cv::Mat> range_mm;
+  };
+  tbb::task_group writers;
+  std::unique_ptr<Pending> in_flight;
+  auto finish = [&]() {
+    if (!in_flight) return;
+    writers.wait();  // rethrows a write's failure here
+    const Pending& p = *in_flight;
+    const std::string name = std::to_string(p.ns) + ".png";
     for (size_t i = 0; i < ncam; ++i) {
-      if (!keep || bundle.images[i].empty()) continue;
-      std::fprintf(cam_csv[i], "%lld,%s\n", ns, name.c_str());
-      if (o.depth) std::fprintf(depth_csv[i], "%lld,%s\n", ns, name.c_str());
+      if (!p.keep || p.bundle.images[i].empty()) continue;
+      std::fprintf(cam_csv[i], "%lld,%s\n", p.ns, name.c_str());
+      if (o.depth) std::fprintf(depth_csv[i], "%lld,%s\n", p.ns, name.c_str());
     }
     ++summary.frames;
-    progress.Update(static_cast<int>(k + 1));
+    progress.Update(summary.frames);
+    in_flight.reset();
+  };
+  try {
+    for (size_t k = 0; k < frames.size(); ++k) {
+      auto next = std::make_unique<Pending>();
+      next->ns = static_cast<long long>(sim.ToNs(frames[k]));
+      const std::vector<render::CameraFrame> f = sim.RenderFrame(frames[k]);
+      next->bundle.t_ns = next->ns;
+      for (const auto& c : f) next->bundle.images.push_back(c.gray);
+      next->keep = faults.Frame(next->bundle);
+      if (o.depth) {
+        for (const auto& c : f) next->range_mm.push_back(c.range);
+      }
+      finish();
+      in_flight = std::move(next);
+      const Pending* p = in_flight.get();
+      for (size_t job = 0; job < 2 * ncam; ++job) {
+        const size_t i = job / 2;
+        if (!p->keep || p->bundle.images[i].empty()) continue;  // a dropped frame: no file
+        if (job % 2 == 1 && !o.depth) continue;
+        writers.run([&mav0, p, i, job]() {
+          const std::string name = std::to_string(p->ns) + ".png";
+          if (job % 2 == 0) {
+            const fs::path path = mav0 / ("cam" + std::to_string(i)) / "data" / name;
+            if (!cv::imwrite(path.string(), p->bundle.images[i]))
+              throw std::runtime_error(path.string() + ": cannot write");
+          } else {
+            cv::Mat mm;
+            // Saturates beyond 65.5 m; rounds to nearest.
+            p->range_mm[i].convertTo(mm, CV_16U, 1000.0);
+            const fs::path path = mav0 / ("depth" + std::to_string(i)) / "data" / name;
+            if (!cv::imwrite(path.string(), mm))
+              throw std::runtime_error(path.string() + ": cannot write");
+          }
+        });
+      }
+    }
+    finish();
+  } catch (...) {
+    writers.wait();  // no task may outlive the frame it reads
+    throw;
   }
   for (FILE* f : cam_csv) std::fclose(f);
   for (FILE* f : depth_csv) std::fclose(f);
