@@ -34,9 +34,7 @@ std::vector<CameraFrame> Renderer::Render(const SE3& T_w_b, double t) {
   return RenderCameras(T_w_c, t);
 }
 
-std::vector<CameraFrame> Renderer::RenderCameras(const std::vector<SE3>& T_w_c, double t) {
-  if (T_w_c.size() != rig_.size())
-    throw std::invalid_argument("RenderCameras: one pose per camera");
+std::vector<CameraFrame> Renderer::BlankFrames() const {
   std::vector<CameraFrame> frames(rig_.size());
   for (size_t i = 0; i < rig_.size(); ++i) {
     const int w = rig_[i].lens.width(), h = rig_[i].lens.height();
@@ -44,7 +42,35 @@ std::vector<CameraFrame> Renderer::RenderCameras(const std::vector<SE3>& T_w_c, 
     frames[i].range = cv::Mat::zeros(h, w, CV_32F);
     frames[i].valid = cv::Mat::zeros(h, w, CV_8U);
   }
-  Trace(T_w_c, t, frames);
+  return frames;
+}
+
+std::vector<CameraFrame> Renderer::RenderCameras(const std::vector<SE3>& T_w_c, double t) {
+  return RenderExposure({ExposureSample{T_w_c, t}});
+}
+
+std::vector<CameraFrame> Renderer::RenderExposure(const std::vector<ExposureSample>& samples) {
+  if (samples.empty() || samples.size() % 2 == 0)
+    throw std::invalid_argument("RenderExposure: an odd number of instants");
+  for (const ExposureSample& s : samples) {
+    if (s.T_w_c.size() != rig_.size())
+      throw std::invalid_argument("RenderExposure: one pose per camera");
+  }
+  const size_t mid = samples.size() / 2;
+  std::vector<CameraFrame> frames = BlankFrames();
+  Trace(samples[mid].T_w_c, samples[mid].t, frames);
+  if (samples.size() > 1) {
+    const double w = 1.0 / static_cast<double>(samples.size());
+    for (CameraFrame& f : frames) f.radiance *= w;
+    for (size_t k = 0; k < samples.size(); ++k) {
+      if (k == mid) continue;
+      std::vector<CameraFrame> sub = BlankFrames();
+      Trace(samples[k].T_w_c, samples[k].t, sub);
+      for (size_t i = 0; i < frames.size(); ++i)
+        cv::scaleAdd(sub[i].radiance, w, frames[i].radiance, frames[i].radiance);
+    }
+  }
+  const double t = samples[mid].t;
   // Each camera draws its own noise stream, so the cameras may go in parallel: the images are
   // the same as one after the other.
   tbb::parallel_for(size_t(0), rig_.size(), [&](size_t i) {

@@ -45,6 +45,16 @@ class Renderer {
   // Every camera at its own pose T_w_c (cameras with time offsets see the body at different
   // times); moving objects are placed at time t.
   std::vector<CameraFrame> RenderCameras(const std::vector<SE3>& T_w_c, double t);
+  // One exposure integrated over time: the cameras' poses and the scene's time at sub-frame
+  // instants spread evenly over the exposure (an odd count, the middle one the frame's stamp).
+  // The radiance is their mean, so whatever moves across the image is smeared along its
+  // path; range and validity are the middle instant's, and so is the read noise. One sample
+  // is RenderCameras itself.
+  struct ExposureSample {
+    std::vector<SE3> T_w_c;
+    double t = 0.0;
+  };
+  std::vector<CameraFrame> RenderExposure(const std::vector<ExposureSample>& samples);
   virtual std::string name() const = 0;
   const std::vector<RigCamera>& rig() const { return rig_; }
   SensorOptions& sensor() { return sensor_; }
@@ -53,6 +63,8 @@ class Renderer {
   Renderer(const Scene& scene, std::vector<RigCamera> rig, SensorOptions sensor);
   // Fills radiance, range and valid for every camera.
   virtual void Trace(const std::vector<SE3>& T_w_c, double t, std::vector<CameraFrame>& frames) = 0;
+  // Zeroed radiance, range and validity for every camera.
+  std::vector<CameraFrame> BlankFrames() const;
 
   const Scene& scene_;
   std::vector<RigCamera> rig_;

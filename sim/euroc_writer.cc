@@ -104,18 +104,25 @@ ExportSummary ExportEuroc(Simulation& sim, const ExportOptions& o) {
   }
   SaveImuCalibration(sim.imu_calibration(), (root / "imu.yaml").string());
   {
+    // Written only for a finite exposure, so instant datasets keep their files as they were.
+    const double exposure_ms = sim.scenario().sensor.exposure_ms;
+    const std::string exposure =
+        exposure_ms > 0.0 ? "exposure_ms: " + cv::format("%g", exposure_ms) +
+                                "  # images integrated over it, centred on their stamps\n"
+                          : "";
     char buf[1024];
     std::snprintf(
         buf, sizeof(buf),
         "scenario: %s\nscenario_file: %s\nworld_seed: %llu\nnoise_seed: %llu\nduration: %.6f\n"
-        "path_length: %.4f\ntime_base_ns: %lld\ndepth: range_along_ray_mm\n%s",
+        "path_length: %.4f\ntime_base_ns: %lld\ndepth: range_along_ray_mm\n%s%s",
         sim.scenario().name.c_str(), sim.scenario().file.c_str(),
         static_cast<unsigned long long>(sim.scenario().world.seed),
         static_cast<unsigned long long>(sim.scenario().noise_seed), sim.duration(),
         sim.trajectory().DistanceAt(sim.duration()), static_cast<long long>(sim.ToNs(0.0)),
         miscalibrated ? "calibration: perturbed  # by the scenario's calibration_error\n"
                         "true_camchain: truth/camchain-imucam.yaml  # the rig that rendered it\n"
-                      : "");
+                      : "",
+        exposure.c_str());
     WriteText(root / "sim_info.yaml", buf);
   }
 

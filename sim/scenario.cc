@@ -39,8 +39,19 @@ void Get(const YAML::Node& node, const std::string& key, T* out, const std::stri
 }
 
 void ReadSensor(const YAML::Node& node, const std::string& path, SensorSettings* sensor) {
-  CheckKnown(node, {"noise_std_dn", "vignetting", "exposure", "lens_unmodelled_px"}, path,
-             "sensor/");
+  CheckKnown(node,
+             {"noise_std_dn", "vignetting", "exposure", "lens_unmodelled_px", "exposure_ms",
+              "exposure_samples"},
+             path, "sensor/");
+  Get(node, "exposure_ms", &sensor->exposure_ms, path, "sensor/");
+  if (!std::isfinite(sensor->exposure_ms) || sensor->exposure_ms < 0.0 ||
+      sensor->exposure_ms > 40.0)
+    throw ConfigError(path, "sensor/exposure_ms", "expected 0 to 40 ms");
+  Get(node, "exposure_samples", &sensor->exposure_samples, path, "sensor/");
+  if (sensor->exposure_samples < 0 || sensor->exposure_samples > 63 ||
+      (sensor->exposure_samples > 0 && sensor->exposure_samples % 2 == 0))
+    throw ConfigError(path, "sensor/exposure_samples",
+                      "expected 0 (automatic) or an odd count up to 63");
   Get(node, "lens_unmodelled_px", &sensor->lens_unmodelled_px, path, "sensor/");
   Get(node, "noise_std_dn", &sensor->noise_std_dn, path, "sensor/");
   Get(node, "vignetting", &sensor->vignetting, path, "sensor/");

@@ -35,7 +35,8 @@
 //   sensor:
 //     noise_std_dn: 1.5
 //     vignetting: 0.2
-//     exposure: [1.0, 1.0, 1.0, 1.0]
+//     exposure: [1.0, 1.0, 1.0, 1.0]   # brightness per camera
+//     exposure_ms: 10   # optional: shutter time, images blurred over it (SensorSettings)
 //   calibration_error:   # optional (allowed in variants): see CalibrationError
 //     timeshift_ms: [5, -10, 15, 20]
 //     rotation_deg: [1, 1, 1, 1]
@@ -59,6 +60,13 @@ struct SensorSettings {
   // The renderer's lens against the calibrated one: its unmodelled radial term at 90 deg [px]
   // (renderer/true_lens.h). 0: the images are rendered through exactly the calibrated model.
   double lens_unmodelled_px = 2.0;
+  // The shutter stays open this long around each stamp [ms] (the stamp is the middle of the
+  // exposure): the image is the mean over sub-frame instants of the true motion, so it blurs
+  // where the camera turns or moves fast. 0: every image at one instant.
+  double exposure_ms = 0.0;
+  // Sub-frame instants per exposure (odd). 0: as many as keep the image motion between two of
+  // them under half a pixel, from the body's turn and travel over the exposure (at 1 m).
+  int exposure_samples = 0;
 };
 
 // How the calibration handed to MFVINS differs from the rig that rendered the data: a real

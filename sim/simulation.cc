@@ -93,6 +93,10 @@ Simulation::Simulation(Scenario scenario, SimulationOptions options)
   imu.initial_accel_bias = 0.03 * Vec3(n(bias_rng), n(bias_rng), n(bias_rng));
   if (options_.imu) imu_ = SimulateImu(*trajectory_, imu, duration_);
 
+  if (1e-3 * scenario_.sensor.exposure_ms >= 1.0 / options_.camera_rate)
+    throw ConfigError(scenario_.file, "sensor/exposure_ms",
+                      "the exposure must be shorter than the frame interval at " +
+                          std::to_string(options_.camera_rate) + " Hz");
   if (options_.render) {
     render::SensorOptions sensor;
     sensor.noise_std_dn = scenario_.sensor.noise_std_dn;
@@ -125,14 +129,39 @@ std::vector<double> Simulation::LidarTimes() const {
   return t;
 }
 
+int Simulation::ExposureSamples(double t_cam) const {
+  const double e = 1e-3 * scenario_.sensor.exposure_ms;
+  if (e <= 0.0) return 1;
+  if (scenario_.sensor.exposure_samples > 0) return scenario_.sensor.exposure_samples;
+  // The image motion over the exposure, from the body's turn and its travel seen at 1 m, in
+  // pixels of the longest focal length; then enough instants that no step exceeds half a
+  // pixel (the midpoint rule: N instants are e / N apart). A smear under half a pixel is not
+  // modelled: one instant.
+  const double t = t_cam + rig_.cameras[0].timeshift_cam_imu;
+  const SE3 a = trajectory_->Pose(t - 0.5 * e), b = trajectory_->Pose(t + 0.5 * e);
+  const double turn = Eigen::AngleAxisd(a.R().transpose() * b.R()).angle();
+  const double travel = (b.translation() - a.translation()).norm() / 1.0;
+  double focal = 0.0;
+  for (const auto& c : rig_.cameras) focal = std::max(focal, c.intrinsics[0]);
+  const double blur_px = focal * (turn + travel);
+  return std::min(63, 2 * static_cast<int>(std::floor(blur_px + 0.5)) + 1);
+}
+
 std::vector<render::CameraFrame> Simulation::RenderFrame(double t_cam) {
   if (!renderer_) throw std::logic_error("Simulation was built without rendering");
-  std::vector<SE3> T_w_c;
-  for (size_t i = 0; i < rig_.cameras.size(); ++i) {
-    const double t_imu = t_cam + rig_.cameras[i].timeshift_cam_imu;
-    T_w_c.push_back(trajectory_->Pose(t_imu) * rig_.cameras[i].T_b_c());
+  const int n = ExposureSamples(t_cam);
+  const double e = 1e-3 * scenario_.sensor.exposure_ms;
+  std::vector<render::Renderer::ExposureSample> samples(n);
+  for (int k = 0; k < n; ++k) {
+    // The middle instant is the stamp itself (n is odd), so one instant is today's image.
+    const double offset = n == 1 ? 0.0 : ((k + 0.5) / n - 0.5) * e;
+    for (size_t i = 0; i < rig_.cameras.size(); ++i) {
+      const double t_imu = t_cam + rig_.cameras[i].timeshift_cam_imu + offset;
+      samples[k].T_w_c.push_back(trajectory_->Pose(t_imu) * rig_.cameras[i].T_b_c());
+    }
+    samples[k].t = t_cam + rig_.cameras[0].timeshift_cam_imu + offset;
   }
-  return renderer_->RenderCameras(T_w_c, t_cam + rig_.cameras[0].timeshift_cam_imu);
+  return renderer_->RenderExposure(samples);
 }
 
 LidarScan Simulation::ScanLidar(double t) {

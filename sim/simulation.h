@@ -68,6 +68,9 @@ class Simulation {
   std::vector<double> LidarTimes() const;
   // All cameras of the frame stamped t_cam, each at its own IMU time.
   std::vector<render::CameraFrame> RenderFrame(double t_cam);
+  // Sub-frame instants the frame stamped t_cam integrates over (sensor.exposure_ms): 1 for
+  // an instant exposure or a body at rest.
+  int ExposureSamples(double t_cam) const;
   LidarScan ScanLidar(double t);
   const render::Scene& scene() const { return *scene_; }
   render::Renderer& renderer() { return *renderer_; }

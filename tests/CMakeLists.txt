@@ -28,6 +28,8 @@ set_tests_properties(clang_format PROPERTIES LABELS lint)
 
 mfvins_test(renderer_test LABEL integration SOURCES renderer_test.cc
             LIBS mfvins_sim mfvins_renderer opencv_features2d opencv_imgproc)
+mfvins_test(motion_blur_test LABEL integration SOURCES motion_blur_test.cc
+            LIBS mfvins_sim mfvins_renderer opencv_imgproc)
 mfvins_test(sim_trajectory_test LABEL unit SOURCES sim_trajectory_test.cc LIBS mfvins_sim)
 mfvins_test(noise_seed_test LABEL unit SOURCES noise_seed_test.cc LIBS mfvins_sim mfvins_renderer)
 mfvins_test(sim_dataset_test LABEL integration SOURCES sim_dataset_test.cc LIBS mfvins_sim yaml-cpp)
