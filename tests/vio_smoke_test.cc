@@ -314,7 +314,26 @@ TEST_F(VioSmoke, FrontWithLearnedDepthTracksDrivingCase1) {
   const SmokeMedians m = RunSeeds("front_depth");
   EXPECT_LT(m.init_after_s, 3.0);  // 2.25 s on every seed
   EXPECT_EQ(m.max_resets, 0);      // none on any seed
-  EXPECT_LT(m.ate_m, 2.5);         // 0.884-2.063 m; median 1.495 m (front: 1.409 m)
+  // 1.150 / 1.831 / 2.385 m on seeds 0-2 since ranges are read at birth only (1.495 / 2.063 /
+  // 1.491 m before; front without depth: 1.409 m).
+  EXPECT_LT(m.ate_m, 2.5);
+}
+
+// The depth hook judged apart from the network: omni with the renderer's exact range, kept as
+// a 2 % factor on the inverse depth. Exact depth must not make the estimate worse. It did: the
+// same runs gave 0.355 / 0.587 / 0.290 m, the path 2-4 % short, while a track re-anchored in a
+// later frame read the range again under its new anchor's pixel, which for a slider or a track
+// carried across an occluder is another surface's (and whose birth range was already in the
+// marginalization prior). Now a range is read at a track's birth only (Estimator::DropAnchor).
+TEST_F(VioSmoke, ExactDepthMakesOmniNoWorse) {
+  const SmokeMedians m = RunSeeds("omni", [](SystemConfig* c) {
+    c->estimator.use_depth = true;
+    c->estimator.depth_sigma_rel = 0.02;
+    c->depth.source = DepthSourceOptions::Source::kSensor;
+  });
+  EXPECT_EQ(m.max_resets, 0);
+  // 0.059 / 0.118 / 0.047 m, median 0.059 m; omni without depth: median 0.189 m.
+  EXPECT_LT(m.ate_m, 0.15);
 }
 
 }  // namespace

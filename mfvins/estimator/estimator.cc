@@ -36,13 +36,13 @@ void SE3ToBlock(const SE3& T, double* b) {
 
 // Range [m] at a pixel of a range image, 0 when there is none or the 3x3 neighbourhood spans
 // a depth edge (a corner on a silhouette could take either side's range).
-double SampleRange(const cv::Mat& range, const Vec2& px, double edge_rel) {
+double SampleRange(const cv::Mat& range, const Vec2& px, double edge_rel, int radius) {
   if (range.empty() || range.type() != CV_32F) return 0.0;
   const int u = static_cast<int>(std::lround(px.x())), v = static_cast<int>(std::lround(px.y()));
-  if (u < 1 || v < 1 || u >= range.cols - 1 || v >= range.rows - 1) return 0.0;
+  if (u < radius || v < radius || u >= range.cols - radius || v >= range.rows - radius) return 0.0;
   float lo = std::numeric_limits<float>::max(), hi = 0.0f;
-  for (int dv = -1; dv <= 1; ++dv) {
-    for (int du = -1; du <= 1; ++du) {
+  for (int dv = -radius; dv <= radius; ++dv) {
+    for (int du = -radius; du <= radius; ++du) {
       const float d = range.at<float>(v + dv, u + du);
       if (!(d > 0.0f) || !std::isfinite(d)) return 0.0;
       lo = std::min(lo, d);
@@ -197,6 +197,7 @@ struct Estimator::Track {
   double inv_depth = 0.1;
   bool solved = false;
   bool from_depth = false;
+  bool reborn = false;  // its birth observation has left the window: reads no range again
   // Rays on the landmark: its own camera's and every cross-camera view.
   int Views() const {
     int n = static_cast<int>(obs.size());
@@ -376,7 +377,8 @@ void Estimator::AddFrame(const FeatureFrame& ff, const std::vector<cv::Mat>& dep
     }
     if (!ob.bearing.allFinite()) continue;
     if (options_.use_depth && static_cast<size_t>(o.camera) < depth.size()) {
-      ob.range = SampleRange(depth[o.camera], o.px, options_.depth_edge_rel);
+      ob.range = SampleRange(depth[o.camera], o.px, options_.depth_edge_rel,
+                             options_.depth_edge_radius_px);
     }
     auto it = tracks_.find(o.id);
     if (it != tracks_.end() && (it->second.start + static_cast<int>(it->second.obs.size()) != idx ||
@@ -1095,7 +1097,12 @@ bool Estimator::DropAnchor(Track& t) {
   if (t.obs.size() < 2) return false;
   Reanchor(t, 1);
   t.obs.erase(t.obs.begin());
-  AdoptAnchorRange(t);
+  // A range is read at a track's birth only. The range under a later pixel is no measurement
+  // of the same point once that pixel has left it (a slider; a track carried across an
+  // occluder), and the birth range, where it was kept as a factor, is already in the
+  // marginalization prior with the leaving anchor: read again it would count twice.
+  t.reborn = true;
+  t.from_depth = false;
   return true;
 }
 
@@ -1120,6 +1127,7 @@ bool Estimator::RangeAgreesWithTrack(const Track& t, double D) const {
 }
 
 void Estimator::AdoptAnchorRange(Track& t) const {
+  if (t.reborn) return;
   const double D = t.obs[0].range;
   t.from_depth = options_.use_depth && D > 0.0 && D < options_.depth_delta;
   if (t.from_depth && !t.solved) {

@@ -113,7 +113,10 @@ struct EstimatorOptions {
   // suits several cameras and not one. 0: adopt at once, unchecked.
   int depth_check_observations = 0;
   double depth_check_px = 2.0;
-  double depth_edge_rel = 0.05;  // reject a range whose 3x3 neighbourhood spreads more
+  // A range is refused when its neighbourhood (depth_edge_radius_px around the pixel) spreads
+  // by more than depth_edge_rel of its nearest value: the corner may lie on a depth edge.
+  double depth_edge_rel = 0.05;
+  int depth_edge_radius_px = 1;
   // Initialization.
   double init_min_accel_std = 0.1;  // [m/s^2] IMU excitation over the window
   double init_min_parallax_deg = 2.0;
@@ -312,7 +315,7 @@ class Estimator {
   // has poses): a feature on a moving person or car has a range but no fixed point.
   bool RangeAgreesWithTrack(const Track& t, double D) const;
   // The anchor frame leaves: the track moves its anchor to its next observation (false: it
-  // has none and must go).
+  // has none and must go). The track reads no range from then on (ranges at birth only).
   bool DropAnchor(Track& t);
   std::map<double*, const ceres::Manifold*> PoseManifolds();
   WindowKeyframe KeyframeAt(size_t k) const;

@@ -244,6 +244,8 @@ SystemConfig LoadSystemConfig(const std::string& path, const std::vector<std::st
                     "depth_huber",
                     "depth_check_observations",
                     "depth_check_px",
+                    "depth_edge_rel",
+                    "depth_edge_radius_px",
                     "init_min_accel_std",
                     "init_min_parallax_deg",
                     "init_min_shared",
@@ -300,6 +302,10 @@ SystemConfig LoadSystemConfig(const std::string& path, const std::vector<std::st
   es.Get("depth_huber", &e.depth_huber);
   es.Get("depth_check_observations", &e.depth_check_observations);
   es.Get("depth_check_px", &e.depth_check_px);
+  es.Get("depth_edge_rel", &e.depth_edge_rel);
+  es.Get("depth_edge_radius_px", &e.depth_edge_radius_px);
+  if (e.depth_edge_radius_px < 0 || e.depth_edge_radius_px > 16)
+    throw ConfigError(path, "estimator.depth_edge_radius_px", "must be within [0, 16]");
   es.Get("init_min_accel_std", &e.init_min_accel_std);
   es.Get("init_min_parallax_deg", &e.init_min_parallax_deg);
   es.Get("init_min_shared", &e.init_min_shared);
