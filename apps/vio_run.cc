@@ -171,6 +171,12 @@ VioRunOutput RunVioJob(const VioRunInput& in) {
   if (!in.dataset.empty()) {
     EurocDataset ds = LoadEurocDataset(in.dataset);
     for (const std::string& w : ds.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
+    if (config.estimator.use_depth &&
+        config.depth.source == DepthSourceOptions::Source::kRendered &&
+        (!fs::exists(fs::path(in.dataset) / "sim_info.yaml") || ds.depth.empty()))
+      throw std::runtime_error(in.dataset +
+                               ": depth.source rendered reads a simulated dataset's own range "
+                               "images (sim_info.yaml and mav0/depth*), and this one has none");
     if (with_depth && ds.depth.empty())
       throw std::runtime_error(in.dataset + ": configuration '" + config.name +
                                "' uses depth but the dataset has no depth{i} folders");
@@ -202,7 +208,16 @@ VioRunOutput RunVioJob(const VioRunInput& in) {
           std::make_unique<sim::FaultInjectingStream>(*clean_stream, simulation->scenario().faults);
     }
   }
-  if (with_depth && config.depth.sensor_noise == "d455") {
+  const sim::RenderedDepthError rendered_error{config.depth.bias_rel, config.depth.sigma_rel,
+                                               config.depth.dropout};
+  if (with_depth && config.depth.source == DepthSourceOptions::Source::kRendered &&
+      !rendered_error.exact()) {
+    exact_depth_stream = std::move(stream);
+    stream = std::make_unique<sim::DepthSensorStream>(
+        *exact_depth_stream,
+        sim::RenderedDepthModel(rendered_error,
+                                sim::NoiseSeedFor(77, noise_seed > 0 ? noise_seed : 0)));
+  } else if (with_depth && config.depth.sensor_noise == "d455") {
     exact_depth_stream = std::move(stream);
     sim::DepthSensorModel d455;
     d455.seed = sim::NoiseSeedFor(d455.seed, noise_seed > 0 ? noise_seed : 0);

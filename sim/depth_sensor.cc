@@ -1,6 +1,7 @@
 #include "sim/depth_sensor.h"
 
 #include <cmath>
+#include <limits>
 #include <random>
 
 namespace mfvins::sim {
@@ -17,10 +18,25 @@ cv::Mat ApplyDepthSensor(const cv::Mat& range, const cv::Mat& inside, const Dept
       const double r = range.at<float>(v, u);
       if (!(r >= m.min_range && r <= m.max_range)) continue;
       if (u01(rng) < m.dropout) continue;
-      out.at<float>(v, u) = static_cast<float>(std::max(m.min_range, r + m.k * r * r * n01(rng)));
+      const double sigma = m.k * r * r + m.sigma_rel * r;
+      out.at<float>(v, u) =
+          static_cast<float>(std::max(m.min_range, r * (1.0 + m.bias_rel) + sigma * n01(rng)));
     }
   }
   return out;
+}
+
+DepthSensorModel RenderedDepthModel(const RenderedDepthError& e, uint64_t seed) {
+  DepthSensorModel m;
+  m.min_range = 1e-3;
+  m.max_range = std::numeric_limits<double>::infinity();
+  m.k = 0.0;
+  m.fov_deg = 360.0;  // every pixel the lens sees
+  m.dropout = e.dropout;
+  m.bias_rel = e.bias_rel;
+  m.sigma_rel = e.sigma_rel;
+  m.seed = seed;
+  return m;
 }
 
 DepthSensorStream::DepthSensorStream(SensorStream& inner, const DepthSensorModel& model)

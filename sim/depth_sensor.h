@@ -18,6 +18,8 @@ struct DepthSensorModel {
   double k = 0.005;                         // [1/m]: sigma = k r^2
   double fov_deg = 90.0;                    // full angle about the optical axis
   double dropout = 0.02;                    // share of pixels without a range
+  double bias_rel = 0.0;                    // every range scaled by 1 + bias_rel
+  double sigma_rel = 0.0;                   // plus noise of this share of the range
   uint64_t seed = 455;
 };
 
@@ -35,6 +37,14 @@ class DepthSensorStream : public SensorStream {
   std::vector<cv::Mat> inside_;  // CV_8U per camera: within the sensor's field of view
   uint64_t frames_ = 0;
 };
+
+// The depth source `rendered` (an oracle for the depth hook): every range scaled by 1 + bias_rel,
+// Gaussian noise of sigma_rel times the range, `dropout` of the pixels without a range.
+struct RenderedDepthError {
+  double bias_rel = 0.0, sigma_rel = 0.0, dropout = 0.0;
+  bool exact() const { return bias_rel == 0.0 && sigma_rel == 0.0 && dropout == 0.0; }
+};
+DepthSensorModel RenderedDepthModel(const RenderedDepthError& e, uint64_t seed);
 
 cv::Mat ApplyDepthSensor(const cv::Mat& range, const cv::Mat& inside, const DepthSensorModel& m,
                          uint64_t seed);

@@ -131,3 +131,36 @@ TEST(SystemConfig, MistakesNameTheFileAndTheKey) {
 
 }  // namespace
 }  // namespace mfvins
+
+namespace mfvins {
+namespace {
+
+// depth.source rendered: the simulated dataset's exact range images through an optional error
+// model, whose keys belong to that source alone.
+TEST(SystemConfig, RenderedDepthTakesAnErrorModelAndNoOtherSourceDoes) {
+  const std::string omni = test::SourceDir() + "/config/omni.yaml";
+  const SystemConfig c =
+      LoadSystemConfig(omni, {"estimator.use_depth=true", "depth.source=rendered",
+                              "depth.bias_rel=-0.03", "depth.sigma_rel=0.05", "depth.dropout=0.1"});
+  EXPECT_EQ(c.depth.source, DepthSourceOptions::Source::kRendered);
+  EXPECT_TRUE(c.NeedsSensorDepth());
+  EXPECT_DOUBLE_EQ(c.depth.bias_rel, -0.03);
+  EXPECT_DOUBLE_EQ(c.depth.sigma_rel, 0.05);
+  EXPECT_DOUBLE_EQ(c.depth.dropout, 0.1);
+  auto message = [&](const std::vector<std::string>& o) {
+    try {
+      LoadSystemConfig(omni, o);
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(message({"depth.source=sensor", "depth.bias_rel=0.1"}).find("source: rendered only"),
+            std::string::npos);
+  EXPECT_NE(message({"depth.source=rendered", "depth.dropout=1.5"}).find("depth.dropout"),
+            std::string::npos);
+  EXPECT_NE(message({"depth.source=lidar"}).find("sensor, learned or rendered"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace mfvins

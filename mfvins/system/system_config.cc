@@ -404,17 +404,34 @@ SystemConfig LoadSystemConfig(const std::string& path, const std::vector<std::st
     throw ConfigError(path, "loop.fast_threshold", "must be within [0, 255]");
 
   DepthSourceOptions& d = c.depth;
-  const Section de(top.Child("depth"), path, "depth.",
-                   {"source", "model", "threads", "sensor_noise"});
+  const Section de(
+      top.Child("depth"), path, "depth.",
+      {"source", "model", "threads", "sensor_noise", "bias_rel", "sigma_rel", "dropout"});
   std::string source = "sensor";
   de.Get("source", &source);
   if (source == "sensor") {
     d.source = DepthSourceOptions::Source::kSensor;
   } else if (source == "learned") {
     d.source = DepthSourceOptions::Source::kLearned;
+  } else if (source == "rendered") {
+    d.source = DepthSourceOptions::Source::kRendered;
   } else {
-    throw ConfigError(path, "depth.source", "'" + source + "' is not sensor or learned");
+    throw ConfigError(path, "depth.source", "'" + source + "' is not sensor, learned or rendered");
   }
+  for (const auto& [key, value] : {std::pair<const char*, double*>{"bias_rel", &d.bias_rel},
+                                   {"sigma_rel", &d.sigma_rel},
+                                   {"dropout", &d.dropout}}) {
+    de.Get(key, value);
+    if (*value != 0.0 && d.source != DepthSourceOptions::Source::kRendered)
+      throw ConfigError(path, std::string("depth.") + key,
+                        "is the error model of source: rendered only");
+  }
+  if (!(d.bias_rel > -0.5 && d.bias_rel < 0.5))
+    throw ConfigError(path, "depth.bias_rel", "must be within (-0.5, 0.5)");
+  if (!(d.sigma_rel >= 0.0 && d.sigma_rel < 0.5))
+    throw ConfigError(path, "depth.sigma_rel", "must be within [0, 0.5)");
+  if (!(d.dropout >= 0.0 && d.dropout < 1.0))
+    throw ConfigError(path, "depth.dropout", "must be within [0, 1)");
   d.model = (dir / ".." / "models" / "fisheye_depth.pt").lexically_normal().string();
   std::string m;
   de.Get("model", &m);

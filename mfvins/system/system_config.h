@@ -28,8 +28,14 @@
 namespace mfvins {
 
 struct DepthSourceOptions {
-  enum class Source { kSensor, kLearned };
+  // kSensor: the dataset's depth images as they are; kLearned: the fisheye depth network;
+  // kRendered: a simulated dataset's own exact range images, through the error model below
+  // (an oracle that judges the depth hook apart from any network; never a shipped default).
+  enum class Source { kSensor, kLearned, kRendered };
   Source source = Source::kSensor;
+  // kRendered's error model: range * (1 + bias_rel) + range * sigma_rel * N(0, 1), and this
+  // share of pixels without a range. All 0: the exact range.
+  double bias_rel = 0.0, sigma_rel = 0.0, dropout = 0.0;
   std::string model;  // the network file (learned); relative paths from the config's folder
   int threads = 1;    // Torch threads for inference (more only on an idle machine)
   // The simulator harness only: the sensor model it passes the stream's exact range images
@@ -49,9 +55,10 @@ struct SystemConfig {
   // with the gyro bias of two frames back. Results stay deterministic. false: one after the
   // other.
   bool pipeline = true;
-  // True when the stream must carry depth images (depth hook on, source sensor).
+  // True when the stream must carry depth images (depth hook on, source sensor or rendered).
   bool NeedsSensorDepth() const {
-    return estimator.use_depth && depth.source == DepthSourceOptions::Source::kSensor;
+    return estimator.use_depth && (depth.source == DepthSourceOptions::Source::kSensor ||
+                                   depth.source == DepthSourceOptions::Source::kRendered);
   }
 };
 
