@@ -131,8 +131,13 @@ std::vector<JobFailure> RunLocal(const std::vector<BenchJob>& jobs, const Execut
       ++done;
       const std::string log = (logs / LogName(jobs[i], i)).string();
       if (!WIFEXITED(st) || WEXITSTATUS(st) != 0) {
-        const std::string why = WIFEXITED(st) ? "exit status " + std::to_string(WEXITSTATUS(st))
-                                              : "killed by signal " + std::to_string(WTERMSIG(st));
+        std::string why = WIFEXITED(st) ? "exit status " + std::to_string(WEXITSTATUS(st))
+                                        : "killed by signal " + std::to_string(WTERMSIG(st));
+        // The signal the bench passed on: a job still starting up dies of it before its own
+        // handler is in place, and is as interrupted as one that stopped cleanly.
+        if (stopping && WIFSIGNALED(st) && WTERMSIG(st) == stopping)
+          why = std::string("interrupted (") + (stopping == SIGINT ? "SIGINT" : "SIGTERM") +
+                ") before it could stop cleanly";
         failed.push_back({jobs[i].name, why, log});
         std::printf("[bench] FAILED %s (%s, log %s)\n", jobs[i].name.c_str(), why.c_str(),
                     log.c_str());
