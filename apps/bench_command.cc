@@ -41,10 +41,24 @@ bool Selected(const std::vector<std::string>& filter, const std::string& name) {
   return filter.empty() || std::find(filter.begin(), filter.end(), name) != filter.end();
 }
 
-void Keep(const std::vector<std::string>& filter, std::vector<std::string>* names) {
+// Keeps the names a filter selects (all of them when it is empty). A name in the filter that
+// the table does not have is an error, not a silently empty table.
+void Keep(const std::vector<std::string>& filter, std::vector<std::string>* names,
+          const char* what) {
+  for (const std::string& f : filter)
+    if (std::find(names->begin(), names->end(), f) == names->end())
+      throw std::runtime_error(std::string("no ") + what + " '" + f + "' in this table");
   names->erase(std::remove_if(names->begin(), names->end(),
                               [&](const std::string& n) { return !Selected(filter, n); }),
                names->end());
+}
+
+// A table's scenarios: all of them, or with --quick the smoke variants of two (driving_case1
+// and occlusion_case1), unless --scenarios names others: their smoke variants are run then.
+std::vector<std::string> Scenarios(const BenchOptions& o, std::vector<std::string> all) {
+  if (o.quick && o.scenarios.empty()) return {"driving_case1", "occlusion_case1"};
+  Keep(o.scenarios, &all, "scenario");
+  return all;
 }
 
 std::string Shell(const char* cmd) {
@@ -682,14 +696,13 @@ void Table2(const BenchOptions& o) {
   std::vector<std::string> scenarios = {"driving_case1",  "driving_case2", "driving_case3",
                                         "driving_case4",  "driving_case5", "occlusion_case1",
                                         "occlusion_case2"};
-  if (o.quick) scenarios = {"driving_case1", "occlusion_case1"};
+  scenarios = Scenarios(o, scenarios);
   // The paper's six rows, then the RGB-D pinhole baseline (VINS-RGBD-like, not in the paper).
   // This project's row, omni with the overlaps (not in the paper), comes last.
   std::vector<std::string> configs = {
       "front_pinhole",    "front",      "front_rear",          "omni",
       "front_rear_depth", "omni_depth", "front_pinhole_depth", "omni_overlap"};
-  Keep(o.scenarios, &scenarios);
-  Keep(o.configs, &configs);
+  Keep(o.configs, &configs, "configuration");
   // Range images are rendered only where a row reads the sensor's depth (the RGB-D baseline);
   // the learned depth rows need none.
   bool sensor_depth = false;
@@ -762,9 +775,7 @@ void Table5(const BenchOptions& o) {
       YAML::LoadFile((fs::path(o.root) / "bench" / "paper_figures.yaml").string());
   const YAML::Node t5 = paper["table5_outlier_filter"];
   const std::vector<std::string> cols = t5["columns"].as<std::vector<std::string>>();
-  std::vector<std::string> scenarios = cols;
-  if (o.quick) scenarios = {"driving_case1", "occlusion_case1"};
-  Keep(o.scenarios, &scenarios);
+  const std::vector<std::string> scenarios = Scenarios(o, cols);
   Sweep sweep(o);
   for (const std::string& base : scenarios) {
     const std::string scenario = o.quick ? base + "_smoke" : base;
@@ -873,7 +884,9 @@ void AddBenchCommand(CLI::App& app) {
                   "5 (outlier filter)")
       ->check(CLI::IsMember({2, 3, 4, 5}))
       ->required();
-  cmd->add_flag("--quick", o->quick, "Use the _smoke variants");
+  cmd->add_flag("--quick", o->quick,
+                "Use the _smoke variants (of driving_case1 and occlusion_case1, unless --scenarios "
+                "names others)");
   cmd->add_option("--out", o->out, "Output folder (markdown and JSON)")->capture_default_str();
   cmd->add_option("--cache", o->cache, "Rendered datasets, reused across runs")
       ->capture_default_str();

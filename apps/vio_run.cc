@@ -561,7 +561,7 @@ VioRunOutput RunVioJob(const VioRunInput& in) {
       << ", \"solves_above_100\": " << ic.above_100 << "},\n";
     const TrackRejections& tr = vio.estimator().track_rejections();
     j << "  \"tracks_rejected\": {\"outliers\": " << tr.outliers << ", \"slid\": " << tr.slid
-      << "},\n";
+      << ", \"slide_vetoed_frames\": " << tr.slide_vetoed_frames << "},\n";
     j << "  \"final_state\": {\"velocity\": " << v3(st.v_w)
       << ", \"accel_bias\": " << v3(st.accel_bias) << ", \"gyro_bias\": " << v3(st.gyro_bias)
       << "},\n";

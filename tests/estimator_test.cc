@@ -26,11 +26,16 @@ struct BackendRun {
   std::vector<double> true_shift_s, shift_at_15s, final_shift_s;
 };
 
+// An IMU gap: the samples of [from, to) seconds never arrive.
+struct ImuGap {
+  double from = -1, to = -1;
+};
+
 // `shift_error_s` (one per camera, or empty): added to each camera's time shift in the
 // calibration the estimator is handed (the tracks follow the true one).
 BackendRun RunBackend(const std::string& scenario, double duration,
                       const test::SyntheticTrackOptions& to, EstimatorOptions eo = {},
-                      const std::vector<double>& shift_error_s = {}) {
+                      const std::vector<double>& shift_error_s = {}, const ImuGap& gap = {}) {
   sim::SimulationOptions so;
   so.render = false;
   so.duration = duration;
@@ -49,14 +54,14 @@ BackendRun RunBackend(const std::string& scenario, double duration,
   const auto& imu = sim.imu();
   for (double t_cam : sim.FrameTimes()) {
     // The IMU up to the latest exposure of this frame (the largest shift is below 5 ms).
-    while (imu_i < imu.size() && imu[imu_i].t <= t_cam + 0.005) {
-      est.AddImu({sim.ToNs(imu[imu_i].t), imu[imu_i].gyro, imu[imu_i].accel});
-      ++imu_i;
-    }
     // The IMU up to the latest exposure: the handed shifts may be later than the true ones.
-    while (imu_i < imu.size() && imu[imu_i].t <= t_cam + 0.03) {
-      est.AddImu({sim.ToNs(imu[imu_i].t), imu[imu_i].gyro, imu[imu_i].accel});
-      ++imu_i;
+    // Across a gap, up to its first sample after it, as VioSystem's queue holds a frame.
+    double until = t_cam + 0.03;
+    if (until >= gap.from && until < gap.to) until = gap.to + 0.003;
+    while (imu_i < imu.size() && imu[imu_i].t <= until) {
+      const auto& m = imu[imu_i++];
+      if (m.t >= gap.from && m.t < gap.to) continue;
+      est.AddImu({sim.ToNs(m.t), m.gyro, m.accel});
     }
     est.AddFrame(tracks.Frame(t_cam));
     if (run.shift_at_15s.empty() && t_cam >= 15.0) run.shift_at_15s = est.TimeShifts();
@@ -217,6 +222,33 @@ TEST(EstimatorBackend, SlidingTracksEndWhereTheyLeaveTheirLandmark) {
   EXPECT_GT(on.rejected.slid, 100);
   EXPECT_LT(on.eval.ate_rmse_m, 0.7 * off.eval.ate_rmse_m);
   EXPECT_LT(clean_on.eval.ate_rmse_m, 1.2 * clean_off.eval.ate_rmse_m + 0.02);
+}
+
+// A newest pose that is off as a whole is no sign of sliding tracks. After an IMU gap the
+// window knows it bridged one, and while the bridged interval is in the window no track ends
+// for slide_px; the run keeps the accuracy it has without slide_px. Measured (0.3 px, no
+// sliders, 0.2 s gap at 12 s): 0.140 m without slide_px, 0.130 m with it (181 frames vetoed;
+// without the veto, on omni's rendered run, the same gap gave 0.912 m against 0.065 m).
+TEST(EstimatorBackend, ANewestPoseOffAsAWholeEndsNoTrack) {
+  test::SyntheticTrackOptions to;
+  to.per_camera = 60;
+  to.pixel_sigma = 0.3;
+  ImuGap gap;
+  gap.from = 12.0;
+  gap.to = 12.2;
+  EstimatorOptions eo;
+  eo.slide_px = 0.0;
+  const BackendRun off = RunBackend("driving_case1_smoke.yaml", 30.0, to, eo, {}, gap);
+  eo.slide_px = 1.0;
+  const BackendRun on = RunBackend("driving_case1_smoke.yaml", 30.0, to, eo, {}, gap);
+  std::printf(
+      "0.2 s IMU gap: ATE %.3f m without slide_px, %.3f m with it (%d ended, %d frames "
+      "vetoed)\n",
+      off.eval.ate_rmse_m, on.eval.ate_rmse_m, on.rejected.slid, on.rejected.slide_vetoed_frames);
+  ASSERT_GE(on.init_after_s, 0.0);
+  EXPECT_EQ(on.resets, 0);
+  EXPECT_GT(on.rejected.slide_vetoed_frames, 0);
+  EXPECT_LT(on.eval.ate_rmse_m, 1.2 * off.eval.ate_rmse_m + 0.02);
 }
 
 // The real EuRoC excerpt, the MAV standing still on the ground (rotors shaking it by up to

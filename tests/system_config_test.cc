@@ -122,9 +122,11 @@ TEST(SystemConfig, MistakesNameTheFileAndTheKey) {
   EXPECT_NE(message(kernel).find("frontend.fast_kernel"), std::string::npos) << message(kernel);
   EXPECT_NE(message(kernel).find("auto, avx2, avx512 or opencv"), std::string::npos);
   EXPECT_NE(message("/nonexistent/omni.yaml").find("file not found"), std::string::npos);
+  const std::string frac = Write("mfvins_frac.yaml", "estimator: {slide_max_fraction: 0}\n");
+  EXPECT_NE(message(frac).find("estimator.slide_max_fraction"), std::string::npos) << message(frac);
   const std::string broken = Write("mfvins_broken.yaml", "name: [unclosed\n");
   EXPECT_NE(message(broken).find("not valid YAML"), std::string::npos) << message(broken);
-  for (const std::string& p : {typo, type, det, sfm, fast, kernel, broken}) {
+  for (const std::string& p : {typo, type, det, sfm, fast, kernel, frac, broken}) {
     EXPECT_EQ(message(p).find('\n'), std::string::npos) << "one line: " << message(p);
   }
 }

@@ -1023,13 +1023,24 @@ void Estimator::RejectOutliers() {
   }
   // Sliding off its landmark: a track whose newest observation is more than slide_px off (and,
   // with slide_median_factor, stands out from the newest frame's other tracks) ends before
-  // that observation.
+  // that observation, unless so many do that the newest pose is what is off
+  // (slide_max_fraction).
   if (live.empty()) return;
   double limit = options_.slide_px;
   if (options_.slide_median_factor > 0) {
     std::vector<double> sorted = live_px;
     std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
     limit = std::max(limit, options_.slide_median_factor * sorted[sorted.size() / 2]);
+  }
+  const size_t beyond =
+      std::count_if(live_px.begin(), live_px.end(), [&](double px) { return px > limit; });
+  // An IMU gap bridged anywhere in the window (a dropout, saturated or non-finite samples
+  // taken out) leaves poses that the IMU did not hold: residuals there say nothing of a track.
+  const bool bridged = std::any_of(frames_.begin(), frames_.end(),
+                                   [](const auto& f) { return f->pre && f->pre->gap_steps() > 0; });
+  if (bridged || beyond > options_.slide_max_fraction * live.size()) {
+    ++track_rejections_.slide_vetoed_frames;
+    return;
   }
   for (size_t i = 0; i < live.size(); ++i) {
     if (live_px[i] <= limit) continue;

@@ -70,6 +70,11 @@ struct EstimatorOptions {
   // omni with an IMU gap it holds the ATE (0.110 m against 0.912 m without it), but at 3 it
   // raised omni_overlap's median on driving_case1_smoke from 0.016 to 0.123 m.
   double slide_median_factor = 0.0;
+  // < 1: when more than this fraction of the newest frame's solved tracks lands beyond the
+  // slide limit, it is the newest pose that is off, not its tracks: none ends in that frame.
+  // A frame of ordinary tracking ends under 10 % of them. (While an IMU gap is bridged in the
+  // window, none ends either, whatever this is.)
+  double slide_max_fraction = 1.0;
   // When the oldest keyframe is marginalized, which of the tracks anchored in it enter the
   // prior. true (VINS-Mono): all of them, and those still tracked live on, re-anchored in the
   // next frame, so their later observations count twice: once in the prior, once as factors.
@@ -195,6 +200,7 @@ struct ImuConsistency {
 // range), and ended where they began to slide (slide_px).
 struct TrackRejections {
   int outliers = 0, slid = 0;
+  int slide_vetoed_frames = 0;  // slide_max_fraction: frames whose newest pose was off
 };
 
 struct EstimatorState {

@@ -227,6 +227,7 @@ SystemConfig LoadSystemConfig(const std::string& path, const std::vector<std::st
                     "outlier_px",
                     "slide_px",
                     "slide_median_factor",
+                    "slide_max_fraction",
                     "marginalize_live_tracks",
                     "time_offset_compensation",
                     "use_cross_camera",
@@ -285,6 +286,9 @@ SystemConfig LoadSystemConfig(const std::string& path, const std::vector<std::st
   es.Get("outlier_px", &e.outlier_px);
   es.Get("slide_px", &e.slide_px);
   es.Get("slide_median_factor", &e.slide_median_factor);
+  es.Get("slide_max_fraction", &e.slide_max_fraction);
+  if (!(e.slide_max_fraction > 0 && e.slide_max_fraction <= 1))
+    throw ConfigError(path, "estimator.slide_max_fraction", "must be within (0, 1]");
   es.Get("marginalize_live_tracks", &e.marginalize_live_tracks);
   es.Get("time_offset_compensation", &e.time_offset_compensation);
   es.Get("use_cross_camera", &e.use_cross_camera);
