@@ -16,5 +16,10 @@ estimator:
   window: 10
   sfm_cameras: [0, 2, 1, 3]
   sigma_px: 1.0
+  # A track whose newest observation lands more than one sigma (1 px) from its solved
+  # landmark has begun to slide off it: it ends there (as omni_overlap). The ATE median over
+  # noise seeds 0-2 falls on each of the five DRIVING smoke scenarios (docs/results.md,
+  # "omni ends sliding tracks too"); no track ends while an IMU gap is bridged in the window.
+  slide_px: 1.0
   max_iterations: 5
   use_depth: false
