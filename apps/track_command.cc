@@ -168,12 +168,12 @@ void AddTrackCommand(CLI::App& app) {
         if (!o->errors_csv.empty()) {
           auto csv = std::make_shared<std::ofstream>(o->errors_csv);
           if (!*csv) throw std::runtime_error(o->errors_csv + ": cannot write");
-          *csv << "t_ns,id,camera,age,u,v,u_true,v_true,error_px\n";
+          *csv << "t_ns,id,camera,age,u,v,u_true,v_true,error_px,corner_strength\n";
           accuracy->on_error = [csv](int64_t t_ns, const FeatureObservation& ob, const Vec2& tp,
                                      double e) {
             *csv << t_ns << ',' << ob.id << ',' << ob.camera << ',' << ob.track_length - 1 << ','
                  << ob.px.x() << ',' << ob.px.y() << ',' << tp.x() << ',' << tp.y() << ',' << e
-                 << '\n';
+                 << ',' << ob.corner_strength << '\n';
           };
         }
       }

@@ -420,3 +420,31 @@ TEST(FrontendDebug, MosaicMarksDetectedTrackedAndPredicted) {
 
 }  // namespace
 }  // namespace mfvins
+
+namespace mfvins {
+namespace {
+
+// CornerStrength: the smaller eigenvalue of the mean structure tensor. A flat patch and a
+// straight edge have none (an edge pins a feature across it only); a corner has one, and it
+// grows with the square of the contrast.
+TEST(CornerStrength, IsZeroOnFlatPatchesAndEdgesAndGrowsWithCornerContrast) {
+  cv::Mat flat(64, 64, CV_8UC1, cv::Scalar(100));
+  cv::Mat edge = flat.clone();
+  edge(cv::Rect(32, 0, 32, 64)).setTo(180);
+  cv::Mat corner = flat.clone();
+  corner(cv::Rect(32, 32, 32, 32)).setTo(180);
+  cv::Mat faint = flat.clone();
+  faint(cv::Rect(32, 32, 32, 32)).setTo(140);
+  const cv::Point2f c(32, 32);
+  EXPECT_EQ(CornerStrength(flat, c, 10), 0.0);
+  EXPECT_NEAR(CornerStrength(edge, c, 10), 0.0, 1e-9);
+  const double strong = CornerStrength(corner, c, 10), weak = CornerStrength(faint, c, 10);
+  EXPECT_GT(strong, 10.0);
+  EXPECT_NEAR(strong / weak, 4.0, 1e-6);  // twice the contrast, four times the eigenvalue
+  // At the image border the window is cut, not read outside.
+  EXPECT_GE(CornerStrength(corner, cv::Point2f(0, 0), 10), 0.0);
+  EXPECT_GE(CornerStrength(corner, cv::Point2f(63, 63), 10), 0.0);
+}
+
+}  // namespace
+}  // namespace mfvins

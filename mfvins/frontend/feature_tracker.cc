@@ -41,7 +41,8 @@ struct Frontend::CameraState {
   std::vector<uint64_t> ids;
   std::vector<Vec2> px;
   std::vector<int> length;
-  std::vector<Vec2> velocity;  // [px/s], aligned with px
+  std::vector<Vec2> velocity;   // [px/s], aligned with px
+  std::vector<float> strength;  // CornerStrength at birth, aligned with px
   // reference_refine: each track's reference (affine: its patch and its warp into the last
   // image; translation: the reference image's full-resolution LK level and the pixel there),
   // and the frames since it was taken. A null reference is renewed in KeepTracks.
@@ -55,6 +56,7 @@ struct Frontend::CameraState {
   cv::Mat current;  // this frame's image (8-bit), while its stages run and the merge
   // Results of the parallel part, merged in camera order.
   std::vector<Vec2> new_corners;
+  std::vector<float> new_strength;  // aligned with new_corners
   std::vector<int> finished_lengths;
   CameraFrontendDebug debug;
 
@@ -128,6 +130,28 @@ std::string CameraHealthName(CameraHealth h) {
   return "?";
 }
 
+double CornerStrength(const cv::Mat& gray, const cv::Point2f& p, int half) {
+  const int cx = static_cast<int>(std::lround(p.x)), cy = static_cast<int>(std::lround(p.y));
+  double xx = 0, xy = 0, yy = 0;
+  int n = 0;
+  for (int y = std::max(cy - half, 1); y <= std::min(cy + half, gray.rows - 2); ++y) {
+    const uint8_t* up = gray.ptr<uint8_t>(y - 1);
+    const uint8_t* row = gray.ptr<uint8_t>(y);
+    const uint8_t* dn = gray.ptr<uint8_t>(y + 1);
+    for (int x = std::max(cx - half, 1); x <= std::min(cx + half, gray.cols - 2); ++x) {
+      const double gx = 0.5 * (row[x + 1] - row[x - 1]), gy = 0.5 * (dn[x] - up[x]);
+      xx += gx * gx;
+      xy += gx * gy;
+      yy += gy * gy;
+      ++n;
+    }
+  }
+  if (!n) return 0.0;
+  xx /= n, xy /= n, yy /= n;
+  const double tr = 0.5 * (xx + yy), det = xx * yy - xy * xy;
+  return tr - std::sqrt(std::max(tr * tr - det, 0.0));
+}
+
 cv::Mat ToGray8(const cv::Mat& image) {
   cv::Mat gray = image;
   if (gray.channels() == 3) cv::cvtColor(gray, gray, cv::COLOR_BGR2GRAY);
@@ -190,6 +214,7 @@ void Frontend::CameraState::EndAllTracks() {
   px.clear();
   length.clear();
   velocity.clear();
+  strength.clear();
   ref.clear();
   ref_image.clear();
   ref_px.clear();
@@ -408,6 +433,7 @@ void Frontend::CameraState::KeepTracks(const Candidates& c, int64_t t_ns) {
   std::vector<uint64_t> n_ids;
   std::vector<Vec2> n_px, n_velocity;
   std::vector<int> n_length;
+  std::vector<float> n_strength;
   // The references of the kept tracks: moved aside, and the kept or renewed ones pushed back.
   auto o_ref = std::move(ref);
   auto o_ref_image = std::move(ref_image);
@@ -428,6 +454,7 @@ void Frontend::CameraState::KeepTracks(const Candidates& c, int64_t t_ns) {
     n_ids.push_back(ids[i]);
     n_px.push_back(q);
     n_length.push_back(length[i] + 1);
+    n_strength.push_back(strength[i]);
     n_velocity.push_back(dt > 0 ? Vec2((q - px[i]) / dt) : Vec2::Zero());
     debug.tracked.push_back(q);
     debug.predicted.push_back(c.predicted[i]);
@@ -447,6 +474,7 @@ void Frontend::CameraState::KeepTracks(const Candidates& c, int64_t t_ns) {
   px = std::move(n_px);
   length = std::move(n_length);
   velocity = std::move(n_velocity);
+  strength = std::move(n_strength);
 }
 
 // New corners where tracks are missing.
@@ -464,7 +492,10 @@ void Frontend::CameraState::DetectCorners(const cv::Mat& image, FeatureDetector&
   detector.Detect(image, mask, existing, options->max_features, &corners);
   debug.detection_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-  for (const auto& p : corners) new_corners.emplace_back(p.x, p.y);
+  for (const auto& p : corners) {
+    new_corners.emplace_back(p.x, p.y);
+    new_strength.push_back(static_cast<float>(CornerStrength(image, p, options->lk_window / 2)));
+  }
   debug.detected = new_corners;
 }
 
@@ -473,6 +504,7 @@ void Frontend::CameraState::ProcessImage(const cv::Mat& raw, int64_t t_ns,
                                          const std::vector<ImuSample>& imu, const Vec3& bg,
                                          FeatureDetector& detector) {
   new_corners.clear();
+  new_strength.clear();
   finished_lengths.clear();
   debug = CameraFrontendDebug();
   if (raw.empty()) {  // no image: tracks wait
@@ -547,11 +579,13 @@ FeatureFrame Frontend::Process(const FrameBundle& frame, const std::vector<ImuSa
       metrics_.detection_ms_total[c] += st.debug.detection_ms;
       ++metrics_.detection_calls[c];
     }
-    for (const Vec2& p : st.new_corners) {
+    for (size_t k = 0; k < st.new_corners.size(); ++k) {
+      const Vec2& p = st.new_corners[k];
       st.ids.push_back(next_id_++);
       st.px.push_back(p);
       st.length.push_back(1);
       st.velocity.push_back(Vec2::Zero());
+      st.strength.push_back(st.new_strength[k]);
       if (options_.reference_refine != ReferenceRefine::kOff) st.PushReference(p);
       ++metrics_.detected;
     }
@@ -568,6 +602,7 @@ FeatureFrame Frontend::Process(const FrameBundle& frame, const std::vector<ImuSa
       o.bearing = b ? *b : Vec3::UnitZ();
       o.track_length = st.length[i];
       o.velocity = st.velocity[i];
+      o.corner_strength = st.strength[i];
       out.features.push_back(o);
     }
     out.cameras[c] = st.debug;

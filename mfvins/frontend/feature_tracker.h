@@ -84,6 +84,10 @@ struct FeatureObservation {
   Vec3 bearing = Vec3::UnitZ();  // calibrated model, unit
   Vec2 velocity = Vec2::Zero();  // [px/s], zero on a feature's first frame
   int track_length = 1;          // frames this feature has been seen in, this one included
+  // The smaller eigenvalue of the mean structure tensor over the LK window around the corner
+  // where it was detected [(grey levels / px)^2]: how well its image pins it down in its
+  // weaker direction (an edge: near 0). 0 where unknown (a frontend that does not say).
+  double corner_strength = 0.0;
 };
 
 // What one camera did on one frame: the debugging view of the frontend.
@@ -184,5 +188,7 @@ class Frontend {
 // 8-bit grayscale from 8- or 16-bit input (16-bit is scaled by its own range so dim
 // 16-bit frames keep their contrast).
 cv::Mat ToGray8(const cv::Mat& image);
+// FeatureObservation::corner_strength of the 8-bit image at p over (2 half + 1)^2 pixels.
+double CornerStrength(const cv::Mat& gray, const cv::Point2f& p, int half);
 
 }  // namespace mfvins
