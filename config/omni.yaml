@@ -16,10 +16,9 @@ estimator:
   window: 10
   sfm_cameras: [0, 2, 1, 3]
   sigma_px: 1.0
-  # A track whose newest observation lands more than one sigma (1 px) from its solved
-  # landmark has begun to slide off it: it ends there (as omni_overlap). The ATE median over
-  # noise seeds 0-2 falls on each of the five DRIVING smoke scenarios (docs/results.md,
-  # "omni ends sliding tracks too"); no track ends while an IMU gap is bridged in the window.
-  slide_px: 1.0
+  # slide_px: 1.0 (as omni_overlap) lowers the ATE medians of all five DRIVING smoke scenarios
+  # and of all seven full runs, but stays off here for now: with it, loop closure raises the ATE
+  # on loop_smoke (0.218 -> 0.285 m) and the estimator on exact tracks + 0.5 px gets worse with
+  # 150 features (docs/results.md, "Ending sliding tracks on omni: measured, not the default").
   max_iterations: 5
   use_depth: false
