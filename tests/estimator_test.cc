@@ -227,7 +227,7 @@ TEST(EstimatorBackend, SlidingTracksEndWhereTheyLeaveTheirLandmark) {
 // A newest pose that is off as a whole is no sign of sliding tracks. After an IMU gap the
 // window knows it bridged one, and while the bridged interval is in the window no track ends
 // for slide_px; the run keeps the accuracy it has without slide_px. Measured (0.3 px, no
-// sliders, 0.2 s gap at 12 s): 0.140 m without slide_px, 0.130 m with it (181 frames vetoed;
+// sliders, 0.2 s gap at 12 s): 0.140 m without slide_px, 0.130 m with it (173 frames vetoed;
 // without the veto, on omni's rendered run, the same gap gave 0.912 m against 0.065 m).
 TEST(EstimatorBackend, ANewestPoseOffAsAWholeEndsNoTrack) {
   test::SyntheticTrackOptions to;

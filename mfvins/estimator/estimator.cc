@@ -1034,6 +1034,7 @@ void Estimator::RejectOutliers() {
   }
   const size_t beyond =
       std::count_if(live_px.begin(), live_px.end(), [&](double px) { return px > limit; });
+  if (beyond == 0) return;
   // An IMU gap bridged anywhere in the window (a dropout, saturated or non-finite samples
   // taken out) leaves poses that the IMU did not hold: residuals there say nothing of a track.
   const bool bridged = std::any_of(frames_.begin(), frames_.end(),

@@ -200,7 +200,9 @@ struct ImuConsistency {
 // range), and ended where they began to slide (slide_px).
 struct TrackRejections {
   int outliers = 0, slid = 0;
-  int slide_vetoed_frames = 0;  // slide_max_fraction: frames whose newest pose was off
+  // Frames where slide_px would have ended tracks but the newest pose was judged off instead
+  // (an IMU gap bridged in the window, or slide_max_fraction).
+  int slide_vetoed_frames = 0;
 };
 
 struct EstimatorState {
