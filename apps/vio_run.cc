@@ -384,6 +384,14 @@ VioRunOutput RunVioJob(const VioRunInput& in) {
         const double yaw =
             std::abs(std::remainder(YawOf(a->R()) - YawOf(b->R()), 2 * M_PI)) * 180.0 / M_PI;
         lj << ", \"true_distance_m\": " << d << ", \"true_yaw_deg\": " << yaw;
+        if (c.accepted) {  // the edge against the truth: the query's body in the match's
+          const SE3 truth = b->Inverse() * *a;
+          lj << ", \"edge_error_m\": "
+             << (c.T_match_query.translation() - truth.translation()).norm()
+             << ", \"edge_error_yaw_deg\": "
+             << std::abs(std::remainder(YawOf(c.T_match_query.R()) - YawOf(truth.R()), 2 * M_PI)) *
+                    180.0 / M_PI;
+        }
         if (c.accepted) out.loop_max_error_m = std::max(out.loop_max_error_m, d);
         if (c.accepted && (d > 1.0 || yaw > 10.0)) ++out.loops_false;
       }

@@ -224,6 +224,33 @@ TEST(EstimatorBackend, SlidingTracksEndWhereTheyLeaveTheirLandmark) {
   EXPECT_LT(clean_on.eval.ate_rmse_m, 1.2 * clean_off.eval.ate_rmse_m + 0.02);
 }
 
+// White pixel noise crosses a 1 px slide limit now and then (about one solve in ten at
+// 0.5 px), and ending those tracks for good starves the window: on tracks without sliders the
+// run is lost. Asked to hold over slide_frames solves running, the slide test leaves most of
+// them alone and the run keeps the accuracy it has without slide_px. Measured: 6.811 m with
+// 642 tracks ended at once, 0.211 m with 341 ended over three solves.
+TEST(EstimatorBackend, ASlideHeldOverFramesSparesNoisyTracks) {
+  test::SyntheticTrackOptions to;
+  to.per_camera = 60;
+  to.pixel_sigma = 0.5;
+  EstimatorOptions eo;
+  const BackendRun off = RunBackend("driving_case1_smoke.yaml", 30.0, to, eo);
+  eo.slide_px = 1.0;
+  const BackendRun once = RunBackend("driving_case1_smoke.yaml", 30.0, to, eo);
+  eo.slide_frames = 3;
+  const BackendRun held = RunBackend("driving_case1_smoke.yaml", 30.0, to, eo);
+  std::printf(
+      "0.5 px, no sliders: ATE %.3f m without slide_px; %.3f m ending at once (%d ended), "
+      "%.3f m over 3 solves (%d ended)\n",
+      off.eval.ate_rmse_m, once.eval.ate_rmse_m, once.rejected.slid, held.eval.ate_rmse_m,
+      held.rejected.slid);
+  ASSERT_GE(off.init_after_s, 0.0);
+  ASSERT_GE(held.init_after_s, 0.0);
+  EXPECT_LT(held.rejected.slid, once.rejected.slid * 3 / 4);
+  EXPECT_LT(held.eval.ate_rmse_m, 1.5 * off.eval.ate_rmse_m + 0.02);
+  EXPECT_GT(once.eval.ate_rmse_m, 3 * off.eval.ate_rmse_m);
+}
+
 // A newest pose that is off as a whole is no sign of sliding tracks. After an IMU gap the
 // window knows it bridged one, and while the bridged interval is in the window no track ends
 // for slide_px; the run keeps the accuracy it has without slide_px. Measured (0.3 px, no

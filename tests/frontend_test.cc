@@ -3,10 +3,12 @@
 // TUM VI frames.
 #include <gtest/gtest.h>
 
+#include <map>
 #include <opencv2/features2d.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <random>
+#include <set>
 
 #include "mfvins/frontend/feature_tracker.h"
 #include "mfvins/frontend/frontend_debug.h"
@@ -386,6 +388,60 @@ TEST(Frontend, TracksRealTumViFrames16Bit) {
   int beyond_first = 0;
   for (const auto& o : out.features) beyond_first += o.track_length >= 2;
   EXPECT_EQ(beyond_first, static_cast<int>(dbg.tracked.size()));
+}
+
+// Tracks the estimator ended (EndTracks) leave the frontend at once: the next frame carries
+// none of their ids, and new corners take their place, with the reference refinement's
+// per-track state kept aligned for the tracks that stay.
+TEST(Frontend, EndedTracksLeaveAndNewCornersTakeTheirPlace) {
+  const std::string dir = test::SharedDataDir() + "/tumvi_fisheye/";
+  const cv::Mat f0 = cv::imread(dir + "seq_1024_frame0.png", cv::IMREAD_UNCHANGED);
+  const cv::Mat f1 = cv::imread(dir + "seq_1024_frame1.png", cv::IMREAD_UNCHANGED);
+  ASSERT_FALSE(f0.empty());
+  CameraRig rig = LoadCamchain(dir + "kalibr_imucam_chain_512.yaml");
+  rig.cameras.resize(1);
+  for (double& k : rig.cameras[0].intrinsics) k *= 2.0;
+  rig.cameras[0].width = 1024;
+  rig.cameras[0].height = 1024;
+  FrontendOptions fo;
+  fo.lens_fov_deg = 190.0;
+  fo.max_features = 300;
+  fo.reference_refine = ReferenceRefine::kTranslation;
+  Frontend kept(rig, fo), ending(rig, fo);
+  const FrameBundle a{1000000000, {f0}, {}}, b{1050000000, {f1}, {}}, c{1100000000, {f0}, {}};
+  kept.Process(a, {});
+  ending.Process(a, {});
+  const FeatureFrame out_b = kept.Process(b, {});
+  ASSERT_EQ(ending.Process(b, {}).features.size(), out_b.features.size());
+  std::vector<uint64_t> end;
+  for (size_t i = 0; i < out_b.features.size(); i += 3) end.push_back(out_b.features[i].id);
+  ending.EndTracks(end);
+  const FeatureFrame kept_c = kept.Process(c, {}), ended_c = ending.Process(c, {});
+  auto born = [](const FeatureFrame& f) {
+    int n = 0;
+    for (const auto& o : f.features) n += o.track_length == 1;
+    return n;
+  };
+  std::set<uint64_t> ids;
+  for (const auto& o : ended_c.features) ids.insert(o.id);
+  int back = 0;
+  for (uint64_t id : end) back += ids.count(id) > 0;
+  // Every track that stays is where the frontend that ended none has it.
+  std::map<uint64_t, Vec2> where;
+  for (const auto& o : kept_c.features) where[o.id] = o.px;
+  int stayed = 0, moved = 0;
+  for (const auto& o : ended_c.features) {
+    if (o.track_length == 1 || !where.count(o.id)) continue;
+    ++stayed;
+    moved += (where[o.id] - o.px).norm() > 1e-3;
+  }
+  std::printf("%zu ended: %d back; new corners %d against %d; %d stayed, %d moved\n", end.size(),
+              back, born(ended_c), born(kept_c), stayed, moved);
+  EXPECT_GT(end.size(), 30u);
+  EXPECT_EQ(back, 0);
+  EXPECT_GT(born(ended_c), born(kept_c) + static_cast<int>(end.size()) / 2);
+  EXPECT_GT(stayed, 50);
+  EXPECT_EQ(moved, 0);
 }
 
 }  // namespace

@@ -47,9 +47,17 @@ LoopRun RunWithLoops(const std::string& dataset) {
     r.worst_distance_m = std::max(r.worst_distance_m, d);
     r.worst_yaw_deg = std::max(r.worst_yaw_deg, yaw);
     if (d >= 1.0 || yaw >= 10.0) ++r.false_loops;
+    // The edge against the truth: the query's body in the match's, as measured and as true.
+    const SE3 truth = b->Inverse() * *a;
+    const double edge_m = (c.T_match_query.translation() - truth.translation()).norm();
+    const double edge_yaw =
+        std::abs(std::remainder(YawOf(c.T_match_query.R()) - YawOf(truth.R()), 2 * M_PI)) * 180.0 /
+        M_PI;
     std::printf(
-        "loop: keyframe at %.2f s matches %.2f s (%d inliers), truly %.3f m and %.2f deg apart\n",
-        c.query_ns * 1e-9 - gt.front().t, c.match_ns * 1e-9 - gt.front().t, c.inliers, d, yaw);
+        "loop: keyframe at %.2f s matches %.2f s (%d inliers), truly %.3f m and %.2f deg apart; "
+        "edge off by %.3f m and %.2f deg\n",
+        c.query_ns * 1e-9 - gt.front().t, c.match_ns * 1e-9 - gt.front().t, c.inliers, d, yaw,
+        edge_m, edge_yaw);
   }
   if (vio.trajectory().size() > 10) {
     r.ate_odometry = EvaluateTrajectory(vio.trajectory(), gt, AlignMode::kPosYaw).ate_rmse_m;

@@ -3,6 +3,9 @@
 // velocities, while accelerating out of rest and through a corner.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <string>
+
 #include "mfvins/estimator/visual_inertial_alignment.h"
 #include "sim/imu_simulator.h"
 #include "sim/scenario.h"
@@ -94,6 +97,41 @@ TEST(VisualInertialAlignment, RecoversScaleGravityBiasAndVelocities) {
     }
   }
   ExpectRecovered(Align(traj, t_turn - 1.5, t_turn + 1.5, 0.4), "turn", 0.05);
+}
+
+// The scale is observed through acceleration: on the ramp out of rest its standard deviation
+// is small; at constant speed on a straight (the window an initialization on a moving start
+// meets) it is large, whatever the scale found.
+TEST(VisualInertialAlignment, TheScaleUncertaintyTellsARampFromConstantSpeed) {
+  const auto sc =
+      sim::LoadScenario(test::SourceDir() + "/scenarios/driving_case1.yaml", test::SourceDir());
+  const sim::Trajectory traj(sc.trajectory);
+  const Window ramp = Align(traj, 0.3, 2.5, 2.7);
+  ASSERT_TRUE(ramp.result.ok) << ramp.result.why;
+  // The steadiest 2.2 s: the smallest peak acceleration and yaw rate.
+  double t_steady = -1, best = 1e9;
+  for (double t = 5; t < 100; t += 0.5) {
+    double worst = 0;
+    for (double u = t; u <= t + 2.2; u += 0.05) {
+      const sim::BodyState a = traj.StateAt(u), b = traj.StateAt(u + 0.05);
+      worst = std::max({worst, (b.v_w - a.v_w).norm() / 0.05, 10 * std::abs(a.omega_b.z())});
+    }
+    if (worst < best) {
+      best = worst;
+      t_steady = t;
+    }
+  }
+  ASSERT_GE(t_steady, 0);
+  const Window steady = Align(traj, t_steady, t_steady + 2.2, 2.7);
+  std::printf("scale sigma: ramp %.2f %%, constant speed at %.1f s (peak %.3f m/s^2) %s\n",
+              100 * ramp.result.scale_rel_sigma, t_steady, best,
+              steady.result.ok
+                  ? (std::to_string(100 * steady.result.scale_rel_sigma) + " %").c_str()
+                  : steady.result.why.c_str());
+  EXPECT_LT(ramp.result.scale_rel_sigma, 0.02);
+  if (steady.result.ok) EXPECT_GT(steady.result.scale_rel_sigma, 5 * ramp.result.scale_rel_sigma);
+  // A known scale is no estimate: no uncertainty is claimed for it.
+  EXPECT_EQ(Align(traj, 0.3, 1.3, 2.7, 2.7).result.scale_rel_sigma, 0.0);
 }
 
 TEST(VisualInertialAlignment, AKnownScaleIsHeldAndGravityFollowsOnAShortWindow) {

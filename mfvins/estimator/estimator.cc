@@ -198,6 +198,7 @@ struct Estimator::Track {
   bool solved = false;
   bool from_depth = false;
   bool reborn = false;  // its birth observation has left the window: reads no range again
+  int over_slide = 0;   // consecutive solves whose newest observation was beyond the slide limit
   // Rays on the landmark: its own camera's and every cross-camera view.
   int Views() const {
     int n = static_cast<int>(obs.size());
@@ -604,6 +605,8 @@ bool Estimator::TryInitialize() {
   for (size_t k = 1; k < frames_.size(); ++k) in.pre.push_back(frames_[k]->pre.get());
   const AlignmentResult al = AlignVisualInertial(in, options_.gravity);
   if (!al.ok) return wait("visual-inertial alignment: " + al.why);
+  if (options_.init_max_scale_sigma > 0 && al.scale_rel_sigma > options_.init_max_scale_sigma)
+    return wait("scale not yet observable");
   if (al.gyro_bias.norm() > options_.init_max_gyro_bias)
     return wait("gyroscope bias from structure from motion implausible");
   // The camera rotations must agree with the gyroscope once its bias is removed: a wrong
@@ -657,10 +660,11 @@ bool Estimator::TryInitialize() {
   char msg[256];
   std::snprintf(
       msg, sizeof(msg),
-      "initialized on camera %d: scale %.4f%s, gyro bias [%.4f %.4f %.4f], rotations "
+      "initialized on camera %d: scale %.4f (sigma %.1f %%)%s, gyro bias [%.4f %.4f %.4f], "
+      "rotations "
       "within %.2f deg of the gyroscope, accel spread %.3f m/s^2, travel %.2f m over "
       "the window's %.2f s, %d tracks",
-      sfm_cam, al.scale,
+      sfm_cam, al.scale, 100.0 * al.scale_rel_sigma,
       in.known_scale > 0
           ? (" (from " + std::to_string(metric_landmarks) + " two-camera landmarks)").c_str()
           : "",
@@ -1022,9 +1026,11 @@ void Estimator::RejectOutliers() {
     }
   }
   // Sliding off its landmark: a track whose newest observation is more than slide_px off (and,
-  // with slide_median_factor, stands out from the newest frame's other tracks) ends before
-  // that observation, unless so many do that the newest pose is what is off
-  // (slide_max_fraction).
+  // with slide_median_factor, stands out from the newest frame's other tracks) on slide_frames
+  // solves in a row ends before those observations, unless so many do that the newest pose is
+  // what is off (slide_max_fraction). A slider's residual grows from frame to frame; white
+  // pixel noise crosses the limit now and then (correlated over solves through the anchor's
+  // own noise, so a run of three halves the false ends, measured at 0.5 px).
   if (live.empty()) return;
   double limit = options_.slide_px;
   if (options_.slide_median_factor > 0) {
@@ -1032,21 +1038,34 @@ void Estimator::RejectOutliers() {
     std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
     limit = std::max(limit, options_.slide_median_factor * sorted[sorted.size() / 2]);
   }
-  const size_t beyond =
-      std::count_if(live_px.begin(), live_px.end(), [&](double px) { return px > limit; });
-  if (beyond == 0) return;
+  const int runs = std::max(1, options_.slide_frames);
+  size_t beyond = 0;
+  for (size_t i = 0; i < live.size(); ++i)
+    if (live_px[i] > limit && live[i].second->over_slide + 1 >= runs) ++beyond;
   // An IMU gap bridged anywhere in the window (a dropout, saturated or non-finite samples
-  // taken out) leaves poses that the IMU did not hold: residuals there say nothing of a track.
+  // taken out) leaves poses that the IMU did not hold: residuals there say nothing of a track,
+  // and are not counted towards a run either.
   const bool bridged = std::any_of(frames_.begin(), frames_.end(),
                                    [](const auto& f) { return f->pre && f->pre->gap_steps() > 0; });
-  if (bridged || beyond > options_.slide_max_fraction * live.size()) {
+  if (bridged) {
+    if (beyond > 0) ++track_rejections_.slide_vetoed_frames;
+    return;
+  }
+  if (beyond > options_.slide_max_fraction * live.size()) {
     ++track_rejections_.slide_vetoed_frames;
     return;
   }
   for (size_t i = 0; i < live.size(); ++i) {
-    if (live_px[i] <= limit) continue;
-    live[i].second->obs.pop_back();
+    Track& t = *live[i].second;
+    if (live_px[i] <= limit) {
+      t.over_slide = 0;
+      continue;
+    }
+    if (++t.over_slide < runs) continue;
+    // The run's observations go (those of frames still in the window); two stay at least.
+    for (int k = 0; k < t.over_slide && t.obs.size() > 2; ++k) t.obs.pop_back();
     ended_.insert(live[i].first);
+    newly_ended_.push_back(live[i].first);
     ++track_rejections_.slid;
   }
 }

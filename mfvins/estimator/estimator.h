@@ -36,6 +36,7 @@
 #include <memory>
 #include <set>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "mfvins/camera/camera_model.h"
@@ -65,6 +66,11 @@ struct EstimatorOptions {
   // slowly followed by the tracker): it ends there, its earlier observations stay, and its id
   // is not taken up again while the frontend keeps following it (0: off).
   double slide_px = 0.0;
+  // A track ends for slide_px only when its newest observation was beyond the limit on this
+  // many solves in a row (1: at once). Against white pixel noise of sigma s a limit L is
+  // crossed with probability exp(-L^2 / 2 s^2) per solve: 13.5 % for 1 px at 0.5 px, 0.25 %
+  // three solves running.
+  int slide_frames = 1;
   // > 0: ... and more than this many times the median residual of the newest frame's tracks,
   // so that a newest pose that is off as a whole (after an IMU gap) ends no track. Off: on
   // omni with an IMU gap it holds the ATE (0.110 m against 0.912 m without it), but at 3 it
@@ -131,6 +137,10 @@ struct EstimatorOptions {
   double init_max_gyro_bias = 0.1;           // [rad/s]
   double init_max_rotation_error_deg = 1.0;  // SfM rotations against the gyroscope
   double init_min_travel_m = 0.5;            // window's first to last frame, metric
+  // > 0: initialization waits while the alignment's scale is this uncertain (its standard
+  // deviation relative to it): a window of straight driving at constant speed leaves the
+  // scale unobservable whatever the excitation test says (0: no such wait).
+  double init_max_scale_sigma = 0.0;
   // Before initialization, no two keyframes closer than this [s], also while the window fills
   // (0: parallax alone decides, and the window fills with the first frames). Equal to
   // init_keyframe_interval_s it takes a keyframe every 0.25 s: the first window then spans
@@ -252,6 +262,8 @@ class Estimator {
   const EstimatorTimings& timings() const { return timings_; }
   const ImuConsistency& imu_consistency() const { return imu_consistency_; }
   const TrackRejections& track_rejections() const { return track_rejections_; }
+  // The ids slide_px ended since the last call, in the order they ended.
+  std::vector<uint64_t> TakeEndedTracks() { return std::exchange(newly_ended_, {}); }
   // Initialization attempts, resets and other notable moments, in order.
   const std::vector<EstimatorEvent>& events() const { return events_; }
   int resets() const { return resets_; }
@@ -352,7 +364,8 @@ class Estimator {
   std::vector<ImuSample> imu_;  // recent samples
   std::deque<std::unique_ptr<Frame>> frames_;
   std::map<uint64_t, Track> tracks_;
-  std::set<uint64_t> ended_;  // slide_px: ids the frontend still tracks, no longer taken
+  std::vector<uint64_t> newly_ended_;  // ended_'s additions since TakeEndedTracks
+  std::set<uint64_t> ended_;           // slide_px: ids the frontend still tracks, no longer taken
   std::shared_ptr<MarginalizationPrior> prior_;
   std::unique_ptr<ceres::Manifold> pose_manifold_;
   std::unique_ptr<ceres::LossFunction> loss_;

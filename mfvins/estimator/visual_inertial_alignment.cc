@@ -45,7 +45,13 @@ AlignmentResult AlignVisualInertial(AlignmentInput& in, double gravity) {
   const Vec3 t_bc = in.T_b_c.translation();
 
   // Unknowns x = [v_0 .. v_n-1 (3 each), g (3), s (1)]; optionally g = |g| (g0 + B w).
+  // The last solve's normal matrix, and its sum of squared residuals and row count.
+  Eigen::MatrixXd H_last;
+  double zz = 0.0;
+  int rows = 0;
   auto solve = [&](const Vec3* g_dir, Eigen::MatrixXd* B_out) -> Eigen::VectorXd {
+    zz = 0.0;
+    rows = 0;
     const int ng = g_dir ? 2 : 3;
     const int dim = 3 * static_cast<int>(n) + ng + 1;
     Eigen::MatrixXd H = Eigen::MatrixXd::Zero(dim, dim);
@@ -93,6 +99,8 @@ AlignmentResult AlignVisualInertial(AlignmentInput& in, double gravity) {
       for (int i = 0; i < 3; ++i) idx.push_back(3 * static_cast<int>(k + 1) + i);
       for (int i = 0; i < ng; ++i) idx.push_back(3 * static_cast<int>(n) + i);
       idx.push_back(3 * static_cast<int>(n) + ng);
+      zz += zk.squaredNorm();
+      rows += 6;
       const Eigen::MatrixXd AtA = Ak.transpose() * Ak;
       const Eigen::VectorXd Atz = Ak.transpose() * zk;
       for (int r = 0; r < Ak.cols(); ++r) {
@@ -107,7 +115,10 @@ AlignmentResult AlignVisualInertial(AlignmentInput& in, double gravity) {
       H(is, is) += w;
       rhs[is] += w * in.known_scale;
     }
-    return H.ldlt().solve(rhs);
+    const Eigen::VectorXd x = H.ldlt().solve(rhs);
+    H_last = H;
+    zz += x.dot(H * x) - 2.0 * x.dot(rhs);  // sum |A x - z|^2 (the prior's rows included)
+    return x;
   };
 
   Eigen::VectorXd x = solve(nullptr, nullptr);
@@ -134,6 +145,13 @@ AlignmentResult AlignVisualInertial(AlignmentInput& in, double gravity) {
   }
   res.ok = true;
   res.scale = s;
+  if (in.known_scale <= 0 && rows > H_last.rows()) {
+    const int is = static_cast<int>(H_last.rows()) - 1;
+    Eigen::VectorXd e = Eigen::VectorXd::Zero(H_last.rows());
+    e[is] = 1.0;
+    const double var_s = H_last.ldlt().solve(e)[is] * std::max(zz, 0.0) / (rows - H_last.rows());
+    res.scale_rel_sigma = std::sqrt(std::max(var_s, 0.0)) / s;
+  }
   res.gravity_c0 = g;
   for (size_t k = 0; k < n; ++k) res.velocities_b.push_back(x.segment<3>(3 * k));
   return res;

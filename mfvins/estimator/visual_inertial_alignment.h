@@ -34,6 +34,9 @@ struct AlignmentResult {
   std::string why;  // when not ok
   Vec3 gyro_bias = Vec3::Zero();
   double scale = 0.0;
+  // The scale's standard deviation relative to it, from the least squares (its inverse
+  // normal matrix, scaled by the residual variance); 0 when a known scale held it.
+  double scale_rel_sigma = 0.0;
   Vec3 gravity_c0 = Vec3::Zero();
   std::vector<Vec3> velocities_b;  // v_k in body frame k
 };

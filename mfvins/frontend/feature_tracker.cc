@@ -9,6 +9,7 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/video/tracking.hpp>
 #include <stdexcept>
+#include <unordered_set>
 
 #include "mfvins/frontend/imu_rotation_predictor.h"
 #include "mfvins/frontend/reference_patch.h"
@@ -81,6 +82,8 @@ struct Frontend::CameraState {
   }
   void KeepTracks(const Candidates& c, int64_t t_ns);
   void EndAllTracks();
+  // Removes the tracks whose id is in `end`; returns their lengths.
+  std::vector<int> EndTracks(const std::unordered_set<uint64_t>& end);
   void DetectCorners(const cv::Mat& image, FeatureDetector& detector);
 };
 
@@ -477,6 +480,46 @@ void Frontend::CameraState::KeepTracks(const Candidates& c, int64_t t_ns) {
   strength = std::move(n_strength);
 }
 
+std::vector<int> Frontend::CameraState::EndTracks(const std::unordered_set<uint64_t>& end) {
+  std::vector<int> ended;
+  const bool refs = options->reference_refine != ReferenceRefine::kOff;
+  size_t k = 0;
+  for (size_t i = 0; i < ids.size(); ++i) {
+    if (end.count(ids[i])) {
+      ended.push_back(length[i]);
+      continue;
+    }
+    if (k != i) {
+      ids[k] = ids[i];
+      px[k] = px[i];
+      length[k] = length[i];
+      velocity[k] = velocity[i];
+      strength[k] = strength[i];
+      if (refs) {
+        ref[k] = std::move(ref[i]);
+        ref_image[k] = std::move(ref_image[i]);
+        ref_px[k] = ref_px[i];
+        warp[k] = warp[i];
+        ref_age[k] = ref_age[i];
+      }
+    }
+    ++k;
+  }
+  ids.resize(k);
+  px.resize(k);
+  length.resize(k);
+  velocity.resize(k);
+  strength.resize(k);
+  if (refs) {
+    ref.resize(k);
+    ref_image.resize(k);
+    ref_px.resize(k);
+    warp.resize(k);
+    ref_age.resize(k);
+  }
+  return ended;
+}
+
 // New corners where tracks are missing.
 void Frontend::CameraState::DetectCorners(const cv::Mat& image, FeatureDetector& detector) {
   const int wanted = options->max_features - static_cast<int>(px.size());
@@ -537,6 +580,17 @@ void Frontend::CameraState::ProcessImage(const cv::Mat& raw, int64_t t_ns,
   prev_image = image;
   prev_pyramid = std::move(pyramid);
   prev_t_ns = t_ns;
+}
+
+void Frontend::EndTracks(const std::vector<uint64_t>& ids) {
+  if (ids.empty()) return;
+  const std::unordered_set<uint64_t> end(ids.begin(), ids.end());
+  for (auto& cam : cams_) {
+    for (int l : cam->EndTracks(end)) {
+      ++metrics_.tracked_features;  // an ended track was followed over two frames at least
+      metrics_.tracked_frames_sum += l;
+    }
+  }
 }
 
 FeatureFrame Frontend::Process(const FrameBundle& frame, const std::vector<ImuSample>& imu,

@@ -56,6 +56,10 @@ struct FrontendOptions {
   // reference_max_age frames is renewed.
   ReferenceRefine reference_refine = ReferenceRefine::kOff;
   bool reference_drop = false;
+  // A track the estimator ended as a slider (estimator.slide_px) ends here too, so that its
+  // grid cell takes a new corner in the next frame (false: it is followed on, unused, until
+  // the tracker loses it).
+  bool end_slid_tracks = false;
   int reference_window = 15;
   double reference_min_zncc = 0.9;
   double reference_max_shift_px = 1.0;
@@ -163,6 +167,9 @@ class Frontend {
   // latest estimate (zero before it has one).
   FeatureFrame Process(const FrameBundle& frame, const std::vector<ImuSample>& imu,
                        const Vec3& gyro_bias = Vec3::Zero());
+  // Ends the tracks with these ids at once (those the estimator stopped taking), so that the
+  // next frame may start new corners where they were; unknown ids are ignored.
+  void EndTracks(const std::vector<uint64_t>& ids);
   // Metrics so far; live tracks count with their current length.
   FrontendMetrics Metrics() const;
   const FrontendOptions& options() const { return options_; }

@@ -221,6 +221,7 @@ void LoopClosure::Process(const WindowKeyframe& wk, const cv::Mat& image, int ca
       SE3 T_m_q;
       if (Verify(query, *keyframes_[k], &T_m_q, &log)) {
         graph_.AddLoop(keyframes_[k]->node, kf->node, T_m_q);
+        log.T_match_query = T_m_q;
         log.accepted = accepted = true;
       }
       logs.push_back(log);

@@ -67,6 +67,7 @@ struct LoopCandidateLog {  // one geometric verification, for tests and result.j
   int64_t query_ns = 0, match_ns = 0;
   double score = 0.0;
   int matches = 0, inliers = 0;
+  SE3 T_match_query;  // the verified edge: the query's body in the match's body frame
   bool accepted = false;
   std::string why;  // why it was refused
 };

@@ -96,18 +96,25 @@ double PoseGraph::Optimize() {
     for (int k = 1; k <= options_.sequential_edges && k <= static_cast<int>(j); ++k) {
       const Node &a = nodes_[j - k], &b = nodes_[j];
       if (a.segment != b.segment) break;
+      const SE3 T_a_b = a.vio.Inverse() * b.vio;
+      const double d = T_a_b.translation().norm();
       problem.AddResidualBlock(
-          FourDofEdge::Make(a.vio, a.vio.Inverse() * b.vio, options_.sigma_t, sy), nullptr,
-          nodes_[j - k].x, nodes_[j].x);
+          FourDofEdge::Make(
+              a.vio, T_a_b, std::hypot(options_.sigma_t, options_.odometry_drift * d),
+              std::hypot(sy, options_.odometry_yaw_drift_deg_per_m * d * M_PI / 180.0)),
+          nullptr, nodes_[j - k].x, nodes_[j].x);
     }
   }
   // Segments tied to an earlier one by a loop move with it; the others hold their first node.
   std::map<int, int> first_of_segment;
   for (size_t j = 0; j < nodes_.size(); ++j) first_of_segment.emplace(nodes_[j].segment, j);
   std::map<int, bool> tied;
+  const double loop_t = options_.loop_sigma_t > 0 ? options_.loop_sigma_t : options_.sigma_t;
+  const double loop_yaw =
+      options_.loop_sigma_yaw_deg > 0 ? options_.loop_sigma_yaw_deg * M_PI / 180.0 : sy;
   for (const Loop& l : loops_) {
     const SE3 T_w_i = nodes_[l.i].vio;
-    problem.AddResidualBlock(FourDofEdge::Make(T_w_i, l.T_i_j, options_.sigma_t, sy),
+    problem.AddResidualBlock(FourDofEdge::Make(T_w_i, l.T_i_j, loop_t, loop_yaw),
                              new ceres::HuberLoss(options_.loop_huber), nodes_[l.i].x,
                              nodes_[l.j].x);
     const int si = nodes_[l.i].segment, sj = nodes_[l.j].segment;

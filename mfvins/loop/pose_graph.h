@@ -23,7 +23,16 @@ struct PoseGraphOptions {
   int sequential_edges = 4;    // each keyframe to this many before it
   double sigma_t = 0.1;        // [m] edge translation noise
   double sigma_yaw_deg = 1.0;  // edge yaw noise
-  double loop_huber = 1.0;     // robust loss on loop edges (in sigmas)
+  // Odometry drifts with the distance it covers: a sequential edge over d metres has
+  // hypot(sigma_t, odometry_drift * d) and hypot(sigma_yaw_deg, odometry_yaw_drift_deg_per_m
+  // * d) (0: every edge the same, as VINS-Mono's).
+  double odometry_drift = 0.0;
+  double odometry_yaw_drift_deg_per_m = 0.0;
+  // A loop edge's noise (< 0: sigma_t and sigma_yaw_deg): a verified loop is one PnP, as
+  // precise at the end of a long drive as at its start.
+  double loop_sigma_t = -1.0;
+  double loop_sigma_yaw_deg = -1.0;
+  double loop_huber = 1.0;  // robust loss on loop edges (in sigmas)
   int max_iterations = 50;
 };
 

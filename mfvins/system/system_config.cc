@@ -129,6 +129,7 @@ SystemConfig LoadSystemConfig(const std::string& path, const std::vector<std::st
                     "reference_min_zncc",
                     "reference_max_shift_px",
                     "reference_max_age",
+                    "end_slid_tracks",
                     "cross_camera"});
   std::string detector = DetectorName(f.detector.type);
   fe.Get("detector", &detector);
@@ -169,6 +170,7 @@ SystemConfig LoadSystemConfig(const std::string& path, const std::vector<std::st
     throw ConfigError(path, "frontend.reference_refine", "expected off, translation or affine");
   }
   fe.Get("reference_drop", &f.reference_drop);
+  fe.Get("end_slid_tracks", &f.end_slid_tracks);
   fe.Get("reference_window", &f.reference_window);
   fe.Get("reference_min_zncc", &f.reference_min_zncc);
   fe.Get("reference_max_shift_px", &f.reference_max_shift_px);
@@ -226,6 +228,7 @@ SystemConfig LoadSystemConfig(const std::string& path, const std::vector<std::st
                     "max_depth",
                     "outlier_px",
                     "slide_px",
+                    "slide_frames",
                     "slide_median_factor",
                     "slide_max_fraction",
                     "marginalize_live_tracks",
@@ -251,6 +254,7 @@ SystemConfig LoadSystemConfig(const std::string& path, const std::vector<std::st
                     "init_min_parallax_deg",
                     "init_min_shared",
                     "init_min_travel_m",
+                    "init_max_scale_sigma",
                     "init_min_keyframe_gap_s",
                     "init_keyframe_interval_s",
                     "init_max_gyro_bias",
@@ -285,6 +289,8 @@ SystemConfig LoadSystemConfig(const std::string& path, const std::vector<std::st
   es.Get("max_depth", &e.max_depth);
   es.Get("outlier_px", &e.outlier_px);
   es.Get("slide_px", &e.slide_px);
+  es.Get("slide_frames", &e.slide_frames);
+  if (e.slide_frames < 1) throw ConfigError(path, "estimator.slide_frames", "must be at least 1");
   es.Get("slide_median_factor", &e.slide_median_factor);
   es.Get("slide_max_fraction", &e.slide_max_fraction);
   if (!(e.slide_max_fraction > 0 && e.slide_max_fraction <= 1))
@@ -314,6 +320,7 @@ SystemConfig LoadSystemConfig(const std::string& path, const std::vector<std::st
   es.Get("init_min_parallax_deg", &e.init_min_parallax_deg);
   es.Get("init_min_shared", &e.init_min_shared);
   es.Get("init_min_travel_m", &e.init_min_travel_m);
+  es.Get("init_max_scale_sigma", &e.init_max_scale_sigma);
   es.Get("init_min_keyframe_gap_s", &e.init_min_keyframe_gap_s);
   es.Get("init_keyframe_interval_s", &e.init_keyframe_interval_s);
   es.Get("accel_bias_prior_sigma", &e.accel_bias_prior_sigma);
@@ -367,6 +374,10 @@ SystemConfig LoadSystemConfig(const std::string& path, const std::vector<std::st
                     "sequential_edges",
                     "sigma_t",
                     "sigma_yaw_deg",
+                    "odometry_drift",
+                    "odometry_yaw_drift_deg_per_m",
+                    "loop_sigma_t",
+                    "loop_sigma_yaw_deg",
                     "loop_huber"});
   lo.Get("enabled", &l.enabled);
   lo.Get("camera", &l.camera);
@@ -399,6 +410,10 @@ SystemConfig LoadSystemConfig(const std::string& path, const std::vector<std::st
   lo.Get("sequential_edges", &l.pose_graph.sequential_edges);
   lo.Get("sigma_t", &l.pose_graph.sigma_t);
   lo.Get("sigma_yaw_deg", &l.pose_graph.sigma_yaw_deg);
+  lo.Get("odometry_drift", &l.pose_graph.odometry_drift);
+  lo.Get("odometry_yaw_drift_deg_per_m", &l.pose_graph.odometry_yaw_drift_deg_per_m);
+  lo.Get("loop_sigma_t", &l.pose_graph.loop_sigma_t);
+  lo.Get("loop_sigma_yaw_deg", &l.pose_graph.loop_sigma_yaw_deg);
   lo.Get("loop_huber", &l.pose_graph.loop_huber);
   if (l.enabled && std::find(c.cameras.begin(), c.cameras.end(), l.camera) == c.cameras.end())
     throw ConfigError(path, "loop.camera",

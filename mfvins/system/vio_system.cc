@@ -178,6 +178,7 @@ void VioSystem::Process(const FrameBundle& frame) {
   if (first_frame_s_ < 0) first_frame_s_ = frame.t_ns * 1e-9;
   if (!config_.pipeline) {
     Estimate(Track(frame, estimator_->gyro_bias()));
+    EndSlidTracks();
     timings_.wall_ms += MsSince(t0);
     return;
   }
@@ -197,8 +198,14 @@ void VioSystem::Process(const FrameBundle& frame) {
     throw;
   }
   if (estimating.valid()) estimating.get();  // rethrows what the estimator threw
+  EndSlidTracks();  // before frame k + 2: the threads' timing does not matter
   tracked_ = std::move(next);
   timings_.wall_ms += MsSince(t0);
+}
+
+void VioSystem::EndSlidTracks() {
+  std::vector<uint64_t> ended = estimator_->TakeEndedTracks();
+  if (config_.frontend.end_slid_tracks) frontend_->EndTracks(ended);
 }
 
 VioSystem::Tracked VioSystem::Track(const FrameBundle& frame, const Vec3& gyro_bias) {

@@ -92,7 +92,8 @@ class VioSystem {
   };
   void Process(const FrameBundle& frame);
   Tracked Track(const FrameBundle& frame, const Vec3& gyro_bias);  // frontend stage
-  void Estimate(const Tracked& t);                                 // estimator stage
+  void EndSlidTracks();             // the estimator's newly ended sliders, out of the frontend too
+  void Estimate(const Tracked& t);  // estimator stage
   std::optional<Tracked> tracked_;  // pipelined: tracked, not yet estimated
 
   SystemConfig config_;
