@@ -16,6 +16,12 @@ estimator:
   window: 10
   sfm_cameras: [0, 2, 1, 3]
   sigma_px: 1.0
+  # Initialization waits while the visual-inertial alignment's scale is more than 10 % uncertain:
+  # a start at constant speed leaves it unobservable (loop_smoke: 25.6 %, its first 2 s of
+  # poses up to 2 m off, and loops tied to them), docs/results.md "A scale that is not yet
+  # observable". The DRIVING smoke starts, out of rest, initialize as before (6.2 % on
+  # driving_case1_smoke).
+  init_max_scale_sigma: 0.1
   # slide_px: 1.0 (as omni_overlap) lowers the ATE medians of all five DRIVING smoke scenarios
   # and of all seven full runs, but stays off here for now: with it, loop closure raises the ATE
   # on loop_smoke (0.218 -> 0.285 m) and the estimator on exact tracks + 0.5 px gets worse with

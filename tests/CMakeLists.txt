@@ -111,7 +111,7 @@ mfvins_test(bench_executor_test LABEL unit SOURCES bench_executor_test.cc ../app
 mfvins_test(system_config_test LABEL unit SOURCES system_config_test.cc LIBS mfvins_system)
 mfvins_test(loop_test LABEL unit SOURCES loop_test.cc LIBS mfvins_loop)
 
-# The loop-closure smoke dataset (loop_smoke: 50 s, images only) and the loop tests on it
+# The loop-closure smoke dataset (loop_smoke: 59 s, images only) and the loop tests on it
 # and on the driving smoke dataset (which has no revisit).
 set(MFVINS_LOOP_DATASET ${CMAKE_BINARY_DIR}/bench_cache/loop_smoke)
 add_test(NAME sim_loop_dataset
