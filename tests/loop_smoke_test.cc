@@ -1,7 +1,7 @@
 // Loop closure on rendered datasets whose truth is exact: loop_smoke (an 89 m loop whose end
-// drives over its first 30 metres again, written by the sim_loop_dataset fixture) must accept a
-// loop, every accepted loop must be true, and the pose graph must lower the ATE; the straight
-// driving_case1_smoke (no revisit, but rows of similar pillars and bays) must accept none.
+// drives over its first straight and corner again, written by the sim_loop_dataset fixture) must
+// accept a loop, every accepted loop must be true, and the pose graph must lower the ATE; the
+// straight driving_case1_smoke (no revisit, but rows of similar pillars and bays) must accept none.
 // Both datasets are in $MFVINS_BENCH_CACHE, rendered by the ctest fixtures.
 #include <gtest/gtest.h>
 
