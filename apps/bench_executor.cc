@@ -299,7 +299,11 @@ std::vector<JobFailure> RunSlurm(const std::vector<BenchJob>& jobs, const Execut
           "[bench] slurm: SIG%s passed on to the running tasks (scancel%s); pending "
           "tasks cancelled%s\n",
           name.c_str(), ids.c_str(),
-          c.status == 0 ? "" : (": scancel said " + FirstLine(c.out)).c_str());
+          c.status == 0 ? ""
+          : c.out.find_first_not_of(" \n") == std::string::npos
+              ? (": scancel exited with status " + std::to_string(c.status) + ", saying nothing")
+                    .c_str()
+              : (": scancel said " + FirstLine(c.out)).c_str());
       std::fflush(stdout);
     }
     if (done != last_done) {

@@ -136,7 +136,8 @@ mfvins_test(depth_accuracy_test LABEL accuracy SOURCES depth_accuracy_test.cc LI
 
 # The bench's Slurm executor against a one-node Slurm brought up on this machine
 # (ci/slurm_local.sh, as root): the same table as the local executor, cell for cell; failed
-# tasks named; bad Slurm input as one line. It fails, never skips, when Slurm cannot start.
+# tasks named; bad Slurm input as one line; a bench stopped by SIGTERM keeps its finished tasks
+# and leaves nothing in the queue. It fails, never skips, when Slurm cannot start.
 add_test(NAME cluster_bench
          COMMAND bash ${PROJECT_SOURCE_DIR}/tests/cluster_test.sh $<TARGET_FILE:mfvins>
                  ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/cluster)

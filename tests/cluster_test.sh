@@ -6,7 +6,10 @@
 #  2. a job that fails is named with its log, the bench exits non-zero, the other jobs'
 #     results stay, and a rerun with --reuse runs only what is missing;
 #  3. a partition Slurm does not have, and a controller that does not answer, are one line;
-#     a task on a node that does not see the work folder refuses with one line.
+#     a task on a node that does not see the work folder refuses with one line;
+#  4. a bench stopped by SIGTERM while its tasks run passes the signal on through scancel,
+#     leaves nothing of its own in the queue, exits 143 and keeps every finished task: a rerun
+#     with --reuse runs only what did not finish.
 # If Slurm cannot be started the test fails with the reason (it never skips).
 # Usage: cluster_test.sh MFVINS ROOT WORK
 set -euo pipefail
@@ -115,4 +118,34 @@ msg=$(SLURM_CONF="$WORK/unreachable.conf" "$MFVINS" "${base[@]}" --out "$WORK/un
 set -e
 echo "$msg"
 check "an unreachable controller is not one line" test "$(echo "$msg" | grep -c 'controller does not answer')" -eq 1
+echo "== 4. a bench stopped by SIGTERM on Slurm keeps what finished"
+stopped=(bench --table 2 --quick --scenarios driving_case1,occlusion_case1 --configs omni,front_rear
+         --seeds 2 --duration 8 --root "$ROOT" --executor slurm --cache "$WORK/cache"
+         --out "$WORK/stopped" --time 00:20:00)
+"$MFVINS" "${stopped[@]}" > "$WORK/stopped.log" 2>&1 &
+pid=$!
+for _ in $(seq 1200); do  # up to 10 min for the first of its 8 tasks to finish
+  grep -qE 'slurm: [1-7] of 8 tasks done' "$WORK/stopped.log" && break
+  kill -0 $pid 2> /dev/null || break
+  sleep 0.5
+done
+check "the stopped bench ended before its first task finished" kill -0 $pid
+kill -s TERM $pid
+rc=0
+wait $pid || rc=$?
+cat "$WORK/stopped.log" | grep -E 'SIGTERM|tasks done|stopped by' || true
+check "the stopped bench exited $rc, not 143" test "$rc" -eq 143
+check "the signal was not passed on through scancel" \
+  grep -q 'slurm: SIGTERM passed on to the running tasks (scancel' "$WORK/stopped.log"
+check "the stopped bench left jobs in the queue" test -z "$(squeue --noheader --me 2> /dev/null)"
+# The tasks done when the signal came (those that end after it end interrupted, or finish).
+finished=$(awk '/SIGTERM passed on/ {exit} /of 8 tasks done/ {n = $3} END {print n + 0}' \
+  "$WORK/stopped.log")
+run_bench "$WORK/stopped_rerun.log" "${stopped[@]}" --reuse
+reused=$(grep -c '(reused: ' "$WORK/stopped_rerun.log" || true)
+echo "stopped after $finished of 8 tasks; the rerun reused $reused"
+check "the rerun reused $reused runs, fewer than the $finished done before the signal" \
+  test "$reused" -ge "$finished" -a "$finished" -ge 1 -a "$reused" -lt 8
+check "the rerun did not submit exactly the $((8 - reused)) runs it did not reuse" \
+  grep -q "slurm: stage [0-9]*, $((8 - reused)) tasks" "$WORK/stopped_rerun.log"
 echo "cluster_test: passed in $(( $(date +%s) - start )) s"
