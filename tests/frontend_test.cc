@@ -360,21 +360,33 @@ TEST(ImuAidedTracking, PredictionBeatsNoPredictionOnARotationalScenario) {
   EXPECT_GE(deep_on, 0.99 * deep_off);
 }
 
-TEST(Frontend, TracksRealTumViFrames16Bit) {
+// Two real TUM VI fisheye frames (16-bit, 1024 x 1024) and their camera: the 512 calibration
+// scaled by 2 (an approximation of the 1024 one), with options for its 190-degree lens.
+struct TumViPair {
+  cv::Mat f0, f1;
+  CameraRig rig;
+  FrontendOptions options;
+};
+TumViPair LoadTumViPair() {
   const std::string dir = test::SharedDataDir() + "/tumvi_fisheye/";
-  const cv::Mat f0 = cv::imread(dir + "seq_1024_frame0.png", cv::IMREAD_UNCHANGED);
-  const cv::Mat f1 = cv::imread(dir + "seq_1024_frame1.png", cv::IMREAD_UNCHANGED);
+  TumViPair p;
+  p.f0 = cv::imread(dir + "seq_1024_frame0.png", cv::IMREAD_UNCHANGED);
+  p.f1 = cv::imread(dir + "seq_1024_frame1.png", cv::IMREAD_UNCHANGED);
+  p.rig = LoadCamchain(dir + "kalibr_imucam_chain_512.yaml");
+  p.rig.cameras.resize(1);
+  for (double& k : p.rig.cameras[0].intrinsics) k *= 2.0;
+  p.rig.cameras[0].width = 1024;
+  p.rig.cameras[0].height = 1024;
+  p.options.lens_fov_deg = 190.0;
+  p.options.max_features = 300;
+  return p;
+}
+
+TEST(Frontend, TracksRealTumViFrames16Bit) {
+  const TumViPair tv = LoadTumViPair();
+  const cv::Mat &f0 = tv.f0, &f1 = tv.f1;
   ASSERT_EQ(f0.depth(), CV_16U);
-  // The 512 calibration scaled by 2 (an approximation of the 1024 one).
-  CameraRig rig = LoadCamchain(dir + "kalibr_imucam_chain_512.yaml");
-  rig.cameras.resize(1);
-  for (double& k : rig.cameras[0].intrinsics) k *= 2.0;
-  rig.cameras[0].width = 1024;
-  rig.cameras[0].height = 1024;
-  FrontendOptions fo;
-  fo.lens_fov_deg = 190.0;
-  fo.max_features = 300;
-  Frontend frontend(rig, fo);
+  Frontend frontend(tv.rig, tv.options);
   FrameBundle a{1000000000, {f0}, {}}, b{1050000000, {f1}, {}};
   frontend.Process(a, {});
   const FeatureFrame out = frontend.Process(b, {});
@@ -394,20 +406,11 @@ TEST(Frontend, TracksRealTumViFrames16Bit) {
 // none of their ids, and new corners take their place, with the reference refinement's
 // per-track state kept aligned for the tracks that stay.
 TEST(Frontend, EndedTracksLeaveAndNewCornersTakeTheirPlace) {
-  const std::string dir = test::SharedDataDir() + "/tumvi_fisheye/";
-  const cv::Mat f0 = cv::imread(dir + "seq_1024_frame0.png", cv::IMREAD_UNCHANGED);
-  const cv::Mat f1 = cv::imread(dir + "seq_1024_frame1.png", cv::IMREAD_UNCHANGED);
+  TumViPair tv = LoadTumViPair();
+  const cv::Mat &f0 = tv.f0, &f1 = tv.f1;
   ASSERT_FALSE(f0.empty());
-  CameraRig rig = LoadCamchain(dir + "kalibr_imucam_chain_512.yaml");
-  rig.cameras.resize(1);
-  for (double& k : rig.cameras[0].intrinsics) k *= 2.0;
-  rig.cameras[0].width = 1024;
-  rig.cameras[0].height = 1024;
-  FrontendOptions fo;
-  fo.lens_fov_deg = 190.0;
-  fo.max_features = 300;
-  fo.reference_refine = ReferenceRefine::kTranslation;
-  Frontend kept(rig, fo), ending(rig, fo);
+  tv.options.reference_refine = ReferenceRefine::kTranslation;
+  Frontend kept(tv.rig, tv.options), ending(tv.rig, tv.options);
   const FrameBundle a{1000000000, {f0}, {}}, b{1050000000, {f1}, {}}, c{1100000000, {f0}, {}};
   kept.Process(a, {});
   ending.Process(a, {});
