@@ -129,7 +129,9 @@ TEST(VisualInertialAlignment, TheScaleUncertaintyTellsARampFromConstantSpeed) {
                   ? (std::to_string(100 * steady.result.scale_rel_sigma) + " %").c_str()
                   : steady.result.why.c_str());
   EXPECT_LT(ramp.result.scale_rel_sigma, 0.02);
-  if (steady.result.ok) EXPECT_GT(steady.result.scale_rel_sigma, 5 * ramp.result.scale_rel_sigma);
+  if (steady.result.ok) {  // or the alignment refuses the window outright
+    EXPECT_GT(steady.result.scale_rel_sigma, 5 * ramp.result.scale_rel_sigma);
+  }
   // A known scale is no estimate: no uncertainty is claimed for it.
   EXPECT_EQ(Align(traj, 0.3, 1.3, 2.7, 2.7).result.scale_rel_sigma, 0.0);
 }
