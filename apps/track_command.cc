@@ -1,6 +1,7 @@
 #include "apps/track_command.h"
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -11,6 +12,7 @@
 #include "apps/frontend_run.h"
 #include "mfvins/eval/track_accuracy.h"
 #include "mfvins/io/euroc_dataset.h"
+#include "mfvins/io/kalibr_yaml.h"
 #include "mfvins/system/system_config.h"
 #include "sim/simulation.h"
 
@@ -30,8 +32,31 @@ struct TrackOptions {
   std::vector<std::string> overrides;  // --set over it
 };
 
+// Mean FAST-9 corner density per camera over the frames (FastCornerDensity inside the
+// frontend's lens circle, at the detector's own threshold): what the scene offers the detector.
+struct CornerDensity {
+  std::vector<cv::Mat> masks;
+  std::vector<double> sum;
+  std::vector<int> frames;
+  CornerDensity(const CameraRig& rig, const FrontendOptions& fo)
+      : sum(rig.cameras.size(), 0.0), frames(rig.cameras.size(), 0) {
+    for (const CameraCalibration& c : rig.cameras)
+      masks.push_back(
+          LensMask(*MakeCameraModel(c), 0.5 * fo.lens_fov_deg * M_PI / 180.0, fo.border_px));
+  }
+  void Add(const FrameBundle& b, int threshold) {
+    for (size_t c = 0; c < masks.size() && c < b.images.size(); ++c) {
+      if (b.images[c].empty() || b.images[c].size() != masks[c].size()) continue;
+      sum[c] += FastCornerDensity(ToGray8(b.images[c]), masks[c], threshold);
+      ++frames[c];
+    }
+  }
+  double Mean(size_t c) const { return frames[c] ? sum[c] / frames[c] : 0.0; }
+};
+
 void WriteJson(const std::string& path, const TrackOptions& o, const FrontendOptions& fo,
-               const FrontendMetrics& m, double seconds, const TrackAccuracy* accuracy) {
+               const FrontendMetrics& m, double seconds, const TrackAccuracy* accuracy,
+               const CornerDensity& density) {
   FILE* f = std::fopen(path.c_str(), "w");
   if (!f) throw std::runtime_error(path + ": cannot write");
   std::fprintf(f, "{\n  \"input\": \"%s\",\n  \"config\": \"%s\",\n  \"detector\": \"%s\",\n",
@@ -59,6 +84,11 @@ void WriteJson(const std::string& path, const TrackOptions& o, const FrontendOpt
                m.UntrackedPer100s(), static_cast<long long>(m.tracked_features));
   std::fprintf(f, "  \"average_tracked_frames\": %.4f,\n  \"wall_time_s\": %.3f",
                m.AverageTrackedFrames(), seconds);
+  std::fprintf(f, ",\n  \"fast_threshold\": %d,\n  \"fast_corners_per_10k_px\": [",
+               fo.detector.fast_threshold);
+  for (size_t c = 0; c < density.masks.size(); ++c)
+    std::fprintf(f, "%s%.2f", c ? ", " : "", density.Mean(c));
+  std::fprintf(f, "]");
   if (!m.cross_pairs.empty()) {
     std::fprintf(f, ",\n  \"cross_camera\": [");
     bool first = true;
@@ -199,14 +229,16 @@ void AddTrackCommand(CLI::App& app) {
       fo.parallel = !o->sequential;
     }
     fs::create_directories(o->out);
-    FrontendFrameCallback on_frame;
-    if (accuracy)
-      on_frame = [&](const FrameBundle& b, const FeatureFrame& ff) { accuracy->Add(ff, b.depth); };
+    CornerDensity density(stream->rig(), fo);
+    const FrontendFrameCallback on_frame = [&](const FrameBundle& b, const FeatureFrame& ff) {
+      density.Add(b, fo.detector.fast_threshold);
+      if (accuracy) accuracy->Add(ff, b.depth);
+    };
     const FrontendRun run = RunFrontend(*stream, fo, o->debug_frames, "track", on_frame);
     const FrontendMetrics& m = run.metrics;
     const double seconds = run.wall_seconds;
     const std::string json = (fs::path(o->out) / "frontend.json").string();
-    WriteJson(json, *o, fo, m, seconds, accuracy.get());
+    WriteJson(json, *o, fo, m, seconds, accuracy.get(), density);
     std::printf(
         "%d frames: detection %.3f ms/camera, %lld detected, %lld untracked (%.2f %%, %.1f per 100 "
         "s), "
@@ -214,20 +246,33 @@ void AddTrackCommand(CLI::App& app) {
         m.frames, m.MeanDetectionMs(), static_cast<long long>(m.detected),
         static_cast<long long>(m.untracked), m.UntrackedPercent(), m.UntrackedPer100s(),
         m.AverageTrackedFrames(), json.c_str());
+    std::printf("FAST-9 corners at threshold %d per 10,000 px inside the lens circle, by camera:",
+                fo.detector.fast_threshold);
+    for (size_t c = 0; c < density.masks.size(); ++c) std::printf(" %.1f", density.Mean(c));
+    std::printf("\n");
     if (accuracy) {
+      const auto print_bins = [](const std::vector<TrackErrorBin>& bins) {
+        for (const TrackErrorBin& b : bins) {
+          char ages[32];
+          if (b.max_age < 0)
+            std::snprintf(ages, sizeof(ages), "%d+", b.min_age);
+          else
+            std::snprintf(ages, sizeof(ages), "%d-%d", b.min_age, b.max_age);
+          std::printf(
+              "  age %-6s frames: %8lld observations, median %.3f px, 90 %% %.3f px, RMS "
+              "%.3f px\n",
+              ages, static_cast<long long>(b.observations), b.median_px, b.p90_px, b.rms_px);
+        }
+      };
       std::printf("pixel error against the truth (%lld features lifted, %lld on depth edges):\n",
                   static_cast<long long>(accuracy->lifted()),
                   static_cast<long long>(accuracy->skipped()));
-      for (const TrackErrorBin& b : accuracy->Bins()) {
-        char ages[32];
-        if (b.max_age < 0)
-          std::snprintf(ages, sizeof(ages), "%d+", b.min_age);
-        else
-          std::snprintf(ages, sizeof(ages), "%d-%d", b.min_age, b.max_age);
-        std::printf(
-            "  age %-6s frames: %8lld observations, median %.3f px, 90 %% %.3f px, RMS %.3f px\n",
-            ages, static_cast<long long>(b.observations), b.median_px, b.p90_px, b.rms_px);
-      }
+      print_bins(accuracy->Bins());
+      std::printf(
+          "the same features against the static point that best explains each whole track:\n");
+      print_bins(accuracy->StaticPointBins(false));
+      std::printf("features on depth edges against the static point that best explains each:\n");
+      print_bins(accuracy->StaticPointBins(true));
       const auto pairs = accuracy->CrossPairs();
       if (!pairs.empty()) {
         std::printf("cross-camera matches against the truth (camera a -> b):\n");

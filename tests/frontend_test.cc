@@ -505,5 +505,29 @@ TEST(CornerStrength, IsZeroOnFlatPatchesAndEdgesAndGrowsWithCornerContrast) {
   EXPECT_GE(CornerStrength(corner, cv::Point2f(63, 63), 10), 0.0);
 }
 
+// The density counts the corners inside the mask alone, per 10,000 of the mask's pixels:
+// halving the mask around every corner doubles it, a mask away from them gives none.
+TEST(FastCornerDensity, CountsTheCornersInsideTheMaskPerTenThousandPixels) {
+  // Blurred noise on the left half (corners), flat gray on the right (none).
+  cv::Mat img(120, 240, CV_8U, cv::Scalar(128)), noise(120, 120, CV_8U);
+  cv::randu(noise, 0, 256);
+  cv::GaussianBlur(noise, img(cv::Rect(0, 0, 120, 120)), cv::Size(3, 3), 0.8);
+  img.colRange(114, 126).setTo(128);  // no corner straddles the halves' border
+  std::vector<cv::KeyPoint> kps;
+  cv::FAST(img, kps, 20, true);
+  ASSERT_GT(kps.size(), 20u);
+  for (const auto& k : kps) ASSERT_LT(k.pt.x, 120);
+  const cv::Mat all(img.size(), CV_8U, cv::Scalar(255));
+  cv::Mat left(img.size(), CV_8U, cv::Scalar(0)), right = left.clone();
+  left(cv::Rect(0, 0, 120, 120)).setTo(255);
+  right(cv::Rect(120, 0, 120, 120)).setTo(255);
+  const double d_all = FastCornerDensity(img, all, 20);
+  EXPECT_NEAR(d_all, 1e4 * kps.size() / (240.0 * 120.0), 1e-9);
+  EXPECT_NEAR(FastCornerDensity(img, left, 20), 2.0 * d_all, 1e-9);
+  EXPECT_EQ(FastCornerDensity(img, right, 20), 0.0);
+  EXPECT_EQ(FastCornerDensity(img, cv::Mat(img.size(), CV_8U, cv::Scalar(0)), 20), 0.0);
+  EXPECT_THROW(FastCornerDensity(img, cv::Mat(10, 10, CV_8U), 20), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace mfvins

@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdlib>
+#include <functional>
 
 #include "mfvins/io/euroc_dataset.h"
 
@@ -52,12 +53,18 @@ cv::Mat WallRange(const CameraRig& rig, const SE3& T_w_b, int edge_column) {
 
 struct Outcome {
   std::vector<TrackErrorBin> bins;
+  std::vector<TrackErrorBin> static_lifted, static_edges;  // StaticPointBins(false / true)
   int64_t lifted = 0, skipped = 0;
 };
 
+// Where feature i is observed at frame k >= 1: from its true pixel, the camera pose and its
+// wall point.
+using Observe =
+    std::function<Vec2(size_t i, int k, const Vec2& true_px, const SE3& T_w_c, const Vec3& P_w)>;
+
 // Three features first seen on whole pixels (as FAST gives them) at wall points, then
-// observed every 50 ms for 19 more frames with `shift` added to their true pixels.
-Outcome Track(const Vec2& shift, int edge_column = 1000) {
+// observed every 50 ms for 19 more frames where `observe` puts them.
+Outcome Track(const Observe& observe, int edge_column = 1000) {
   const CameraRig rig = OneCamera();
   const CameraCalibration& cal = rig.cameras[0];
   std::vector<StampedPose> gt;
@@ -85,12 +92,21 @@ Outcome Track(const Vec2& shift, int edge_column = 1000) {
       o.track_length = k + 1;
       const auto px = model->Project(cal.T_c_b * T_w_b.Inverse() * points[i]);
       EXPECT_TRUE(px);
-      o.px = k == 0 ? first[i] : Vec2(*px + shift);
+      const SE3 T_w_c = T_w_b * cal.T_c_b.Inverse();
+      o.px = k == 0 ? first[i] : observe(i, k, *px, T_w_c, points[i]);
       ff.features.push_back(o);
     }
     acc.Add(ff, {WallRange(rig, T_w_b, edge_column)});
   }
-  return {acc.Bins(0), acc.lifted(), acc.skipped()};
+  return {acc.Bins(0), acc.StaticPointBins(false), acc.StaticPointBins(true), acc.lifted(),
+          acc.skipped()};
+}
+
+// Each true pixel with `shift` added.
+Outcome Track(const Vec2& shift, int edge_column = 1000) {
+  return Track(
+      [&](size_t, int, const Vec2& px, const SE3&, const Vec3&) -> Vec2 { return px + shift; },
+      edge_column);
 }
 
 TEST(TrackAccuracy, ExactPixelsHaveNoErrorAndShiftedOnesTheirShift) {
@@ -117,6 +133,39 @@ TEST(TrackAccuracy, AFirstPixelOnADepthEdgeIsNotLifted) {
   EXPECT_EQ(o.skipped, 1);
   EXPECT_EQ(o.bins[0].observations, 8);
   EXPECT_THROW(TrackAccuracy(OneCamera(), {}), std::invalid_argument);
+}
+
+// Against the best static point, a track that follows another static point on its first ray
+// (a corner on a near outline, lifted on the wall behind it) has no error, where against its
+// first pixel's point it has plenty; a track that slides off every point has the error of its
+// slide; a feature on a depth edge is judged all the same, in its own bins.
+TEST(TrackAccuracy, TheBestStaticPointTellsASliderFromAnotherPoint) {
+  const CameraRig rig = OneCamera();
+  const auto model = MakeCameraModel(rig.cameras[0], "test");
+  const Observe nearer = [&](size_t, int, const Vec2&, const SE3& T_w_c, const Vec3& P_w) -> Vec2 {
+    // The point halfway along the first ray: the first pose is the body at the time shift.
+    const SE3 T_w_c0 = BodyAt(rig.cameras[0].timeshift_cam_imu) * rig.cameras[0].T_c_b.Inverse();
+    const Vec3 near = T_w_c0.translation() + 0.5 * (P_w - T_w_c0.translation());
+    return *model->Project(T_w_c.Inverse() * near);
+  };
+  const Outcome o = Track(nearer);
+  EXPECT_GT(o.bins[2].median_px, 5.0);  // ages 10-19 against the wall point
+  for (const auto& b : o.static_lifted) EXPECT_LT(b.p90_px, 0.01) << "ages from " << b.min_age;
+  EXPECT_EQ(o.static_lifted[0].observations, 15);  // the first frame counts at age 1
+  EXPECT_EQ(o.static_edges[0].observations, 0);
+
+  // 0.1 px per frame down the image, on top of the true pixel: no static point stays with it.
+  const Outcome slide = Track([](size_t, int k, const Vec2& px, const SE3&, const Vec3&) -> Vec2 {
+    return px + Vec2(0, 0.1 * k);
+  });
+  EXPECT_GT(slide.static_lifted[2].median_px, 0.2);
+  EXPECT_LT(slide.static_lifted[2].median_px, 1.9);
+
+  // The same exact tracks with the first feature on a depth edge: it is judged in its own bins.
+  const Outcome edge = Track(Vec2::Zero(), 143);
+  EXPECT_EQ(edge.static_edges[0].observations, 5);
+  EXPECT_EQ(edge.static_lifted[0].observations, 10);
+  for (const auto& b : edge.static_edges) EXPECT_LT(b.p90_px, 0.01);
 }
 
 }  // namespace

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <set>
 #include <stdexcept>
 
 namespace mfvins {
@@ -64,6 +65,7 @@ std::optional<Vec2> TrackTruth::Project(int camera, int64_t t_ns, const Vec3& P_
 TrackAccuracy::TrackAccuracy(const CameraRig& rig, std::vector<StampedPose> truth)
     : truth_(rig, std::move(truth)) {
   errors_.assign(truth_.cameras(), std::vector<std::vector<double>>(kBins));
+  static_residuals_.assign(2, std::vector<std::vector<double>>(kBins));
 }
 
 TrackAccuracy::~TrackAccuracy() = default;
@@ -72,6 +74,13 @@ void TrackAccuracy::Add(const FeatureFrame& frame, const std::vector<cv::Mat>& r
   static const cv::Mat kNone;
   for (const FeatureObservation& o : frame.features) {
     if (o.camera < 0 || o.camera >= static_cast<int>(truth_.cameras())) continue;
+    if (const auto T_w_c = truth_.CameraPose(o.camera, frame.t_ns)) {
+      auto r = rays_.find(o.id);
+      if (o.track_length <= 1 || r != rays_.end()) {
+        if (r == rays_.end()) r = rays_.emplace(o.id, std::vector<Ray>{}).first;
+        r->second.push_back(Ray{o.camera, o.track_length - 1, *T_w_c, o.px});
+      }
+    }
     auto it = features_.find(o.id);
     // A feature met only after its first frame (gone from the map) is not lifted late: its
     // age would no longer count from the lift.
@@ -125,6 +134,19 @@ void TrackAccuracy::Add(const FeatureFrame& frame, const std::vector<cv::Mat>& r
       }
     }
   }
+  // Tracks not in this frame have ended (the frontend never revives an id): judge them.
+  if (!rays_.empty()) {
+    std::set<uint64_t> here;
+    for (const FeatureObservation& o : frame.features) here.insert(o.id);
+    for (auto it = rays_.begin(); it != rays_.end();) {
+      if (here.count(it->first)) {
+        ++it;
+        continue;
+      }
+      JudgeStatic(it->first, it->second, &static_residuals_);
+      it = rays_.erase(it);
+    }
+  }
   // Features gone from the frontend are never seen again under their id: drop them.
   if (features_.size() > 20000) {
     std::map<uint64_t, Feature> live;
@@ -162,6 +184,68 @@ std::vector<CrossPairAccuracy> TrackAccuracy::CrossPairs() const {
     p.range_bias_10m = Quantile(ce.signed_10m, 0.5);
     out.push_back(p);
   }
+  return out;
+}
+
+// The point minimizing the rays' angular distances: least squares on the distances to each
+// ray, each weighted by the inverse squared range of the last estimate (three rounds), with a
+// faint pull to 100 m along the first ray where the rays are parallel.
+void TrackAccuracy::JudgeStatic(uint64_t id, const std::vector<Ray>& rays,
+                                StaticResiduals* residuals) const {
+  const auto f = features_.find(id);
+  if (rays.size() < 3 || f == features_.end()) return;
+  std::vector<std::vector<double>>& out = (*residuals)[f->second.ok ? 0 : 1];
+  std::vector<Vec3> c, d;
+  for (const Ray& r : rays) {
+    const auto b = truth_.model(r.camera).Unproject(r.px);
+    if (!b) return;
+    c.push_back(r.T_w_c.translation());
+    d.push_back((r.T_w_c.R() * *b).normalized());
+  }
+  Vec3 P = c[0] + 100.0 * d[0];
+  std::vector<double> w(rays.size(), 1.0);
+  for (int round = 0; round < 4; ++round) {
+    Mat3 A = 1e-9 * Mat3::Identity();
+    Vec3 rhs = 1e-9 * (c[0] + 100.0 * d[0]);
+    for (size_t i = 0; i < rays.size(); ++i) {
+      const Mat3 Ai = w[i] * (Mat3::Identity() - d[i] * d[i].transpose());
+      A += Ai;
+      rhs += Ai * c[i];
+    }
+    P = A.ldlt().solve(rhs);
+    for (size_t i = 0; i < rays.size(); ++i) w[i] = 1.0 / std::max(1e-4, (P - c[i]).squaredNorm());
+  }
+  for (const Ray& r : rays) {
+    const auto px = truth_.model(r.camera).Project(r.T_w_c.Inverse() * P);
+    out[BinOf(std::max(1, r.age))].push_back(px ? (r.px - *px).norm() : 1e3);
+  }
+}
+
+namespace {
+TrackErrorBin MakeBin(int b, std::vector<double> e) {
+  TrackErrorBin bin;
+  bin.min_age = kBinStart[b];
+  bin.max_age = b + 1 < kBins ? kBinStart[b + 1] - 1 : -1;
+  bin.observations = static_cast<int64_t>(e.size());
+  if (!e.empty()) {
+    double ss = 0;
+    for (double x : e) ss += x * x;
+    bin.rms_px = std::sqrt(ss / e.size());
+    std::nth_element(e.begin(), e.begin() + e.size() / 2, e.end());
+    bin.median_px = e[e.size() / 2];
+    std::nth_element(e.begin(), e.begin() + (e.size() * 9) / 10, e.end());
+    bin.p90_px = e[(e.size() * 9) / 10];
+  }
+  return bin;
+}
+}  // namespace
+
+std::vector<TrackErrorBin> TrackAccuracy::StaticPointBins(bool depth_edges) const {
+  StaticResiduals e = static_residuals_;
+  // The tracks still followed at the last frame, judged as they stand.
+  for (const auto& [id, rays] : rays_) JudgeStatic(id, rays, &e);
+  std::vector<TrackErrorBin> out;
+  for (int b = 0; b < kBins; ++b) out.push_back(MakeBin(b, e[depth_edges ? 1 : 0][b]));
   return out;
 }
 

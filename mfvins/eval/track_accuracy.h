@@ -82,6 +82,14 @@ class TrackAccuracy {
 
   // Errors by age: 1-4, 5-9, 10-19, 20-39 and 40 or more frames; camera -1 pools all.
   std::vector<TrackErrorBin> Bins(int camera = -1) const;
+  // The same bins against the static world point that best explains each whole track (its
+  // rays through the true poses, the least squares of their angular distances), for the
+  // features seen in 3 frames or more: what no static landmark explains, a track that slides
+  // or jumps, apart from which surface its first pixel's range belongs to (a corner tracked
+  // on a near outline is lifted on the background behind it when its first pixel sits
+  // there). `depth_edges`: the features whose first pixel was on a depth edge (not lifted,
+  // so not in Bins) instead of the lifted ones. Ages as in Bins; the first frame counts as 1.
+  std::vector<TrackErrorBin> StaticPointBins(bool depth_edges = false) const;
   // Cross-camera matches by ordered pair (those seen at least once), and the frames added.
   std::vector<CrossPairAccuracy> CrossPairs() const;
   int64_t frames() const { return frames_; }
@@ -98,8 +106,22 @@ class TrackAccuracy {
     bool ok = false;
   };
 
+  // Every observation of a feature through the true pose, for StaticPointBins.
+  struct Ray {
+    int camera = 0;
+    int age = 0;
+    SE3 T_w_c;
+    Vec2 px;
+  };
+  // Appends a track's residuals against its best static point to residuals[bin].
+  // residuals[0 lifted, 1 on a depth edge][bin].
+  using StaticResiduals = std::vector<std::vector<std::vector<double>>>;
+  void JudgeStatic(uint64_t id, const std::vector<Ray>& rays, StaticResiduals* residuals) const;
+
   TrackTruth truth_;
   std::map<uint64_t, Feature> features_;
+  std::map<uint64_t, std::vector<Ray>> rays_;  // features still being followed
+  StaticResiduals static_residuals_;           // of the closed tracks
   // errors_[camera][bin]
   std::vector<std::vector<std::vector<double>>> errors_;
   int64_t lifted_ = 0, skipped_ = 0, frames_ = 0;

@@ -193,4 +193,16 @@ std::unique_ptr<FeatureDetector> MakeFeatureDetector(const DetectorOptions& o) {
   return std::make_unique<GoodFeaturesDetector>(o, o.type == DetectorType::kHarris);
 }
 
+double FastCornerDensity(const cv::Mat& gray, const cv::Mat& mask, int threshold) {
+  if (mask.size() != gray.size() || mask.type() != CV_8U)
+    throw std::invalid_argument("FastCornerDensity: the mask must be 8-bit and the image's size");
+  const int area = cv::countNonZero(mask);
+  if (area == 0) return 0.0;
+  std::vector<cv::KeyPoint> kps;
+  DetectFast9(gray, threshold, &kps);
+  int inside = 0;
+  for (const cv::KeyPoint& k : kps) inside += mask.at<uchar>(cvRound(k.pt.y), cvRound(k.pt.x)) != 0;
+  return 1e4 * inside / area;
+}
+
 }  // namespace mfvins

@@ -44,4 +44,9 @@ class FeatureDetector {
 
 std::unique_ptr<FeatureDetector> MakeFeatureDetector(const DetectorOptions& options);
 
+// FAST-9 corners (non-maximum suppressed, the grid detector's segment test at `threshold`)
+// per 10,000 pixels where mask != 0: how much corner texture an image offers the detector,
+// comparable across cameras, resolutions and datasets. 0 for an empty mask.
+double FastCornerDensity(const cv::Mat& gray, const cv::Mat& mask, int threshold);
+
 }  // namespace mfvins

@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <deque>
 #include <map>
 #include <memory>
 #include <opencv2/imgproc.hpp>
@@ -24,6 +25,7 @@ struct Frontend::CameraState {
     std::vector<cv::Point2f> p1;  // tracked position, aligned with the tracks
     std::vector<Vec2> predicted;  // where the IMU put them
     std::vector<uint8_t> alive;   // still in after the stage so far
+    std::vector<uint8_t> split;   // long_baseline_split: goes on under a new id
   };
   const FrontendOptions* options = nullptr;
   int index = 0;  // in the rig (RANSAC's seed)
@@ -55,6 +57,12 @@ struct Frontend::CameraState {
   std::vector<Mat2> warp;
   std::vector<int> ref_age;
   cv::Mat current;  // this frame's image (8-bit), while its stages run and the merge
+  // long_baseline_lags: the tracks' ids and bearings in this camera's last frames (oldest
+  // first), as many frames as the longest lag.
+  struct PastFrame {
+    std::unordered_map<uint64_t, Vec3> bearing;
+  };
+  std::deque<PastFrame> past;
   // Results of the parallel part, merged in camera order.
   std::vector<Vec2> new_corners;
   std::vector<float> new_strength;  // aligned with new_corners
@@ -73,6 +81,8 @@ struct Frontend::CameraState {
   void RefineAgainstReferences(const std::vector<cv::Mat>& pyramid, Candidates* c);
   void RefineTranslation(const std::vector<cv::Mat>& pyramid, Candidates* c);
   void RefineAffine(Candidates* c);
+  void RejectAgainstThePast(Candidates* c, int64_t t_ns);
+  void Remember();
   void Accept(Candidates* c, size_t i, const Vec2& refined, bool ok);
   // A new reference for track i (the one being kept or born) at pixel p of this frame.
   void PushReference(const Vec2& p);
@@ -169,6 +179,17 @@ cv::Mat ToGray8(const cv::Mat& image) {
   return gray;
 }
 
+cv::Mat LensMask(const CameraModel& model, double max_theta_rad, int border_px) {
+  const int W = model.width(), H = model.height();
+  cv::Mat mask(H, W, CV_8U, cv::Scalar(0));
+  for (int v = border_px; v < H - border_px; ++v)
+    for (int u = border_px; u < W - border_px; ++u) {
+      const auto b = model.Unproject(Vec2(u, v));
+      if (b && IncidenceAngle(*b) < max_theta_rad - M_PI / 180.0) mask.at<uchar>(v, u) = 255;
+    }
+  return mask;
+}
+
 Frontend::Frontend(const CameraRig& rig, const FrontendOptions& options)
     : options_(options), rig_(rig), detector_(MakeFeatureDetector(options.detector)) {
   // Detect and track only inside the lens circle, and, with the normalized-plane filter
@@ -184,18 +205,9 @@ Frontend::Frontend(const CameraRig& rig, const FrontendOptions& options)
     st->model = MakeCameraModel(c);
     st->T_b_c = c.T_b_c();
     st->timeshift_s = c.timeshift_cam_imu;
-    st->lens_mask = cv::Mat(c.height, c.width, CV_8U, cv::Scalar(0));
-    st->detect_mask = cv::Mat(c.height, c.width, CV_8U, cv::Scalar(0));
-    for (int v = options_.border_px; v < c.height - options_.border_px; ++v)
-      for (int u = options_.border_px; u < c.width - options_.border_px; ++u) {
-        const auto b = st->model->Unproject(Vec2(u, v));
-        if (!b) continue;
-        // One degree inside the lens limit so corners never sit on the dark rim.
-        const double theta = IncidenceAngle(*b);
-        if (theta < max_theta - M_PI / 180.0) st->lens_mask.at<uchar>(v, u) = 255;
-        if (theta < std::min(detect_theta, max_theta - M_PI / 180.0))
-          st->detect_mask.at<uchar>(v, u) = 255;
-      }
+    st->lens_mask = LensMask(*st->model, max_theta, options_.border_px);
+    st->detect_mask =
+        LensMask(*st->model, std::min(detect_theta + M_PI / 180.0, max_theta), options_.border_px);
     cams_.push_back(std::move(st));
   }
   if (options_.cross_camera.enabled)
@@ -212,6 +224,7 @@ Frontend::~Frontend() = default;
 const CameraModel& Frontend::camera(size_t i) const { return *cams_.at(i)->model; }
 
 void Frontend::CameraState::EndAllTracks() {
+  past.clear();
   for (int l : length) finished_lengths.push_back(l);
   ids.clear();
   px.clear();
@@ -355,6 +368,52 @@ void Frontend::CameraState::RejectOutliers(Candidates* c, int64_t t_ns) {
   }
 }
 
+// long_baseline_lags: RANSAC between each track's bearing now and L frames ago.
+void Frontend::CameraState::RejectAgainstThePast(Candidates* c, int64_t t_ns) {
+  for (int lag : options->long_baseline_lags) {
+    if (lag < 1 || static_cast<size_t>(lag) > past.size()) continue;
+    const PastFrame& then = past[past.size() - lag];
+    std::vector<size_t> in;
+    std::vector<Vec3> f0, f1;
+    for (size_t i = 0; i < c->p1.size(); ++i) {
+      if (!c->alive[i]) continue;
+      const auto it = then.bearing.find(ids[i]);
+      if (it == then.bearing.end()) continue;
+      const auto b1 = model->Unproject(Vec2(c->p1[i].x, c->p1[i].y));
+      if (!b1) continue;
+      in.push_back(i);
+      f0.push_back(it->second);
+      f1.push_back(*b1);
+    }
+    RansacOptions ro = options->ransac_options;
+    ro.threshold_rad = options->long_baseline_threshold_rad;
+    const std::vector<uint8_t> keep =
+        BearingRansac(f0, f1, ro, static_cast<uint64_t>(t_ns) + 16 * lag + index);
+    for (size_t k = 0; k < in.size(); ++k) {
+      if (keep[k]) continue;
+      ++debug.rejected_long_baseline;
+      if (options->long_baseline_split) {
+        c->split.resize(c->p1.size(), 0);
+        c->split[in[k]] = 1;
+      } else {
+        c->alive[in[k]] = 0;
+      }
+    }
+  }
+}
+
+// This frame's tracks, for the long-baseline test of the frames to come.
+void Frontend::CameraState::Remember() {
+  if (options->long_baseline_lags.empty()) return;
+  size_t keep = 0;
+  for (int lag : options->long_baseline_lags) keep = std::max<size_t>(keep, std::max(lag, 0));
+  PastFrame f;
+  for (size_t i = 0; i < px.size(); ++i)
+    if (const auto b = model->Unproject(px[i])) f.bearing.emplace(ids[i], *b);
+  past.push_back(std::move(f));
+  while (past.size() > keep) past.pop_front();
+}
+
 void Frontend::CameraState::PushReference(const Vec2& p) {
   const bool affine = options->reference_refine == ReferenceRefine::kAffine;
   ref.push_back(affine ? CutReferencePatch(current, p, options->reference_window / 2) : nullptr);
@@ -454,6 +513,12 @@ void Frontend::CameraState::KeepTracks(const Candidates& c, int64_t t_ns) {
       continue;
     }
     const Vec2 q(c.p1[i].x, c.p1[i].y);
+    if (i < c.split.size() && c.split[i]) {  // ends here, and starts again as a new corner
+      finished_lengths.push_back(length[i]);
+      new_corners.push_back(q);
+      new_strength.push_back(strength[i]);
+      continue;
+    }
     n_ids.push_back(ids[i]);
     n_px.push_back(q);
     n_length.push_back(length[i] + 1);
@@ -522,15 +587,18 @@ std::vector<int> Frontend::CameraState::EndTracks(const std::unordered_set<uint6
 
 // New corners where tracks are missing.
 void Frontend::CameraState::DetectCorners(const cv::Mat& image, FeatureDetector& detector) {
-  const int wanted = options->max_features - static_cast<int>(px.size());
+  // Split tracks (long_baseline_split) are already among this frame's new corners.
+  const int wanted =
+      options->max_features - static_cast<int>(px.size()) - static_cast<int>(new_corners.size());
   if (wanted <= 0) return;
   cv::Mat mask = detect_mask.clone();
-  for (const Vec2& p : px) {
-    cv::circle(mask, cv::Point(static_cast<int>(p.x()), static_cast<int>(p.y())),
-               static_cast<int>(options->mask_radius), cv::Scalar(0), -1);
-  }
   std::vector<cv::Point2f> corners, existing;
-  for (const Vec2& p : px) existing.emplace_back(p.x(), p.y());
+  for (const std::vector<Vec2>* set : {&px, &new_corners})
+    for (const Vec2& p : *set) {
+      cv::circle(mask, cv::Point(static_cast<int>(p.x()), static_cast<int>(p.y())),
+                 static_cast<int>(options->mask_radius), cv::Scalar(0), -1);
+      existing.emplace_back(p.x(), p.y());
+    }
   const auto t0 = std::chrono::steady_clock::now();
   detector.Detect(image, mask, existing, options->max_features, &corners);
   debug.detection_ms =
@@ -572,7 +640,9 @@ void Frontend::CameraState::ProcessImage(const cv::Mat& raw, int64_t t_ns,
     Candidates c = FollowTracks(*prev, pyramid, t_ns, imu, bg);
     RejectOutliers(&c, t_ns);
     if (options->reference_refine != ReferenceRefine::kOff) RefineAgainstReferences(pyramid, &c);
+    RejectAgainstThePast(&c, t_ns);
     KeepTracks(c, t_ns);
+    Remember();
   } else {
     EndAllTracks();
   }

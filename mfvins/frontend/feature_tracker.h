@@ -60,6 +60,16 @@ struct FrontendOptions {
   // grid cell takes a new corner in the next frame (false: it is followed on, unused, until
   // the tracker loses it).
   bool end_slid_tracks = false;
+  // Slow sliders: a corner that is not a surface point (a T-junction of a near outline and
+  // the background behind it) moves a little unlike any landmark each frame, too little for
+  // RANSAC between consecutive frames to see. With long_baseline_lags each frame also runs
+  // BearingRansac between the tracks' bearings now and L frames ago, for every L listed
+  // (a track younger than L frames is not in that test), with long_baseline_threshold_rad;
+  // an outlier ends, or, with long_baseline_split, goes on as a new feature from this frame
+  // (a new id: the landmark it followed ends, the corner's cell keeps its corner). Empty: off.
+  std::vector<int> long_baseline_lags;
+  double long_baseline_threshold_rad = 0.005;
+  bool long_baseline_split = false;
   int reference_window = 15;
   double reference_min_zncc = 0.9;
   double reference_max_shift_px = 1.0;
@@ -103,6 +113,7 @@ struct CameraFrontendDebug {
   int rejected_fb = 0, rejected_tau = 0, rejected_ransac = 0, lost_klt = 0;
   int refined = 0, rereferenced = 0;  // reference_refine: refined, and given a new reference
   int rejected_reference = 0;         // reference_drop: ended, unlike their reference
+  int rejected_long_baseline = 0;     // long_baseline_lags: ended, unlike any motion since
   CameraHealth health = CameraHealth::kOk;
   bool exposure_compensated = false;
 };
@@ -197,5 +208,9 @@ class Frontend {
 cv::Mat ToGray8(const cv::Mat& image);
 // FeatureObservation::corner_strength of the 8-bit image at p over (2 half + 1)^2 pixels.
 double CornerStrength(const cv::Mat& gray, const cv::Point2f& p, int half);
+// 255 where a pixel at least `border_px` from the image border sees the world less than
+// max_theta_rad - 1 degree off the optical axis (one degree inside the lens limit, so corners
+// never sit on the dark rim), 0 elsewhere: the frontend's lens circle.
+cv::Mat LensMask(const CameraModel& model, double max_theta_rad, int border_px);
 
 }  // namespace mfvins

@@ -130,6 +130,9 @@ SystemConfig LoadSystemConfig(const std::string& path, const std::vector<std::st
                     "reference_max_shift_px",
                     "reference_max_age",
                     "end_slid_tracks",
+                    "long_baseline_lags",
+                    "long_baseline_threshold_rad",
+                    "long_baseline_split",
                     "cross_camera"});
   std::string detector = DetectorName(f.detector.type);
   fe.Get("detector", &detector);
@@ -171,6 +174,14 @@ SystemConfig LoadSystemConfig(const std::string& path, const std::vector<std::st
   }
   fe.Get("reference_drop", &f.reference_drop);
   fe.Get("end_slid_tracks", &f.end_slid_tracks);
+  fe.Get("long_baseline_lags", &f.long_baseline_lags);
+  for (int lag : f.long_baseline_lags)
+    if (lag < 1)
+      throw ConfigError(path, "frontend.long_baseline_lags", "every lag must be at least 1 frame");
+  fe.Get("long_baseline_threshold_rad", &f.long_baseline_threshold_rad);
+  fe.Get("long_baseline_split", &f.long_baseline_split);
+  if (!(f.long_baseline_threshold_rad > 0))
+    throw ConfigError(path, "frontend.long_baseline_threshold_rad", "must be positive");
   fe.Get("reference_window", &f.reference_window);
   fe.Get("reference_min_zncc", &f.reference_min_zncc);
   fe.Get("reference_max_shift_px", &f.reference_max_shift_px);
