@@ -104,9 +104,13 @@ void WriteJson(const std::string& path, const TrackOptions& o, const FrontendOpt
     std::fprintf(f, "\n  ]");
   }
   if (accuracy) {
-    std::fprintf(f, ",\n  \"track_error\": {\"lifted\": %lld, \"skipped\": %lld, \"cameras\": [",
+    std::fprintf(f,
+                 ",\n  \"track_error\": {\"lifted\": %lld, \"skipped\": %lld, \"on_jump\": %lld, "
+                 "\"skipped_on_jump\": %lld, \"cameras\": [",
                  static_cast<long long>(accuracy->lifted()),
-                 static_cast<long long>(accuracy->skipped()));
+                 static_cast<long long>(accuracy->skipped()),
+                 static_cast<long long>(accuracy->on_jump()),
+                 static_cast<long long>(accuracy->skipped_on_jump()));
     for (int c = -1; c < static_cast<int>(m.detection_calls.size()); ++c) {
       std::fprintf(f, "%s\n    {\"camera\": %d, \"bins\": [", c < 0 ? "" : ",", c);
       const auto bins = accuracy->Bins(c);
@@ -269,10 +273,20 @@ void AddTrackCommand(CLI::App& app) {
                   static_cast<long long>(accuracy->skipped()));
       print_bins(accuracy->Bins());
       std::printf(
+          "first pixels on a jump of the range (an outline, not a grazing surface): %lld of %lld, "
+          "%lld of the %lld on depth edges\n",
+          static_cast<long long>(accuracy->on_jump()),
+          static_cast<long long>(accuracy->lifted() + accuracy->skipped()),
+          static_cast<long long>(accuracy->skipped_on_jump()),
+          static_cast<long long>(accuracy->skipped()));
+      std::printf(
           "the same features against the static point that best explains each whole track:\n");
-      print_bins(accuracy->StaticPointBins(false));
-      std::printf("features on depth edges against the static point that best explains each:\n");
-      print_bins(accuracy->StaticPointBins(true));
+      print_bins(accuracy->StaticPointBins(TrackAccuracy::FirstPixel::kLifted));
+      std::printf(
+          "features on depth edges of grazing surfaces, against their best static point:\n");
+      print_bins(accuracy->StaticPointBins(TrackAccuracy::FirstPixel::kGrazing));
+      std::printf("features on outlines (a jump of the range), against their best static point:\n");
+      print_bins(accuracy->StaticPointBins(TrackAccuracy::FirstPixel::kOutline));
       const auto pairs = accuracy->CrossPairs();
       if (!pairs.empty()) {
         std::printf("cross-camera matches against the truth (camera a -> b):\n");

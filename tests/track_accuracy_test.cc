@@ -53,7 +53,7 @@ cv::Mat WallRange(const CameraRig& rig, const SE3& T_w_b, int edge_column) {
 
 struct Outcome {
   std::vector<TrackErrorBin> bins;
-  std::vector<TrackErrorBin> static_lifted, static_edges;  // StaticPointBins(false / true)
+  std::vector<TrackErrorBin> static_lifted, static_edges;  // StaticPointBins: lifted, outline
   int64_t lifted = 0, skipped = 0;
 };
 
@@ -98,8 +98,8 @@ Outcome Track(const Observe& observe, int edge_column = 1000) {
     }
     acc.Add(ff, {WallRange(rig, T_w_b, edge_column)});
   }
-  return {acc.Bins(0), acc.StaticPointBins(false), acc.StaticPointBins(true), acc.lifted(),
-          acc.skipped()};
+  return {acc.Bins(0), acc.StaticPointBins(TrackAccuracy::FirstPixel::kLifted),
+          acc.StaticPointBins(TrackAccuracy::FirstPixel::kOutline), acc.lifted(), acc.skipped()};
 }
 
 // Each true pixel with `shift` added.
@@ -166,6 +166,32 @@ TEST(TrackAccuracy, TheBestStaticPointTellsASliderFromAnotherPoint) {
   EXPECT_EQ(edge.static_edges[0].observations, 5);
   EXPECT_EQ(edge.static_lifted[0].observations, 10);
   for (const auto& b : edge.static_edges) EXPECT_LT(b.p90_px, 0.01);
+}
+
+// A floor seen at a grazing angle has a steep but smooth range: the 3x3 spread calls it a
+// depth edge, the inverse range's second difference does not; a step of the range is a jump.
+TEST(TrackTruth, AGrazingFloorIsNoJumpButAnOutlineIs) {
+  const CameraRig rig = OneCamera();
+  const auto model = MakeCameraModel(rig.cameras[0], "test");
+  const SE3 T_w_c = rig.cameras[0].T_c_b.Inverse();  // the body at the origin, looking along x
+  cv::Mat floor(240, 320, CV_32F, cv::Scalar(0));
+  for (int v = 0; v < floor.rows; ++v)
+    for (int u = 0; u < floor.cols; ++u) {
+      const Vec3 d = T_w_c.rotation() * model->Unproject(Vec2(u, v))->normalized();
+      if (d.z() < -1e-3) floor.at<float>(v, u) = static_cast<float>(-0.45 / d.z());
+    }
+  TrackTruth truth(rig, {{0.0, SE3()}, {1.0, SE3()}});
+  for (const Vec2 px : {Vec2(160, 135), Vec2(100, 150), Vec2(250, 200)}) {
+    EXPECT_FALSE(TrackTruth::OnRangeJump(px, floor)) << px.transpose();
+  }
+  // 15 rows below the horizon (about 6 m ahead) the spread test refuses the floor.
+  EXPECT_FALSE(truth.Lift(0, 0, Vec2(160, 135), floor).has_value());
+  cv::Mat step = floor.clone();
+  step.colRange(161, 320) *= 0.5f;  // a nearer surface right of column 160
+  EXPECT_TRUE(TrackTruth::OnRangeJump(Vec2(160, 200), step));
+  EXPECT_TRUE(TrackTruth::OnRangeJump(Vec2(161, 200), step));
+  EXPECT_FALSE(TrackTruth::OnRangeJump(Vec2(150, 200), step));
+  EXPECT_TRUE(TrackTruth::OnRangeJump(Vec2(160, 100), floor));  // no range: above the horizon
 }
 
 }  // namespace

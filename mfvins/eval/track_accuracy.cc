@@ -56,6 +56,25 @@ std::optional<Vec3> TrackTruth::Lift(int camera, int64_t t_ns, const Vec2& px,
   return *T_w_c * (*ray * static_cast<double>(r.at<float>(v, u)));
 }
 
+bool TrackTruth::OnRangeJump(const Vec2& px, const cv::Mat& r, double rel) {
+  const int u = static_cast<int>(std::lround(px.x()));
+  const int v = static_cast<int>(std::lround(px.y()));
+  if (r.empty() || r.type() != CV_32F || u < 1 || v < 1 || u + 1 >= r.cols || v + 1 >= r.rows)
+    return true;
+  const auto inv = [&](int du, int dv) {
+    const float x = r.at<float>(v + dv, u + du);
+    return x > 0 && std::isfinite(x) ? 1.0 / x : 0.0;
+  };
+  const double c = inv(0, 0);
+  if (!(c > 0)) return true;
+  for (const auto& [du, dv] :
+       {std::pair{1, 0}, std::pair{0, 1}, std::pair{1, 1}, std::pair{1, -1}}) {
+    const double a = inv(-du, -dv), b = inv(du, dv);
+    if (!(a > 0) || !(b > 0) || std::abs(a - 2.0 * c + b) > rel * c) return true;
+  }
+  return false;
+}
+
 std::optional<Vec2> TrackTruth::Project(int camera, int64_t t_ns, const Vec3& P_w) const {
   const auto T_w_c = CameraPose(camera, t_ns);
   if (!T_w_c) return std::nullopt;
@@ -65,7 +84,7 @@ std::optional<Vec2> TrackTruth::Project(int camera, int64_t t_ns, const Vec3& P_
 TrackAccuracy::TrackAccuracy(const CameraRig& rig, std::vector<StampedPose> truth)
     : truth_(rig, std::move(truth)) {
   errors_.assign(truth_.cameras(), std::vector<std::vector<double>>(kBins));
-  static_residuals_.assign(2, std::vector<std::vector<double>>(kBins));
+  static_residuals_.assign(3, std::vector<std::vector<double>>(kBins));
 }
 
 TrackAccuracy::~TrackAccuracy() = default;
@@ -95,6 +114,11 @@ void TrackAccuracy::Add(const FeatureFrame& frame, const std::vector<cv::Mat>& r
         f.ok = true;
       }
       f.ok ? ++lifted_ : ++skipped_;
+      if (TrackTruth::OnRangeJump(o.px, r)) {
+        f.jump = true;
+        ++on_jump_;
+        if (!f.ok) ++skipped_on_jump_;
+      }
       features_[o.id] = f;
       continue;
     }
@@ -194,7 +218,7 @@ void TrackAccuracy::JudgeStatic(uint64_t id, const std::vector<Ray>& rays,
                                 StaticResiduals* residuals) const {
   const auto f = features_.find(id);
   if (rays.size() < 3 || f == features_.end()) return;
-  std::vector<std::vector<double>>& out = (*residuals)[f->second.ok ? 0 : 1];
+  std::vector<std::vector<double>>& out = (*residuals)[f->second.ok ? 0 : f->second.jump ? 2 : 1];
   std::vector<Vec3> c, d;
   for (const Ray& r : rays) {
     const auto b = truth_.model(r.camera).Unproject(r.px);
@@ -240,12 +264,12 @@ TrackErrorBin MakeBin(int b, std::vector<double> e) {
 }
 }  // namespace
 
-std::vector<TrackErrorBin> TrackAccuracy::StaticPointBins(bool depth_edges) const {
+std::vector<TrackErrorBin> TrackAccuracy::StaticPointBins(FirstPixel group) const {
   StaticResiduals e = static_residuals_;
   // The tracks still followed at the last frame, judged as they stand.
   for (const auto& [id, rays] : rays_) JudgeStatic(id, rays, &e);
   std::vector<TrackErrorBin> out;
-  for (int b = 0; b < kBins; ++b) out.push_back(MakeBin(b, e[depth_edges ? 1 : 0][b]));
+  for (int b = 0; b < kBins; ++b) out.push_back(MakeBin(b, e[static_cast<int>(group)][b]));
   return out;
 }
 

@@ -43,6 +43,12 @@ class TrackTruth {
   std::optional<Vec3> Lift(int camera, int64_t t_ns, const Vec2& px, const cv::Mat& range) const;
   // Where `P_w` appears in `camera`'s image stamped t_ns.
   std::optional<Vec2> Project(int camera, int64_t t_ns, const Vec3& P_w) const;
+  // Whether the range image jumps at `px`: along a row, a column or a diagonal of its 3x3
+  // neighbourhood the inverse range's second difference exceeds `rel` of its value. A plane
+  // has (nearly) none however grazing it is seen, where the 3x3 range spread of Lift grows
+  // with the grazing angle (a floor corner 2 m ahead of a camera 0.45 m above the floor spans
+  // 4 % over 3 pixels); an occluding outline has one. No range there: true.
+  static bool OnRangeJump(const Vec2& px, const cv::Mat& range, double rel = 0.02);
 
  private:
   CameraRig rig_;
@@ -87,9 +93,11 @@ class TrackAccuracy {
   // features seen in 3 frames or more: what no static landmark explains, a track that slides
   // or jumps, apart from which surface its first pixel's range belongs to (a corner tracked
   // on a near outline is lifted on the background behind it when its first pixel sits
-  // there). `depth_edges`: the features whose first pixel was on a depth edge (not lifted,
-  // so not in Bins) instead of the lifted ones. Ages as in Bins; the first frame counts as 1.
-  std::vector<TrackErrorBin> StaticPointBins(bool depth_edges = false) const;
+  // there). By the first pixel: lifted (the features of Bins), on a depth edge that is a
+  // grazing surface (no jump of the range, TrackTruth::OnRangeJump), or on an outline (a
+  // jump). Ages as in Bins; the first frame counts as 1.
+  enum class FirstPixel { kLifted = 0, kGrazing = 1, kOutline = 2 };
+  std::vector<TrackErrorBin> StaticPointBins(FirstPixel group) const;
   // Cross-camera matches by ordered pair (those seen at least once), and the frames added.
   std::vector<CrossPairAccuracy> CrossPairs() const;
   int64_t frames() const { return frames_; }
@@ -98,12 +106,17 @@ class TrackAccuracy {
   std::function<void(int64_t t_ns, const FeatureObservation&, const Vec2& truth_px, double error)>
       on_error;
   int64_t skipped() const { return skipped_; }  // first pixels on a depth edge or without range
+  // First pixels on a jump of the range (TrackTruth::OnRangeJump), of all features, and of
+  // the skipped ones: how many "depth edges" are outlines rather than grazing surfaces.
+  int64_t on_jump() const { return on_jump_; }
+  int64_t skipped_on_jump() const { return skipped_on_jump_; }
 
  private:
   struct Feature {
     int camera = 0;
     Vec3 P_w = Vec3::Zero();
     bool ok = false;
+    bool jump = false;  // the first pixel is on a jump of the range
   };
 
   // Every observation of a feature through the true pose, for StaticPointBins.
@@ -114,7 +127,7 @@ class TrackAccuracy {
     Vec2 px;
   };
   // Appends a track's residuals against its best static point to residuals[bin].
-  // residuals[0 lifted, 1 on a depth edge][bin].
+  // residuals[FirstPixel][bin].
   using StaticResiduals = std::vector<std::vector<std::vector<double>>>;
   void JudgeStatic(uint64_t id, const std::vector<Ray>& rays, StaticResiduals* residuals) const;
 
@@ -124,7 +137,7 @@ class TrackAccuracy {
   StaticResiduals static_residuals_;           // of the closed tracks
   // errors_[camera][bin]
   std::vector<std::vector<std::vector<double>>> errors_;
-  int64_t lifted_ = 0, skipped_ = 0, frames_ = 0;
+  int64_t lifted_ = 0, skipped_ = 0, frames_ = 0, on_jump_ = 0, skipped_on_jump_ = 0;
   struct CrossErrors {
     int64_t matched = 0;
     std::vector<double> px, rel_5m, rel_10m, signed_10m;
