@@ -16,6 +16,11 @@ estimator:
   window: 10
   sfm_cameras: [0, 2, 1, 3]
   sigma_px: 1.0
+  # A Cauchy loss on the visual factors (VINS-Mono's; Huber before): a track that slides off
+  # its landmark (most old tracks are outline corners that do, docs/results.md "The long tracks
+  # are mostly outline corners") stops pulling the window. ATE medians of noise seeds 0-2 fall
+  # on all five DRIVING smoke scenarios, by 14-55 %.
+  robust_loss: cauchy
   # Initialization waits while the visual-inertial alignment's scale is more than 10 % uncertain:
   # a start at constant speed leaves it unobservable (loop_smoke: 25.6 %, its first 2 s of
   # poses up to 2 m off, and loops tied to them), docs/results.md "A scale that is not yet

@@ -195,6 +195,9 @@ TEST(EstimatorBackend, TimeOffsetsWaitForTheirSettlingTime) {
 // observation leaves the solved landmark by slide_px gives the accuracy of tracks without
 // sliders back, and on tracks without sliders it costs nothing. Measured: 0.205 m off, 0.116 m
 // on; without sliders 0.123 m off, 0.127 m on (0.3 px of noise ends about 340 tracks early).
+// The Huber loss pulls with the same force however far a slider has gone; a Cauchy loss
+// (omni's) lets it go as its residual grows, without ending it: 0.168 m with sliders, 0.134 m
+// without.
 TEST(EstimatorBackend, SlidingTracksEndWhereTheyLeaveTheirLandmark) {
   test::SyntheticTrackOptions to;
   to.per_camera = 60;
@@ -210,11 +213,16 @@ TEST(EstimatorBackend, SlidingTracksEndWhereTheyLeaveTheirLandmark) {
   const BackendRun clean_on = RunBackend("driving_case1_smoke.yaml", 30.0, to, eo);
   eo.slide_px = 0.0;
   const BackendRun clean_off = RunBackend("driving_case1_smoke.yaml", 30.0, to, eo);
+  eo.robust_loss = "cauchy";
+  const BackendRun clean_cauchy = RunBackend("driving_case1_smoke.yaml", 30.0, to, eo);
+  to.slider_fraction = 0.2;
+  const BackendRun cauchy = RunBackend("driving_case1_smoke.yaml", 30.0, to, eo);
   std::printf(
-      "sliders: ATE %.3f m off, %.3f m on (%d ended, %d outliers); no sliders: %.3f m off, %.3f m "
-      "on (%d ended)\n",
+      "sliders: ATE %.3f m off, %.3f m on (%d ended, %d outliers), %.3f m Cauchy; no sliders: "
+      "%.3f m off, %.3f m on (%d ended), %.3f m Cauchy\n",
       off.eval.ate_rmse_m, on.eval.ate_rmse_m, on.rejected.slid, on.rejected.outliers,
-      clean_off.eval.ate_rmse_m, clean_on.eval.ate_rmse_m, clean_on.rejected.slid);
+      cauchy.eval.ate_rmse_m, clean_off.eval.ate_rmse_m, clean_on.eval.ate_rmse_m,
+      clean_on.rejected.slid, clean_cauchy.eval.ate_rmse_m);
   ASSERT_GE(off.init_after_s, 0.0);
   ASSERT_GE(on.init_after_s, 0.0);
   ASSERT_GE(clean_on.init_after_s, 0.0);
@@ -222,6 +230,11 @@ TEST(EstimatorBackend, SlidingTracksEndWhereTheyLeaveTheirLandmark) {
   EXPECT_GT(on.rejected.slid, 100);
   EXPECT_LT(on.eval.ate_rmse_m, 0.7 * off.eval.ate_rmse_m);
   EXPECT_LT(clean_on.eval.ate_rmse_m, 1.2 * clean_off.eval.ate_rmse_m + 0.02);
+  ASSERT_GE(cauchy.init_after_s, 0.0);
+  ASSERT_GE(clean_cauchy.init_after_s, 0.0);
+  EXPECT_EQ(cauchy.rejected.slid, 0);
+  EXPECT_LT(cauchy.eval.ate_rmse_m, 0.9 * off.eval.ate_rmse_m);
+  EXPECT_LT(clean_cauchy.eval.ate_rmse_m, 1.2 * clean_off.eval.ate_rmse_m + 0.02);
 }
 
 // White pixel noise crosses a 1 px slide limit now and then (about one solve in ten at

@@ -181,7 +181,7 @@ TEST(TrackTruth, AGrazingFloorIsNoJumpButAnOutlineIs) {
       if (d.z() < -1e-3) floor.at<float>(v, u) = static_cast<float>(-0.45 / d.z());
     }
   TrackTruth truth(rig, {{0.0, SE3()}, {1.0, SE3()}});
-  for (const Vec2 px : {Vec2(160, 135), Vec2(100, 150), Vec2(250, 200)}) {
+  for (const Vec2& px : {Vec2(160, 135), Vec2(100, 150), Vec2(250, 200)}) {
     EXPECT_FALSE(TrackTruth::OnRangeJump(px, floor)) << px.transpose();
   }
   // 15 rows below the horizon (about 6 m ahead) the spread test refuses the floor.

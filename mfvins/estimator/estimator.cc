@@ -223,7 +223,10 @@ Estimator::Estimator(const CameraRig& rig, const ImuCalibration& imu,
       imu_calibration_(imu),
       options_(options),
       pose_manifold_(MakePoseManifold()),
-      loss_(new ceres::HuberLoss(options.robust_px / options.sigma_px)),
+      loss_(options.robust_loss == "cauchy"
+                ? static_cast<ceres::LossFunction*>(
+                      new ceres::CauchyLoss(options.robust_px / options.sigma_px))
+                : new ceres::HuberLoss(options.robust_px / options.sigma_px)),
       depth_loss_(options.depth_huber > 0 ? new ceres::HuberLoss(options.depth_huber) : nullptr) {
   for (size_t c = 0; c < rig.cameras.size(); ++c) {
     const CameraCalibration& cal = rig.cameras[c];

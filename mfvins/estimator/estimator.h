@@ -53,7 +53,11 @@ struct EstimatorOptions {
   int window = 10;                     // keyframes (the window holds window + 1 frames)
   std::vector<int> sfm_cameras = {0};  // tried in order for initialization
   double sigma_px = 1.0;               // feature noise [px]
-  double robust_px = 1.5;              // Huber threshold [px]
+  double robust_px = 1.5;              // Huber threshold [px] (Cauchy: its scale)
+  // The visual factors' robust loss: "huber" (linear beyond robust_px: a residual of any size
+  // still pulls with the same force) or "cauchy" (its pull falls off beyond robust_px, as
+  // VINS-Mono's does: a track that slides off its landmark stops pulling the window).
+  std::string robust_loss = "huber";
   double keyframe_parallax_px = 10.0;  // mean parallax (in px of the focal length)
   int keyframe_min_tracked = 20;       // fewer tracked features: keyframe
   int max_iterations = 8;

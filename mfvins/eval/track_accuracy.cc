@@ -280,20 +280,7 @@ std::vector<TrackErrorBin> TrackAccuracy::Bins(int camera) const {
     for (size_t c = 0; c < errors_.size(); ++c)
       if (camera < 0 || static_cast<int>(c) == camera)
         e.insert(e.end(), errors_[c][b].begin(), errors_[c][b].end());
-    TrackErrorBin bin;
-    bin.min_age = kBinStart[b];
-    bin.max_age = b + 1 < kBins ? kBinStart[b + 1] - 1 : -1;
-    bin.observations = static_cast<int64_t>(e.size());
-    if (!e.empty()) {
-      double ss = 0;
-      for (double x : e) ss += x * x;
-      bin.rms_px = std::sqrt(ss / e.size());
-      std::nth_element(e.begin(), e.begin() + e.size() / 2, e.end());
-      bin.median_px = e[e.size() / 2];
-      std::nth_element(e.begin(), e.begin() + (e.size() * 9) / 10, e.end());
-      bin.p90_px = e[(e.size() * 9) / 10];
-    }
-    out.push_back(bin);
+    out.push_back(MakeBin(b, std::move(e)));
   }
   return out;
 }

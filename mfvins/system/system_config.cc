@@ -230,6 +230,7 @@ SystemConfig LoadSystemConfig(const std::string& path, const std::vector<std::st
                     "sfm_cameras",
                     "sigma_px",
                     "robust_px",
+                    "robust_loss",
                     "keyframe_parallax_px",
                     "keyframe_min_tracked",
                     "max_iterations",
@@ -291,6 +292,9 @@ SystemConfig LoadSystemConfig(const std::string& path, const std::vector<std::st
   es.Get("sfm_cameras", &e.sfm_cameras);
   es.Get("sigma_px", &e.sigma_px);
   es.Get("robust_px", &e.robust_px);
+  es.Get("robust_loss", &e.robust_loss);
+  if (e.robust_loss != "huber" && e.robust_loss != "cauchy")
+    throw ConfigError(path, "estimator.robust_loss", "expected huber or cauchy");
   es.Get("keyframe_parallax_px", &e.keyframe_parallax_px);
   es.Get("keyframe_min_tracked", &e.keyframe_min_tracked);
   es.Get("max_iterations", &e.max_iterations);
