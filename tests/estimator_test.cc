@@ -237,6 +237,57 @@ TEST(EstimatorBackend, SlidingTracksEndWhereTheyLeaveTheirLandmark) {
   EXPECT_LT(clean_cauchy.eval.ate_rmse_m, 1.2 * clean_off.eval.ate_rmse_m + 0.02);
 }
 
+// The loss is named in the options; a name the estimator does not know is refused in one line,
+// not run as Huber.
+TEST(EstimatorBackend, AnUnknownRobustLossIsRefused) {
+  sim::SimulationOptions so;
+  so.render = false;
+  so.duration = 1.0;
+  sim::Simulation sim(sim::LoadScenario(test::SourceDir() + "/scenarios/driving_case1_smoke.yaml",
+                                        test::SourceDir()),
+                      so);
+  EstimatorOptions eo;
+  eo.robust_loss = "tukey";
+  try {
+    Estimator est(sim.rig(), sim.imu_calibration(), eo);
+    ADD_FAILURE() << "an unknown loss was taken";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("tukey"), std::string::npos) << e.what();
+  }
+  eo.robust_loss = "cauchy";
+  EXPECT_NO_THROW(Estimator(sim.rig(), sim.imu_calibration(), eo));
+}
+
+// A tracker's error against a track's first pixel grows with the track's age (the real one:
+// 0.26 px at ages 1-4, 1.16 px at 20-39, `mfvins track --against-truth`). Drift of that kind,
+// a random walk with no preferred direction, is no bias: the window averages it out, and a
+// factor that weighs an observation by the frames since its track's anchor
+// (sigma_px_per_frame) changes little. So what makes old tracks harmful is their slide, not
+// their age (docs/results.md, "Weighing old observations by their age", 2026-12-24).
+// Measured: 0.134 m without drift; with 0.1 px per frame of drift 0.136 m, 0.126 m weighed by
+// age; weighed by age without drift 0.140 m.
+TEST(EstimatorBackend, ARandomWalkDriftIsNoBiasAndWeighingByAgeChangesLittle) {
+  test::SyntheticTrackOptions to;
+  to.per_camera = 60;
+  to.pixel_sigma = 0.3;
+  EstimatorOptions eo;
+  eo.robust_loss = "cauchy";
+  const BackendRun clean = RunBackend("driving_case1_smoke.yaml", 30.0, to, eo);
+  to.drift_px_per_frame = 0.1;
+  const BackendRun flat = RunBackend("driving_case1_smoke.yaml", 30.0, to, eo);
+  eo.sigma_px_per_frame = 0.1;
+  const BackendRun aged = RunBackend("driving_case1_smoke.yaml", 30.0, to, eo);
+  std::printf(
+      "ATE %.3f m without drift; with 0.1 px per frame of drift %.3f m, %.3f m weighed by age\n",
+      clean.eval.ate_rmse_m, flat.eval.ate_rmse_m, aged.eval.ate_rmse_m);
+  ASSERT_GE(clean.init_after_s, 0.0);
+  ASSERT_GE(flat.init_after_s, 0.0);
+  ASSERT_GE(aged.init_after_s, 0.0);
+  EXPECT_LT(flat.eval.ate_rmse_m, 1.2 * clean.eval.ate_rmse_m + 0.02);
+  EXPECT_LT(aged.eval.ate_rmse_m, 1.1 * flat.eval.ate_rmse_m + 0.01);
+  EXPECT_GT(aged.eval.ate_rmse_m, 0.7 * flat.eval.ate_rmse_m);
+}
+
 // White pixel noise crosses a 1 px slide limit now and then (about one solve in ten at
 // 0.5 px), and ending those tracks for good starves the window: on tracks without sliders the
 // run is lost. Asked to hold over slide_frames solves running, the slide test leaves most of

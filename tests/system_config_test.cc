@@ -124,9 +124,11 @@ TEST(SystemConfig, MistakesNameTheFileAndTheKey) {
   EXPECT_NE(message("/nonexistent/omni.yaml").find("file not found"), std::string::npos);
   const std::string frac = Write("mfvins_frac.yaml", "estimator: {slide_max_fraction: 0}\n");
   EXPECT_NE(message(frac).find("estimator.slide_max_fraction"), std::string::npos) << message(frac);
+  const std::string age = Write("mfvins_age.yaml", "estimator: {sigma_px_per_frame: -0.1}\n");
+  EXPECT_NE(message(age).find("estimator.sigma_px_per_frame"), std::string::npos) << message(age);
   const std::string broken = Write("mfvins_broken.yaml", "name: [unclosed\n");
   EXPECT_NE(message(broken).find("not valid YAML"), std::string::npos) << message(broken);
-  for (const std::string& p : {typo, type, det, sfm, fast, kernel, frac, broken}) {
+  for (const std::string& p : {typo, type, det, sfm, fast, kernel, frac, age, broken}) {
     EXPECT_EQ(message(p).find('\n'), std::string::npos) << "one line: " << message(p);
   }
 }

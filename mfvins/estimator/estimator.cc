@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <set>
+#include <stdexcept>
 
 #include "mfvins/estimator/reprojection_factor.h"
 #include "mfvins/estimator/structure_from_motion.h"
@@ -182,6 +183,7 @@ struct Estimator::Observation {
   Vec2 px = Vec2::Zero();  // as measured
   Vec3 bearing = Vec3::UnitZ();
   double range = 0.0;  // from a depth source, 0 = none
+  int age = 1;         // frames its feature had been tracked in, this one included
   // The same landmark seen by other cameras of this frame (cross-camera matches).
   struct CrossView {
     int camera = 0;
@@ -228,6 +230,9 @@ Estimator::Estimator(const CameraRig& rig, const ImuCalibration& imu,
                       new ceres::CauchyLoss(options.robust_px / options.sigma_px))
                 : new ceres::HuberLoss(options.robust_px / options.sigma_px)),
       depth_loss_(options.depth_huber > 0 ? new ceres::HuberLoss(options.depth_huber) : nullptr) {
+  if (options.robust_loss != "huber" && options.robust_loss != "cauchy")
+    throw std::invalid_argument("estimator: robust_loss must be huber or cauchy, not '" +
+                                options.robust_loss + "'");
   for (size_t c = 0; c < rig.cameras.size(); ++c) {
     const CameraCalibration& cal = rig.cameras[c];
     models_.push_back(MakeCameraModel(cal, "camera " + cal.label));
@@ -375,6 +380,7 @@ void Estimator::AddFrame(const FeatureFrame& ff, const std::vector<cv::Mat>& dep
     Observation ob;
     ob.px = o.px;
     ob.bearing = o.bearing;
+    ob.age = std::max(1, o.track_length);
     if (fixed_compensation_ && shift_s_[o.camera] != 0.0) {
       const Vec2 px = o.px - o.velocity * shift_s_[o.camera];
       if (auto f = models_[o.camera]->Unproject(px)) ob.bearing = *f;
@@ -849,7 +855,11 @@ void Estimator::Optimize(int iterations) {
 }
 
 Estimator::CrossFactor Estimator::TrackFactor(Track& t, size_t j) {
-  const double sigma = options_.sigma_px / rig_.cameras[t.camera].intrinsics[0];
+  // The tracker's error between two observations of one track grows with the frames between
+  // them (sigma_px_per_frame); the anchor and observation j are that many frames apart.
+  const int gap = std::max(0, t.obs[j].age - t.obs[0].age);
+  const double sigma = (options_.sigma_px + options_.sigma_px_per_frame * gap) /
+                       rig_.cameras[t.camera].intrinsics[0];
   std::vector<double*> blocks = {frames_[t.start]->pose, frames_[t.start + j]->pose,
                                  extrinsics_[t.camera].data(), &t.inv_depth};
   if (!OffsetsActive())

@@ -53,7 +53,11 @@ struct EstimatorOptions {
   int window = 10;                     // keyframes (the window holds window + 1 frames)
   std::vector<int> sfm_cameras = {0};  // tried in order for initialization
   double sigma_px = 1.0;               // feature noise [px]
-  double robust_px = 1.5;              // Huber threshold [px] (Cauchy: its scale)
+  // > 0: a track's own factor between its anchor and an observation g frames later weighs it
+  // at sigma_px + sigma_px_per_frame * g [px]: a tracker's error against an earlier pixel of
+  // its track grows with the frames between them (mfvins track --against-truth, by age).
+  double sigma_px_per_frame = 0.0;
+  double robust_px = 1.5;  // Huber threshold [px] (Cauchy: its scale)
   // The visual factors' robust loss: "huber" (linear beyond robust_px: a residual of any size
   // still pulls with the same force) or "cauchy" (its pull falls off beyond robust_px, as
   // VINS-Mono's does: a track that slides off its landmark stops pulling the window).

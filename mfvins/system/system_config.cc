@@ -229,6 +229,7 @@ SystemConfig LoadSystemConfig(const std::string& path, const std::vector<std::st
                    {"window",
                     "sfm_cameras",
                     "sigma_px",
+                    "sigma_px_per_frame",
                     "robust_px",
                     "robust_loss",
                     "keyframe_parallax_px",
@@ -291,6 +292,7 @@ SystemConfig LoadSystemConfig(const std::string& path, const std::vector<std::st
   es.Get("window", &e.window);
   es.Get("sfm_cameras", &e.sfm_cameras);
   es.Get("sigma_px", &e.sigma_px);
+  es.Get("sigma_px_per_frame", &e.sigma_px_per_frame);
   es.Get("robust_px", &e.robust_px);
   es.Get("robust_loss", &e.robust_loss);
   if (e.robust_loss != "huber" && e.robust_loss != "cauchy")
@@ -359,6 +361,8 @@ SystemConfig LoadSystemConfig(const std::string& path, const std::vector<std::st
   es.Get("init_max_rotation_error_deg", &e.init_max_rotation_error_deg);
   if (e.window < 4) throw ConfigError(path, "estimator.window", "must be at least 4");
   if (e.sigma_px <= 0) throw ConfigError(path, "estimator.sigma_px", "must be positive");
+  if (!(e.sigma_px_per_frame >= 0))
+    throw ConfigError(path, "estimator.sigma_px_per_frame", "must be zero or positive");
   for (int s : e.sfm_cameras) {
     if (std::find(c.cameras.begin(), c.cameras.end(), s) == c.cameras.end())
       throw ConfigError(path, "estimator.sfm_cameras",

@@ -5,6 +5,7 @@
 // visible, topped up to a per-camera budget, and disturbed by Gaussian pixel noise. The
 // frames carry the same fields the frontend fills (pixel, bearing, velocity).
 
+#include <algorithm>
 #include <map>
 #include <memory>
 #include <random>
@@ -31,6 +32,9 @@ struct SyntheticTrackOptions {
   // track began, so its error grows with its displacement and points against the motion.
   double slider_fraction = 0.0;
   double slider_lag = 0.0;
+  // Drift: each track's pixel also wanders off by a random walk of this step [px per frame]
+  // from where it began, as a tracker's error against its first pixel grows with age.
+  double drift_px_per_frame = 0.0;
 };
 
 class SyntheticTracks {
@@ -51,6 +55,8 @@ class SyntheticTracks {
     }
     tracked_.resize(o.cameras.size());
     start_.resize(o.cameras.size());
+    drift_.resize(o.cameras.size());
+    length_.resize(o.cameras.size());
   }
   const CameraRig& rig() const { return rig_; }
 
@@ -87,6 +93,9 @@ class SyntheticTracks {
       }
       std::map<int, Vec2> next;
       std::map<int, Vec2> start;
+      std::map<int, Vec2> drift;
+      std::map<int, int> length;
+      std::normal_distribution<double> step(0.0, std::max(1e-9, o_.drift_px_per_frame));
       for (auto [id, px_true] : now) {
         FeatureObservation o;
         o.id = static_cast<uint64_t>(id) * 16 + k;
@@ -94,6 +103,16 @@ class SyntheticTracks {
         const auto s0 = start_[k].find(id);
         start[id] = s0 == start_[k].end() ? px_true : s0->second;
         if (slider_[id]) px_true -= o_.slider_lag * (px_true - start[id]);
+        const auto d0 = drift_[k].find(id);
+        const auto l0 = length_[k].find(id);
+        length[id] = l0 == length_[k].end() ? 1 : l0->second + 1;
+        o.track_length = length[id];
+        if (o_.drift_px_per_frame > 0) {
+          drift[id] = d0 == drift_[k].end()
+                          ? Vec2::Zero()
+                          : Vec2(d0->second + Vec2(step(drift_rng_), step(drift_rng_)));
+          px_true += drift[id];
+        }
         o.px = px_true + Vec2(noise(rng_), noise(rng_));
         const auto f = models_[k]->Unproject(o.px);
         if (!f) continue;
@@ -107,6 +126,8 @@ class SyntheticTracks {
       }
       tracked_[k] = std::move(next);
       start_[k] = std::move(start);
+      drift_[k] = std::move(drift);
+      length_[k] = std::move(length);
     }
     last_t_ = t_cam;
     return ff;
@@ -122,6 +143,9 @@ class SyntheticTracks {
   std::vector<std::unique_ptr<CameraModel>> models_;
   std::vector<std::map<int, Vec2>> tracked_;  // per camera: landmark -> last noisy pixel
   std::vector<std::map<int, Vec2>> start_;    // per camera: landmark -> true pixel at its start
+  std::vector<std::map<int, Vec2>> drift_;    // per camera: landmark -> its drift so far
+  std::vector<std::map<int, int>> length_;    // per camera: landmark -> frames tracked
+  std::mt19937_64 drift_rng_{o_.seed + 2};    // its own stream: the other draws stay as they were
   double last_t_ = -1.0;
 };
 
