@@ -27,9 +27,11 @@ estimator:
   # observable". The DRIVING smoke starts, out of rest, initialize as before (6.2 % on
   # driving_case1_smoke).
   init_max_scale_sigma: 0.1
-  # slide_px: 1.0 (as omni_overlap) lowers the ATE medians of all five DRIVING smoke scenarios
-  # and of all seven full runs, but stays off here for now: with it, loop closure raises the ATE
-  # on loop_smoke (0.218 -> 0.285 m) and the estimator on exact tracks + 0.5 px gets worse with
-  # 150 features (docs/results.md, "Ending sliding tracks on omni: measured, not the default").
+  # slide_px: 1.0 (as omni_overlap), with either loss, lowers the sum of the five DRIVING smoke
+  # medians, and with the scale wait loop closure lowers loop_smoke's ATE with it too. It stays
+  # off: on the truth's tracks plus 0.5 px of white noise a fixed 1 px limit ends good tracks
+  # by the hundred (0.361 m against 0.014 m), and the noise-aware form (slide_median_factor: 3)
+  # fails the exact-tracks and the saturated-IMU tests (docs/results.md, "Old observations
+  # weighed by age, and sliders ended with a noise-aware limit").
   max_iterations: 5
   use_depth: false
