@@ -263,9 +263,9 @@ TEST(EstimatorBackend, AnUnknownRobustLossIsRefused) {
 // a random walk with no preferred direction, is no bias: the window averages it out, and a
 // factor that weighs an observation by the frames since its track's anchor
 // (sigma_px_per_frame) changes little. So what makes old tracks harmful is their slide, not
-// their age (docs/results.md, "Weighing old observations by their age", 2026-12-24).
-// Measured: 0.134 m without drift; with 0.1 px per frame of drift 0.136 m, 0.126 m weighed by
-// age; weighed by age without drift 0.140 m.
+// their age (docs/results.md, "Old observations weighed by age, and sliders ended with a
+// noise-aware limit"). Measured: 0.134 m without drift; with 0.1 px per frame of drift 0.136 m,
+// 0.126 m weighed by age.
 TEST(EstimatorBackend, ARandomWalkDriftIsNoBiasAndWeighingByAgeChangesLittle) {
   test::SyntheticTrackOptions to;
   to.per_camera = 60;

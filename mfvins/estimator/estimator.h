@@ -56,6 +56,7 @@ struct EstimatorOptions {
   // > 0: a track's own factor between its anchor and an observation g frames later weighs it
   // at sigma_px + sigma_px_per_frame * g [px]: a tracker's error against an earlier pixel of
   // its track grows with the frames between them (mfvins track --against-truth, by age).
+  // Off in every configuration: measured in docs/results.md, "Old observations weighed by age".
   double sigma_px_per_frame = 0.0;
   double robust_px = 1.5;  // Huber threshold [px] (Cauchy: its scale)
   // The visual factors' robust loss: "huber" (linear beyond robust_px: a residual of any size

@@ -108,10 +108,10 @@ class SyntheticTracks {
         length[id] = l0 == length_[k].end() ? 1 : l0->second + 1;
         o.track_length = length[id];
         if (o_.drift_px_per_frame > 0) {
-          drift[id] = d0 == drift_[k].end()
-                          ? Vec2::Zero()
-                          : Vec2(d0->second + Vec2(step(drift_rng_), step(drift_rng_)));
-          px_true += drift[id];
+          Vec2 d = Vec2::Zero();  // a track's first pixel has not drifted yet
+          if (d0 != drift_[k].end()) d = d0->second + Vec2(step(drift_rng_), step(drift_rng_));
+          drift[id] = d;
+          px_true += d;
         }
         o.px = px_true + Vec2(noise(rng_), noise(rng_));
         const auto f = models_[k]->Unproject(o.px);
