@@ -32,6 +32,9 @@ estimator:
   # off: on the truth's tracks plus 0.5 px of white noise a fixed 1 px limit ends good tracks
   # by the hundred (0.361 m against 0.014 m), and the noise-aware form (slide_median_factor: 3)
   # fails the exact-tracks and the saturated-IMU tests (docs/results.md, "Old observations
-  # weighed by age, and sliders ended with a noise-aware limit").
+  # weighed by age, and sliders ended with a noise-aware limit"). Measured against the best
+  # static point (slide_reference: best_point) it passes them and lowers all five smoke medians,
+  # but doubles the full driving_case1's ATE (its path 5 % too long) and the rotational
+  # square's ("The slide test against the best static point").
   max_iterations: 5
   use_depth: false

@@ -315,6 +315,50 @@ TEST(EstimatorBackend, ASlideHeldOverFramesSparesNoisyTracks) {
   EXPECT_GT(once.eval.ate_rmse_m, 3 * off.eval.ate_rmse_m);
 }
 
+// The slide test against the anchor's landmark keeps the anchor's own pixel noise in every
+// residual of the track, the same on every solve, so asking for a slide held over two solves
+// still ends good tracks that were born on an unlucky pixel. Against the static point that best
+// explains all of the track's rays the anchor's noise is averaged with the others and two
+// solves' residuals are nearly independent: on white noise almost no track ends, while the
+// tracks that lag behind their landmark still end and the ATE falls. Measured (1 px, 3 medians,
+// 2 solves; docs/results.md "The slide test against the best static point"): 0.5 px without
+// sliders, 0.168 m without the test, 0.175 m with 93 tracks ended against the anchor, 0.166 m
+// with 9 ended against the best point; 0.3 px with a fifth of the landmarks sliding, 0.205 m
+// without the test, 0.134 m with 28 ended.
+TEST(EstimatorBackend, TheBestStaticPointSparesNoisyTracksAndStillEndsSliders) {
+  test::SyntheticTrackOptions to;
+  to.per_camera = 60;
+  to.pixel_sigma = 0.5;
+  EstimatorOptions eo;
+  const BackendRun off = RunBackend("driving_case1_smoke.yaml", 30.0, to, eo);
+  eo.slide_px = 1.0;
+  eo.slide_median_factor = 3.0;
+  eo.slide_frames = 2;
+  const BackendRun anchored = RunBackend("driving_case1_smoke.yaml", 30.0, to, eo);
+  eo.slide_reference = "best_point";
+  const BackendRun best = RunBackend("driving_case1_smoke.yaml", 30.0, to, eo);
+  to.pixel_sigma = 0.3;
+  to.slider_fraction = 0.2;
+  to.slider_lag = 0.1;
+  const BackendRun sliders = RunBackend("driving_case1_smoke.yaml", 30.0, to, eo);
+  eo.slide_px = 0.0;
+  const BackendRun sliders_off = RunBackend("driving_case1_smoke.yaml", 30.0, to, eo);
+  std::printf(
+      "0.5 px, no sliders: ATE %.3f m without the slide test; against the anchor %.3f m (%d "
+      "ended), against the best point %.3f m (%d ended). 0.3 px, a fifth sliding: %.3f m without, "
+      "%.3f m against the best point (%d ended)\n",
+      off.eval.ate_rmse_m, anchored.eval.ate_rmse_m, anchored.rejected.slid, best.eval.ate_rmse_m,
+      best.rejected.slid, sliders_off.eval.ate_rmse_m, sliders.eval.ate_rmse_m,
+      sliders.rejected.slid);
+  ASSERT_GE(off.init_after_s, 0.0);
+  ASSERT_GE(best.init_after_s, 0.0);
+  ASSERT_GE(sliders.init_after_s, 0.0);
+  EXPECT_LT(best.rejected.slid, anchored.rejected.slid / 4);
+  EXPECT_LT(best.eval.ate_rmse_m, 1.2 * off.eval.ate_rmse_m + 0.02);
+  EXPECT_GT(sliders.rejected.slid, 10);
+  EXPECT_LT(sliders.eval.ate_rmse_m, 0.8 * sliders_off.eval.ate_rmse_m);
+}
+
 // A newest pose that is off as a whole is no sign of sliding tracks. After an IMU gap the
 // window knows it bridged one, and while the bridged interval is in the window no track ends
 // for slide_px; the run keeps the accuracy it has without slide_px. Measured (0.3 px, no

@@ -126,9 +126,11 @@ TEST(SystemConfig, MistakesNameTheFileAndTheKey) {
   EXPECT_NE(message(frac).find("estimator.slide_max_fraction"), std::string::npos) << message(frac);
   const std::string age = Write("mfvins_age.yaml", "estimator: {sigma_px_per_frame: -0.1}\n");
   EXPECT_NE(message(age).find("estimator.sigma_px_per_frame"), std::string::npos) << message(age);
+  const std::string ref = Write("mfvins_ref.yaml", "estimator: {slide_reference: landmark}\n");
+  EXPECT_NE(message(ref).find("anchor or best_point"), std::string::npos) << message(ref);
   const std::string broken = Write("mfvins_broken.yaml", "name: [unclosed\n");
   EXPECT_NE(message(broken).find("not valid YAML"), std::string::npos) << message(broken);
-  for (const std::string& p : {typo, type, det, sfm, fast, kernel, frac, age, broken}) {
+  for (const std::string& p : {typo, type, det, sfm, fast, kernel, frac, age, ref, broken}) {
     EXPECT_EQ(message(p).find('\n'), std::string::npos) << "one line: " << message(p);
   }
 }

@@ -230,6 +230,9 @@ Estimator::Estimator(const CameraRig& rig, const ImuCalibration& imu,
                       new ceres::CauchyLoss(options.robust_px / options.sigma_px))
                 : new ceres::HuberLoss(options.robust_px / options.sigma_px)),
       depth_loss_(options.depth_huber > 0 ? new ceres::HuberLoss(options.depth_huber) : nullptr) {
+  if (options.slide_reference != "anchor" && options.slide_reference != "best_point")
+    throw std::invalid_argument("estimator: slide_reference must be anchor or best_point, not '" +
+                                options.slide_reference + "'");
   if (options.robust_loss != "huber" && options.robust_loss != "cauchy")
     throw std::invalid_argument("estimator: robust_loss must be huber or cauchy, not '" +
                                 options.robust_loss + "'");
@@ -1014,7 +1017,9 @@ void Estimator::RejectOutliers() {
         if (!bad && options_.slide_px > 0 && t.obs.size() >= 3 &&
             t.start + t.obs.size() - 1 == newest) {
           live.push_back({it->first, &t});
-          live_px.push_back(last_px);
+          live_px.push_back(options_.slide_reference == "best_point"
+                                ? NewestResidualAgainstBestPoint(t, P_w)
+                                : last_px);
         }
         // A cross-camera view that disagrees goes alone: the track's own camera may be right.
         for (size_t j = 0; j < t.obs.size() && !bad; ++j) {
@@ -1081,6 +1086,40 @@ void Estimator::RejectOutliers() {
     newly_ended_.push_back(live[i].first);
     ++track_rejections_.slid;
   }
+}
+
+double Estimator::NewestResidualAgainstBestPoint(const Track& t, const Vec3& P0) const {
+  const size_t n = t.obs.size();
+  std::vector<SE3> poses(n);
+  std::vector<Vec3> rays(n);  // observed bearings in the world frame
+  for (size_t j = 0; j < n; ++j) {
+    poses[j] = CameraPose(t.start + j, t.camera);
+    rays[j] = poses[j].rotation() * Bearing(t, j, P0);
+  }
+  // Iteratively reweighted: the point closest to every ray, each distance divided by the ray's
+  // range (an angle), the ranges from the previous iterate. A weak regularizer towards P0
+  // keeps the along-ray direction of a low-parallax track where the window had it.
+  Vec3 P = P0;
+  for (int it = 0; it < 3; ++it) {
+    Mat3 H = Mat3::Zero();
+    Vec3 g = Vec3::Zero();
+    for (size_t j = 0; j < n; ++j) {
+      const Vec3 c = poses[j].translation();
+      const double r2 = std::max((P - c).squaredNorm(), 1e-6);
+      const Mat3 A = (Mat3::Identity() - rays[j] * rays[j].transpose()) / r2;
+      H += A;
+      g += A * c;
+    }
+    const double eps = 1e-6 * H.trace();
+    H += eps * Mat3::Identity();
+    g += eps * P;
+    const Vec3 next = H.ldlt().solve(g);
+    if (!next.allFinite()) break;
+    P = next;
+  }
+  const Vec3 P_c = poses[n - 1].Inverse() * P;
+  const Vec3 f = Bearing(t, n - 1, P);
+  return std::atan2(P_c.cross(f).norm(), P_c.dot(f)) * rig_.cameras[t.camera].intrinsics[0];
 }
 
 bool Estimator::FailureDetected(const SE3& predicted, std::string* why) const {

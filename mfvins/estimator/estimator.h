@@ -90,6 +90,15 @@ struct EstimatorOptions {
   // A frame of ordinary tracking ends under 10 % of them. (While an IMU gap is bridged in the
   // window, none ends either, whatever this is.)
   double slide_max_fraction = 1.0;
+  // What the slide test measures a track's newest observation against:
+  //  "anchor": its landmark as the window solved it, a depth along the anchor's ray. The
+  //    anchor's own pixel noise is never fitted away, so against white noise of sigma s the
+  //    newest residual spreads by s*sqrt(2) per axis, and by the same amount on every solve
+  //    of the track: a noise-aware limit still ends good tracks by the hundred.
+  //  "best_point": the static point that best explains all of the track's rays in the window
+  //    (least squares of their angles, the window's poses held). The anchor's noise is averaged
+  //    with the others, and what stays is what no static point explains: the slide.
+  std::string slide_reference = "anchor";
   // When the oldest keyframe is marginalized, which of the tracks anchored in it enter the
   // prior. true (VINS-Mono): all of them, and those still tracked live on, re-anchored in the
   // next frame, so their later observations count twice: once in the prior, once as factors.
@@ -328,6 +337,9 @@ class Estimator {
   void Optimize(int iterations = 0);
   void UpdateImuConsistency();  // after a solve of an initialized window
   void RejectOutliers();
+  // The static point that best explains the track's rays through the window's poses (angular
+  // least squares, from P0), and the newest observation's angle from it times the focal [px].
+  double NewestResidualAgainstBestPoint(const Track& t, const Vec3& P0) const;
   bool FailureDetected(const SE3& predicted, std::string* why) const;
   void SlideWindow(bool keyframe);
   void MarginalizeOldest();

@@ -244,6 +244,7 @@ SystemConfig LoadSystemConfig(const std::string& path, const std::vector<std::st
                     "slide_frames",
                     "slide_median_factor",
                     "slide_max_fraction",
+                    "slide_reference",
                     "marginalize_live_tracks",
                     "time_offset_compensation",
                     "use_cross_camera",
@@ -312,6 +313,9 @@ SystemConfig LoadSystemConfig(const std::string& path, const std::vector<std::st
   es.Get("slide_max_fraction", &e.slide_max_fraction);
   if (!(e.slide_max_fraction > 0 && e.slide_max_fraction <= 1))
     throw ConfigError(path, "estimator.slide_max_fraction", "must be within (0, 1]");
+  es.Get("slide_reference", &e.slide_reference);
+  if (e.slide_reference != "anchor" && e.slide_reference != "best_point")
+    throw ConfigError(path, "estimator.slide_reference", "expected anchor or best_point");
   es.Get("marginalize_live_tracks", &e.marginalize_live_tracks);
   es.Get("time_offset_compensation", &e.time_offset_compensation);
   es.Get("use_cross_camera", &e.use_cross_camera);
