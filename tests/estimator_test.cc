@@ -293,12 +293,24 @@ TEST(EstimatorBackend, ARandomWalkDriftIsNoBiasAndWeighingByAgeChangesLittle) {
 // run is lost. Asked to hold over slide_frames solves running, the slide test leaves most of
 // them alone and the run keeps the accuracy it has without slide_px. Measured: 6.811 m with
 // 642 tracks ended at once, 0.211 m with 341 ended over three solves.
-TEST(EstimatorBackend, ASlideHeldOverFramesSparesNoisyTracks) {
+// 60 tracks per camera with 0.5 px of white noise and no sliders, the slide tests' case of
+// noise alone, and its run without any slide test (shared by the tests below, run once).
+test::SyntheticTrackOptions WhiteNoiseTracks() {
   test::SyntheticTrackOptions to;
   to.per_camera = 60;
   to.pixel_sigma = 0.5;
+  return to;
+}
+const BackendRun& WhiteNoiseRunWithoutSlideTest() {
+  static const BackendRun run =
+      RunBackend("driving_case1_smoke.yaml", 30.0, WhiteNoiseTracks(), EstimatorOptions{});
+  return run;
+}
+
+TEST(EstimatorBackend, ASlideHeldOverFramesSparesNoisyTracks) {
+  const test::SyntheticTrackOptions to = WhiteNoiseTracks();
+  const BackendRun& off = WhiteNoiseRunWithoutSlideTest();
   EstimatorOptions eo;
-  const BackendRun off = RunBackend("driving_case1_smoke.yaml", 30.0, to, eo);
   eo.slide_px = 1.0;
   const BackendRun once = RunBackend("driving_case1_smoke.yaml", 30.0, to, eo);
   eo.slide_frames = 3;
@@ -326,11 +338,9 @@ TEST(EstimatorBackend, ASlideHeldOverFramesSparesNoisyTracks) {
 // with 9 ended against the best point; 0.3 px with a fifth of the landmarks sliding, 0.205 m
 // without the test, 0.134 m with 28 ended.
 TEST(EstimatorBackend, TheBestStaticPointSparesNoisyTracksAndStillEndsSliders) {
-  test::SyntheticTrackOptions to;
-  to.per_camera = 60;
-  to.pixel_sigma = 0.5;
+  test::SyntheticTrackOptions to = WhiteNoiseTracks();
+  const BackendRun& off = WhiteNoiseRunWithoutSlideTest();
   EstimatorOptions eo;
-  const BackendRun off = RunBackend("driving_case1_smoke.yaml", 30.0, to, eo);
   eo.slide_px = 1.0;
   eo.slide_median_factor = 3.0;
   eo.slide_frames = 2;
