@@ -198,7 +198,8 @@ void AddTrackCommand(CLI::App& app) {
                                    "(mav0/state_groundtruth_estimate0, mav0/depth*)");
         std::vector<StampedPose> gt;
         for (const auto& g : ds.ground_truth) gt.push_back({g.t_ns * 1e-9, g.T_w_b});
-        accuracy = std::make_unique<TrackAccuracy>(ds.rig, std::move(gt));
+        // Judged through the rig that rendered the data, where it differs from the one handed.
+        accuracy = std::make_unique<TrackAccuracy>(TrueRigOf(o->dataset, ds.rig), std::move(gt));
         if (!o->errors_csv.empty()) {
           auto csv = std::make_shared<std::ofstream>(o->errors_csv);
           if (!*csv) throw std::runtime_error(o->errors_csv + ": cannot write");

@@ -54,6 +54,9 @@ struct CalibrationSample {
   double t = 0.0;  // data seconds from the first frame
   std::vector<double> shift_s;
   std::vector<SE3> T_b_c;
+  // extrinsic_update "supported": per camera, the translation and rotation directions the
+  // window's information pins (Estimator::ExtrinsicSupport).
+  std::vector<std::array<int, 2>> support;
 };
 
 double AngleDeg(const Quat& a, const Quat& b) {
@@ -87,7 +90,8 @@ std::string CalibrationJson(const CameraRig& handed, const CalibrationSample& fi
   std::ostringstream j;
   j << "{\"estimated\": {\"time_offsets\": " << (eo.estimate_time_offsets ? "true" : "false")
     << ", \"extrinsics\": " << (eo.estimate_extrinsics ? "true" : "false")
-    << "}, \"truth\": " << (truth ? "true" : "false");
+    << ", \"extrinsic_update\": \"" << eo.extrinsic_update
+    << "\"}, \"truth\": " << (truth ? "true" : "false");
   CalibrationSample h;
   for (const CameraCalibration& c : handed.cameras) {
     h.shift_s.push_back(c.timeshift_cam_imu);
@@ -113,6 +117,13 @@ std::string CalibrationJson(const CameraRig& handed, const CalibrationSample& fi
     j << (i ? ",\n    " : "\n    ") << "{\"t\": " << t
       << ", \"timeshift_ms\": " << JsonList(over_time[i].shift_s, 1e3);
     if (truth) j << ", \"error\": " << errors(over_time[i], *truth);
+    if (eo.estimate_extrinsics && eo.extrinsic_update == "supported") {
+      j << ", \"extrinsic_support\": [";
+      for (size_t c = 0; c < over_time[i].support.size(); ++c)
+        j << (c ? ", " : "") << "{\"translation\": " << over_time[i].support[c][0]
+          << ", \"rotation\": " << over_time[i].support[c][1] << "}";
+      j << "]";
+    }
     j << "}";
   }
   j << "]}";
@@ -228,6 +239,27 @@ VioRunOutput RunVioJob(const VioRunInput& in) {
   if (config.frontend.cross_camera.enabled)
     std::fprintf(stderr, "cross-camera matching on camera pairs: %s\n",
                  DescribeCameraPairs(vio.frontend().camera_pairs()).c_str());
+  // The rig that made the data, where it is known: a simulated dataset's truth/ (written when
+  // its calibration was perturbed), else its own calibration; a scenario's camchain.
+  std::unique_ptr<CameraRig> truth_rig;
+  {
+    CameraRig full;
+    bool known = false;
+    if (simulation) {
+      full = simulation->rig();
+      known = true;
+    } else if (noise_seed >= 0) {
+      full = TrueRigOf(in.dataset, stream->rig());
+      known = true;
+    }
+    if (known) {
+      truth_rig = std::make_unique<CameraRig>();
+      for (int c : config.cameras)
+        if (c >= 0 && static_cast<size_t>(c) < full.cameras.size())
+          truth_rig->cameras.push_back(full.cameras[c]);
+      if (truth_rig->cameras.size() != vio.rig().cameras.size()) truth_rig.reset();
+    }
+  }
   std::unique_ptr<TrackOracle> oracle;
   if (!in.track_oracle.empty()) {
     TrackOracleOptions oo;
@@ -241,7 +273,8 @@ VioRunOutput RunVioJob(const VioRunInput& in) {
           "--track-oracle lifts with exact ranges: it does not run under "
           "depth.sensor_noise " +
           config.depth.sensor_noise);
-    oracle = std::make_unique<TrackOracle>(vio.rig(), gt, oo);
+    // The truth's pixels come from the rig that rendered the data, not the one handed over.
+    oracle = std::make_unique<TrackOracle>(truth_rig ? *truth_rig : vio.rig(), gt, oo);
     vio.feature_filter = [&oracle](const FrameBundle& f, FeatureFrame* ff) {
       oracle->Apply(ff, f.depth);
     };
@@ -255,38 +288,10 @@ VioRunOutput RunVioJob(const VioRunInput& in) {
       cv::imwrite((fs::path(in.debug_frames) / name).string(), DrawFrontendMosaic(f.images, ff));
     };
   }
-  // The rig that made the data, where it is known: a simulated dataset's truth/ (written when
-  // its calibration was perturbed), else its own calibration; a scenario's camchain.
-  std::unique_ptr<CameraRig> truth_rig;
-  {
-    CameraRig full;
-    bool known = false;
-    if (simulation) {
-      full = simulation->rig();
-      known = true;
-    } else if (noise_seed >= 0) {
-      const fs::path root = fs::path(in.dataset).filename() == "mav0"
-                                ? fs::path(in.dataset).parent_path()
-                                : fs::path(in.dataset);
-      const fs::path t = root / "truth" / "camchain-imucam.yaml";
-      if (fs::exists(t)) {
-        full = LoadCamchain(t.string());
-      } else {
-        full = stream->rig();  // rendered with the calibration it hands
-      }
-      known = true;
-    }
-    if (known) {
-      truth_rig = std::make_unique<CameraRig>();
-      for (int c : config.cameras)
-        if (c >= 0 && static_cast<size_t>(c) < full.cameras.size())
-          truth_rig->cameras.push_back(full.cameras[c]);
-      if (truth_rig->cameras.size() != vio.rig().cameras.size()) truth_rig.reset();
-    }
-  }
   std::vector<CalibrationSample> calibration_over_time;
   auto sample_calibration = [&vio](double t) {
-    return CalibrationSample{t, vio.estimator().TimeShifts(), vio.estimator().Extrinsics()};
+    return CalibrationSample{t, vio.estimator().TimeShifts(), vio.estimator().Extrinsics(),
+                             vio.estimator().ExtrinsicSupport()};
   };
   // Images that data.csv lists but that cannot be read: one line each as the run meets them.
   const auto* euroc = dynamic_cast<const EurocStream*>(stream.get());

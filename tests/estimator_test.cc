@@ -24,7 +24,21 @@ struct BackendRun {
   double max_climb_m = 0;  // largest |z - z_0| of the estimate
   // Per camera: the true time shift, and the window's at 15 s and at the end [s].
   std::vector<double> true_shift_s, shift_at_15s, final_shift_s;
+  // Per camera: T_b_c as rendered, as handed, as estimated at the end.
+  std::vector<SE3> true_T_b_c, handed_T_b_c, final_T_b_c;
 };
+
+// A rig handed 1 degree and 10 mm off on every camera, in directions that differ by camera.
+std::vector<SE3> ExtrinsicErrors(size_t cameras) {
+  std::vector<SE3> out;
+  for (size_t c = 0; c < cameras; ++c) {
+    const double k = static_cast<double>(c);
+    const Vec3 axis = Vec3(1.0, k - 1.5, 0.7 - 0.4 * k).normalized();
+    const Vec3 lever = Vec3(0.5 - 0.3 * k, 1.0, k - 1.0).normalized();
+    out.push_back(SE3(Quat(Eigen::AngleAxisd(M_PI / 180.0, axis)), 0.010 * lever));
+  }
+  return out;
+}
 
 // An IMU gap: the samples of [from, to) seconds never arrive.
 struct ImuGap {
@@ -35,7 +49,8 @@ struct ImuGap {
 // calibration the estimator is handed (the tracks follow the true one).
 BackendRun RunBackend(const std::string& scenario, double duration,
                       const test::SyntheticTrackOptions& to, EstimatorOptions eo = {},
-                      const std::vector<double>& shift_error_s = {}, const ImuGap& gap = {}) {
+                      const std::vector<double>& shift_error_s = {}, const ImuGap& gap = {},
+                      const std::vector<SE3>& extrinsic_error = {}) {
   sim::SimulationOptions so;
   so.render = false;
   so.duration = duration;
@@ -47,6 +62,16 @@ BackendRun RunBackend(const std::string& scenario, double duration,
   for (size_t c = 0; c < handed.cameras.size(); ++c) {
     run.true_shift_s.push_back(handed.cameras[c].timeshift_cam_imu);
     if (c < shift_error_s.size()) handed.cameras[c].timeshift_cam_imu += shift_error_s[c];
+    const SE3 T_b_c = handed.cameras[c].T_c_b.Inverse();
+    run.true_T_b_c.push_back(T_b_c);
+    if (c < extrinsic_error.size()) {
+      // Rotated about the body's axes and moved in the body frame.
+      const SE3& e = extrinsic_error[c];
+      const SE3 handed_T_b_c(e.rotation() * T_b_c.rotation(),
+                             T_b_c.translation() + e.translation());
+      handed.cameras[c].T_c_b = handed_T_b_c.Inverse();
+    }
+    run.handed_T_b_c.push_back(handed.cameras[c].T_c_b.Inverse());
   }
   Estimator est(handed, sim.imu_calibration(), eo);
   std::vector<StampedPose> traj, gt;
@@ -78,6 +103,7 @@ BackendRun RunBackend(const std::string& scenario, double duration,
   for (double t = 0; t <= sim.duration(); t += 0.01) gt.push_back({t, sim.trajectory().Pose(t)});
   run.resets = est.resets();
   run.final_shift_s = est.TimeShifts();
+  run.final_T_b_c = est.Extrinsics();
   run.events = est.events();
   run.imu = est.imu_consistency();
   run.rejected = est.track_rejections();
@@ -170,6 +196,49 @@ TEST(EstimatorBackend, RecoversATenMillisecondOffsetOnOneCameraOfFour) {
   EXPECT_EQ(est.resets, 0);
   // Measured 0.076 m against 0.072 m with the exact calibration (0.086 m not estimated).
   EXPECT_LT(est.eval.ate_rmse_m, 1.1 * exact.eval.ate_rmse_m);
+}
+
+// extrinsic_update "supported": on a planar path (turns in place about the vertical) a
+// camera's lever arm along the vertical is not observable. Updating every direction lets it
+// wander; updating only what the window's information pins holds it exactly where it was
+// handed, while the rotations converge (handed 1 degree off, measured within 0.15 degrees).
+TEST(EstimatorBackend, ExtrinsicsMoveOnlyWhereTheWindowsInformationPinsThem) {
+  test::SyntheticTrackOptions to;
+  to.per_camera = 60;
+  EstimatorOptions eo;
+  eo.estimate_extrinsics = true;
+  const auto errors = ExtrinsicErrors(4);
+  const BackendRun all = RunBackend("rotational_square_smoke.yaml", 30.0, to, eo, {}, {}, errors);
+  eo.extrinsic_update = "supported";
+  const BackendRun sup = RunBackend("rotational_square_smoke.yaml", 30.0, to, eo, {}, {}, errors);
+  ASSERT_EQ(sup.final_T_b_c.size(), 4u);
+  double worst_vertical_all = 0.0;
+  for (size_t c = 0; c < 4; ++c) {
+    auto rot_deg = [&](const BackendRun& r) {
+      return 180.0 / M_PI * r.final_T_b_c[c].rotation().angularDistance(r.true_T_b_c[c].rotation());
+    };
+    const Vec3 d_sup = sup.final_T_b_c[c].translation() - sup.true_T_b_c[c].translation();
+    const Vec3 d_all = all.final_T_b_c[c].translation() - all.true_T_b_c[c].translation();
+    const Vec3 d_handed = sup.handed_T_b_c[c].translation() - sup.true_T_b_c[c].translation();
+    std::printf(
+        "camera %zu: rotation off %.3f deg (all) %.3f deg (supported); lever arm off [mm] "
+        "handed %+.1f %+.1f %+.1f, all %+.1f %+.1f %+.1f, supported %+.1f %+.1f %+.1f\n",
+        c, rot_deg(all), rot_deg(sup), 1e3 * d_handed.x(), 1e3 * d_handed.y(), 1e3 * d_handed.z(),
+        1e3 * d_all.x(), 1e3 * d_all.y(), 1e3 * d_all.z(), 1e3 * d_sup.x(), 1e3 * d_sup.y(),
+        1e3 * d_sup.z());
+    EXPECT_LT(rot_deg(sup), 0.2) << c;  // handed 1 degree off
+    // Measured: 11.5 mm at most (the left camera, along the body's x), about what
+    // updating every direction gives (9.1 mm there): the 1 cm is not met here.
+    EXPECT_LT(d_sup.head<2>().norm(), 0.015) << c;
+    // The vertical stays within half a millimetre of where it was handed (measured 0.10 mm:
+    // a supported direction is not exactly horizontal).
+    EXPECT_NEAR(d_sup.z(), d_handed.z(), 5e-4) << c;
+    worst_vertical_all = std::max(worst_vertical_all, std::abs(d_all.z() - d_handed.z()));
+  }
+  // Updating everything moves the unobservable vertical (measured: 17 and 41 mm on two cameras).
+  EXPECT_GT(worst_vertical_all, 0.002);
+  EXPECT_EQ(sup.resets, 0);
+  std::printf("ATE: all %.3f m, supported %.3f m\n", all.eval.ate_rmse_m, sup.eval.ate_rmse_m);
 }
 
 // time_offset_settle_s: before it has passed since initialization the offsets are no states

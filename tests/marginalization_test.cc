@@ -197,5 +197,72 @@ TEST(Marginalization, DroppedScalarsGiveTheDenseSchurComplement) {
   EXPECT_LT((Js.transpose() * r0 - gs).norm(), 1e-8 * gs.norm());
 }
 
+// MarginalInformation: the information a whole problem holds on some of its blocks, every
+// other one eliminated (the scalars through their diagonal), is the inverse of those blocks'
+// covariance: the dense Schur complement of the full Hessian.
+TEST(Marginalization, MarginalInformationIsTheInverseOfTheKeptBlocksCovariance) {
+  std::srand(5);
+  const int kScalars = 10;
+  std::vector<double> a(6, 0.1), b(6, -0.2), k(3, 0.3), depth(kScalars, 0.5);
+  std::vector<std::shared_ptr<ceres::CostFunction>> costs;
+  ceres::Problem::Options po;
+  po.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  ceres::Problem problem(po);
+  std::vector<std::pair<ceres::CostFunction*, std::vector<double*>>> all;
+  auto add = [&](std::vector<double*> blocks, std::vector<int> sizes, int rows) {
+    std::vector<Eigen::MatrixXd> A;
+    for (int s : sizes) A.push_back(Eigen::MatrixXd::Random(rows, s));
+    costs.push_back(std::make_shared<LinearResidual>(A, Eigen::VectorXd::Random(rows)));
+    problem.AddResidualBlock(costs.back().get(), nullptr, blocks);
+    all.push_back({costs.back().get(), blocks});
+  };
+  add({a.data()}, {6}, 6);
+  add({a.data(), b.data()}, {6, 6}, 9);
+  add({k.data()}, {3}, 1);  // a weak prior: k is told mostly through the others
+  for (int i = 0; i < kScalars; ++i) {
+    add({a.data(), k.data(), &depth[i]}, {6, 3, 1}, 2);
+    add({b.data(), k.data(), &depth[i]}, {6, 3, 1}, 2);
+  }
+  std::set<double*> scalars;
+  for (double& d : depth) scalars.insert(&d);
+  const Eigen::MatrixXd info = MarginalInformation(&problem, {k.data()}, scalars);
+
+  // The dense reference, in the order a, b, scalars, k.
+  std::map<double*, int> at = {{a.data(), 0}, {b.data(), 6}, {k.data(), 12 + kScalars}};
+  for (int i = 0; i < kScalars; ++i) at[&depth[i]] = 12 + i;
+  const int n = 15 + kScalars;
+  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(n, n);
+  for (const auto& [cost, blocks] : all) {
+    const int rows = cost->num_residuals();
+    Eigen::MatrixXd J = Eigen::MatrixXd::Zero(rows, n);
+    std::vector<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> jb;
+    std::vector<double*> jp;
+    for (size_t i = 0; i < blocks.size(); ++i) {
+      jb.emplace_back(rows, cost->parameter_block_sizes()[i]);
+      jp.push_back(jb.back().data());
+    }
+    Eigen::VectorXd e(rows);
+    cost->Evaluate(blocks.data(), e.data(), jp.data());
+    for (size_t i = 0; i < blocks.size(); ++i) J.middleCols(at[blocks[i]], jb[i].cols()) = jb[i];
+    H += J.transpose() * J;
+  }
+  const Eigen::MatrixXd covariance_k = H.inverse().bottomRightCorner(3, 3);
+  ASSERT_EQ(info.rows(), 3);
+  EXPECT_LT((info - covariance_k.inverse()).norm(), 1e-7 * info.norm());
+
+  // A constant block counts as known: its columns leave the elimination.
+  problem.SetParameterBlockConstant(b.data());
+  const Eigen::MatrixXd known_b = MarginalInformation(&problem, {k.data()}, scalars);
+  std::vector<int> keep;
+  for (int i = 0; i < n; ++i)
+    if (i < 6 || i >= 12) keep.push_back(i);
+  Eigen::MatrixXd Hr(keep.size(), keep.size());
+  for (size_t i = 0; i < keep.size(); ++i)
+    for (size_t j = 0; j < keep.size(); ++j) Hr(i, j) = H(keep[i], keep[j]);
+  const Eigen::MatrixXd expected = Hr.inverse().bottomRightCorner(3, 3).inverse();
+  EXPECT_LT((known_b - expected).norm(), 1e-7 * expected.norm());
+  EXPECT_GT((known_b - info).norm(), 1e-3 * info.norm());  // knowing b tells k more
+}
+
 }  // namespace
 }  // namespace mfvins

@@ -128,9 +128,14 @@ TEST(SystemConfig, MistakesNameTheFileAndTheKey) {
   EXPECT_NE(message(age).find("estimator.sigma_px_per_frame"), std::string::npos) << message(age);
   const std::string ref = Write("mfvins_ref.yaml", "estimator: {slide_reference: landmark}\n");
   EXPECT_NE(message(ref).find("anchor or best_point"), std::string::npos) << message(ref);
+  const std::string upd = Write("mfvins_upd.yaml", "estimator: {extrinsic_update: some}\n");
+  EXPECT_NE(message(upd).find("estimator.extrinsic_update"), std::string::npos) << message(upd);
+  const std::string sup = Write("mfvins_sup.yaml", "estimator: {extrinsic_support_mm: 0}\n");
+  EXPECT_NE(message(sup).find("must be positive"), std::string::npos) << message(sup);
   const std::string broken = Write("mfvins_broken.yaml", "name: [unclosed\n");
   EXPECT_NE(message(broken).find("not valid YAML"), std::string::npos) << message(broken);
-  for (const std::string& p : {typo, type, det, sfm, fast, kernel, frac, age, ref, broken}) {
+  for (const std::string& p :
+       {typo, type, det, sfm, fast, kernel, frac, age, ref, upd, sup, broken}) {
     EXPECT_EQ(message(p).find('\n'), std::string::npos) << "one line: " << message(p);
   }
 }

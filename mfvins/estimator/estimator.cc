@@ -177,6 +177,44 @@ struct ExtrinsicPriorResidual {
   double wr_, wt_;
 };
 
+// A manifold that moves only along given directions of another's tangent: x [+] (B d).
+class SubspaceManifold final : public ceres::Manifold {
+ public:
+  SubspaceManifold(const ceres::Manifold* base, Eigen::MatrixXd basis)
+      : base_(base),
+        B_(std::move(basis)),
+        B_pinv_((B_.transpose() * B_).ldlt().solve(B_.transpose())) {}
+  int AmbientSize() const override { return base_->AmbientSize(); }
+  int TangentSize() const override { return static_cast<int>(B_.cols()); }
+  bool Plus(const double* x, const double* delta, double* x_plus_delta) const override {
+    const Eigen::VectorXd d = B_ * Eigen::Map<const Eigen::VectorXd>(delta, B_.cols());
+    return base_->Plus(x, d.data(), x_plus_delta);
+  }
+  bool PlusJacobian(const double* x, double* jacobian) const override {
+    RowMatrix P(base_->AmbientSize(), base_->TangentSize());
+    if (!base_->PlusJacobian(x, P.data())) return false;
+    Eigen::Map<RowMatrix>(jacobian, base_->AmbientSize(), B_.cols()) = P * B_;
+    return true;
+  }
+  bool Minus(const double* y, const double* x, double* y_minus_x) const override {
+    Eigen::VectorXd d(base_->TangentSize());
+    if (!base_->Minus(y, x, d.data())) return false;
+    Eigen::Map<Eigen::VectorXd>(y_minus_x, B_.cols()) = B_pinv_ * d;
+    return true;
+  }
+  bool MinusJacobian(const double* x, double* jacobian) const override {
+    RowMatrix M(base_->TangentSize(), base_->AmbientSize());
+    if (!base_->MinusJacobian(x, M.data())) return false;
+    Eigen::Map<RowMatrix>(jacobian, B_.cols(), base_->AmbientSize()) = B_pinv_ * M;
+    return true;
+  }
+
+ private:
+  using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  const ceres::Manifold* base_;
+  Eigen::MatrixXd B_, B_pinv_;
+};
+
 }  // namespace
 
 struct Estimator::Observation {
@@ -230,6 +268,9 @@ Estimator::Estimator(const CameraRig& rig, const ImuCalibration& imu,
                       new ceres::CauchyLoss(options.robust_px / options.sigma_px))
                 : new ceres::HuberLoss(options.robust_px / options.sigma_px)),
       depth_loss_(options.depth_huber > 0 ? new ceres::HuberLoss(options.depth_huber) : nullptr) {
+  if (options.extrinsic_update != "all" && options.extrinsic_update != "supported")
+    throw std::invalid_argument("estimator: extrinsic_update must be all or supported, not '" +
+                                options.extrinsic_update + "'");
   if (options.slide_reference != "anchor" && options.slide_reference != "best_point")
     throw std::invalid_argument("estimator: slide_reference must be anchor or best_point, not '" +
                                 options.slide_reference + "'");
@@ -769,14 +810,26 @@ void Estimator::Optimize(int iterations) {
   po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   po.enable_fast_removal = false;
+  const bool supported_only =
+      options_.estimate_extrinsics && options_.extrinsic_update == "supported";
+  std::vector<std::unique_ptr<ceres::Manifold>> subspaces;  // outlive the problem
   ceres::Problem problem(po);
   for (auto& f : frames_) {
     problem.AddParameterBlock(f->pose, 7, pose_manifold_.get());
     problem.AddParameterBlock(f->sb, 9);
   }
-  for (auto& ex : extrinsics_) {
-    problem.AddParameterBlock(ex.data(), 7, pose_manifold_.get());
-    if (!options_.estimate_extrinsics) problem.SetParameterBlockConstant(ex.data());
+  extrinsic_basis_.resize(extrinsics_.size());
+  for (size_t c = 0; c < extrinsics_.size(); ++c) {
+    double* ex = extrinsics_[c].data();
+    const Eigen::MatrixXd& B = extrinsic_basis_[c];
+    if (supported_only && B.cols() > 0 && B.cols() < 6) {
+      subspaces.push_back(std::make_unique<SubspaceManifold>(pose_manifold_.get(), B));
+      problem.AddParameterBlock(ex, 7, subspaces.back().get());
+    } else {
+      problem.AddParameterBlock(ex, 7, pose_manifold_.get());
+    }
+    if (!options_.estimate_extrinsics || (supported_only && B.cols() == 0))
+      problem.SetParameterBlockConstant(ex);
   }
   if (initialized_ && initialized_t_ < 0) initialized_t_ = frames_.back()->t;
   if (OffsetsActive())
@@ -855,6 +908,74 @@ void Estimator::Optimize(int iterations) {
   timings_.iterations += static_cast<int>(summary.iterations.size());
   timings_.solve_ms += MsSince(t0);
   if (initialized_) UpdateImuConsistency();
+  if (supported_only) UpdateExtrinsicSupport(&problem);
+}
+
+void Estimator::UpdateExtrinsicSupport(ceres::Problem* problem) {
+  // Every extrinsic block in full, so that the information is had in all six directions.
+  std::vector<double*> keep;
+  for (auto& ex : extrinsics_) {
+    problem->SetManifold(ex.data(), pose_manifold_.get());
+    problem->SetParameterBlockVariable(ex.data());
+    keep.push_back(ex.data());
+  }
+  std::set<double*> depths;
+  for (auto& [id, t] : tracks_)
+    if (problem->HasParameterBlock(&t.inv_depth)) depths.insert(&t.inv_depth);
+  const Eigen::MatrixXd H = MarginalInformation(problem, keep, depths);
+  // Whitened by the support sigmas: a direction is supported where its eigenvalue reaches 1.
+  Eigen::Matrix<double, 6, 1> s;
+  s << Vec3::Constant(options_.extrinsic_support_mm * 1e-3),
+      Vec3::Constant(options_.extrinsic_support_deg * M_PI / 180.0);
+  const int n = static_cast<int>(extrinsics_.size());
+  for (int c = 0; c < n; ++c) {
+    // This camera's marginal information: the other cameras' extrinsics eliminated.
+    Eigen::MatrixXd Hc = H.block(6 * c, 6 * c, 6, 6);
+    if (n > 1) {
+      std::vector<int> other;
+      for (int i = 0; i < 6 * n; ++i)
+        if (i / 6 != c) other.push_back(i);
+      Eigen::MatrixXd Hco(6, other.size()), Hoo(other.size(), other.size());
+      for (size_t j = 0; j < other.size(); ++j) {
+        Hco.col(j) = H.block(6 * c, other[j], 6, 1);
+        for (size_t i = 0; i < other.size(); ++i) Hoo(i, j) = H(other[i], other[j]);
+      }
+      Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eo(0.5 * (Hoo + Hoo.transpose()));
+      const double tol = 1e-10 * std::max(1.0, eo.eigenvalues().cwiseAbs().maxCoeff());
+      const Eigen::VectorXd inv =
+          (eo.eigenvalues().array() > tol).select(eo.eigenvalues().array().inverse(), 0.0);
+      Hc -= Hco * eo.eigenvectors() * inv.asDiagonal() * eo.eigenvectors().transpose() *
+            Hco.transpose();
+    }
+    const Eigen::MatrixXd Hw = s.asDiagonal() * (0.5 * (Hc + Hc.transpose())) * s.asDiagonal();
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(Hw);
+    std::vector<int> cols;
+    for (int i = 0; i < 6; ++i)
+      if (es.eigenvalues()[i] >= 1.0) cols.push_back(i);
+    Eigen::MatrixXd B(6, cols.size());
+    for (size_t j = 0; j < cols.size(); ++j)
+      B.col(j) = s.asDiagonal() * es.eigenvectors().col(cols[j]);
+    extrinsic_basis_[c] = B;
+  }
+}
+
+std::vector<std::array<int, 2>> Estimator::ExtrinsicSupport() const {
+  std::vector<std::array<int, 2>> out(extrinsics_.size(), {0, 0});
+  if (!options_.estimate_extrinsics) return out;
+  for (size_t c = 0; c < extrinsics_.size(); ++c) {
+    if (options_.extrinsic_update != "supported" || c >= extrinsic_basis_.size()) {
+      out[c] = {3, 3};
+      continue;
+    }
+    const Eigen::MatrixXd& B = extrinsic_basis_[c];
+    for (int j = 0; j < B.cols(); ++j) {
+      // Whitened, so that a millimetre and a tenth of a degree weigh alike.
+      const double t = B.col(j).head<3>().norm() / (options_.extrinsic_support_mm * 1e-3);
+      const double r = B.col(j).tail<3>().norm() / (options_.extrinsic_support_deg * M_PI / 180.0);
+      ++out[c][t >= r ? 0 : 1];
+    }
+  }
+  return out;
 }
 
 Estimator::CrossFactor Estimator::TrackFactor(Track& t, size_t j) {
@@ -1348,6 +1469,7 @@ ceres::CostFunction* Estimator::MakeBiasPrior() const {
 void Estimator::Reset() {
   // The calibration learned so far survives; its prior restarts about it.
   extrinsic_prior_pending_ = offset_prior_pending_ = true;
+  extrinsic_basis_.clear();  // the prior alone supports nothing
   initialized_t_ = -1.0;
   dt_prior_ = dt_;
   extrinsics_prior_ = extrinsics_;

@@ -131,6 +131,16 @@ struct EstimatorOptions {
   double time_offset_settle_s = 0.0;
   double extrinsic_prior_deg = 2.0;  // sigma per axis
   double extrinsic_prior_mm = 30.0;  // sigma per axis
+  // Which directions of each camera's extrinsics a solve may move. "all": every one. "supported":
+  // only those the window's information pins, every other state eliminated (the calibration's
+  // marginal information, marginalization prior included, from the previous solve): a direction
+  // moves once its standard deviation there is below extrinsic_support_deg and _mm (each axis
+  // whitened by these). The others stay where they were, so what the motion does not tell (a
+  // rotation about a straight drive's direction of travel, a lever arm along the only axis a
+  // planar path turns about) is not spent on errors that are not calibration.
+  std::string extrinsic_update = "all";
+  double extrinsic_support_deg = 0.1;
+  double extrinsic_support_mm = 5.0;
   // Depth hook.
   bool use_depth = false;
   double depth_delta = 20.0;     // [m] a range is adopted when 0 < D < delta
@@ -293,6 +303,9 @@ class Estimator {
   // plus the estimated offset) and T_b_c. The given ones unless estimated.
   std::vector<double> TimeShifts() const;
   std::vector<SE3> Extrinsics() const;
+  // extrinsic_update "supported": how many directions of each camera's extrinsics the last
+  // solve could move (translation, rotation; 0-3 each, counted by the axis they lean on most).
+  std::vector<std::array<int, 2>> ExtrinsicSupport() const;
   // Tracks with a solved depth in the current window (for debugging and tests).
   int SolvedTracks() const;
   // Inverse-depth anchored world points of the solved tracks (debug view).
@@ -377,6 +390,10 @@ class Estimator {
   // estimated offsets 4-5 ms from the truth on driving_case1_smoke (0.7 ms without it).
   bool fixed_compensation_ = true;
   bool extrinsic_prior_pending_ = true, offset_prior_pending_ = true;
+  // extrinsic_update "supported": per camera, the tangent directions ([translation, rotation],
+  // body frame) the next solve may move, as columns (none: the block is held).
+  std::vector<Eigen::MatrixXd> extrinsic_basis_;
+  void UpdateExtrinsicSupport(ceres::Problem* problem);
   double initialized_t_ = -1.0;  // [s] the first solve of the initialized window
   // Whether the offsets are states now (estimate_time_offsets, after the settling time).
   bool OffsetsActive() const;

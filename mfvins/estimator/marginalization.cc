@@ -1,6 +1,9 @@
 #include "mfvins/estimator/marginalization.h"
 
 #include <Eigen/Dense>
+#include <Eigen/Sparse>
+#include <algorithm>
+#include <stdexcept>
 
 namespace mfvins {
 namespace {
@@ -167,6 +170,74 @@ bool MarginalizationPrior::Evaluate(double const* const* parameters, double* res
     }
   }
   return true;
+}
+
+namespace {
+
+// The pseudo-inverse of a symmetric matrix, through its eigenvalues.
+Eigen::MatrixXd SymmetricPseudoInverse(const Eigen::MatrixXd& A) {
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(0.5 * (A + A.transpose()));
+  const double tol = 1e-10 * std::max(1.0, es.eigenvalues().cwiseAbs().maxCoeff());
+  const Eigen::VectorXd inv =
+      (es.eigenvalues().array() > tol).select(es.eigenvalues().array().inverse(), 0.0);
+  return es.eigenvectors() * inv.asDiagonal() * es.eigenvectors().transpose();
+}
+
+}  // namespace
+
+Eigen::MatrixXd MarginalInformation(ceres::Problem* problem, const std::vector<double*>& keep,
+                                    const std::set<double*>& scalars) {
+  std::vector<double*> all;
+  problem->GetParameterBlocks(&all);
+  const std::set<double*> kept(keep.begin(), keep.end());
+  std::vector<double*> order, rest;
+  for (double* b : all) {
+    if (problem->IsParameterBlockConstant(b) || kept.count(b)) continue;
+    if (scalars.count(b) && problem->ParameterBlockTangentSize(b) == 1)
+      order.push_back(b);
+    else
+      rest.push_back(b);
+  }
+  const int n_scalar = static_cast<int>(order.size());
+  order.insert(order.end(), rest.begin(), rest.end());
+  int n_keep = 0;
+  for (double* b : keep) {
+    if (problem->IsParameterBlockConstant(b))
+      throw std::invalid_argument("MarginalInformation: a kept block is constant");
+    n_keep += problem->ParameterBlockTangentSize(b);
+    order.push_back(b);
+  }
+  ceres::Problem::EvaluateOptions eo;
+  eo.parameter_blocks = order;
+  ceres::CRSMatrix crs;
+  problem->Evaluate(eo, nullptr, nullptr, nullptr, &crs);
+  const Eigen::Map<const Eigen::SparseMatrix<double, Eigen::RowMajor>> J(
+      crs.num_rows, crs.num_cols, static_cast<int>(crs.values.size()), crs.rows.data(),
+      crs.cols.data(), crs.values.data());
+  const Eigen::SparseMatrix<double> H = Eigen::SparseMatrix<double>(J.transpose()) * J;
+  const int n = crs.num_cols, n_other = n - n_scalar;
+  // The scalars' diagonal out first: H_oo - H_os diag(1/h_ss) H_so.
+  Eigen::VectorXd inv_d(n_scalar);
+  for (int i = 0; i < n_scalar; ++i) {
+    const double d = H.coeff(i, i);
+    inv_d[i] = d > 1e-12 ? 1.0 / d : 0.0;
+  }
+  const Eigen::SparseMatrix<double> H_so = H.block(0, n_scalar, n_scalar, n_other);
+  const Eigen::SparseMatrix<double> W = inv_d.asDiagonal() * H_so;
+  Eigen::MatrixXd R = Eigen::MatrixXd(H.block(n_scalar, n_scalar, n_other, n_other));
+  R -= Eigen::MatrixXd(Eigen::SparseMatrix<double>(H_so.transpose()) * W);
+  // Then the other blocks, densely, onto the kept ones (the last n_keep columns).
+  const int m = n_other - n_keep;
+  if (m == 0) return R;
+  const Eigen::MatrixXd Hkm = R.block(m, 0, n_keep, m);
+  const Eigen::MatrixXd Hmm = 0.5 * (R.topLeftCorner(m, m) + R.topLeftCorner(m, m).transpose());
+  // A window's states are pinned (gauge and priors): a Cholesky factor is the fast way, the
+  // pseudo-inverse the way for a matrix without full rank.
+  Eigen::LLT<Eigen::MatrixXd> llt(Hmm);
+  if (llt.info() == Eigen::Success &&
+      llt.matrixLLT().diagonal().minCoeff() > 1e-6 * llt.matrixLLT().diagonal().maxCoeff())
+    return R.bottomRightCorner(n_keep, n_keep) - Hkm * llt.solve(Hkm.transpose());
+  return R.bottomRightCorner(n_keep, n_keep) - Hkm * SymmetricPseudoInverse(Hmm) * Hkm.transpose();
 }
 
 }  // namespace mfvins

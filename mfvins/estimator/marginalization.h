@@ -48,4 +48,13 @@ class MarginalizationPrior {
   Eigen::VectorXd r0_;
 };
 
+// The information a problem holds on the blocks `keep` at their current values, every other
+// variable block eliminated (a Schur complement; constant blocks count as known): the
+// Hessian J^T J of the whole problem, robust losses applied, in each block's tangent space,
+// reduced onto `keep` in that order. The blocks in `scalars` (size 1, no residual touching
+// two of them: a window's inverse depths) are eliminated through the sparse diagonal, the
+// rest densely through a pseudo-inverse (directions without information drop out).
+Eigen::MatrixXd MarginalInformation(ceres::Problem* problem, const std::vector<double*>& keep,
+                                    const std::set<double*>& scalars);
+
 }  // namespace mfvins

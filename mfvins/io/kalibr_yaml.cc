@@ -130,6 +130,16 @@ void WriteFile(const std::string& path, const YAML::Emitter& out) {
 
 }  // namespace
 
+CameraRig TrueRigOf(const std::string& dataset, const CameraRig& handed) {
+  std::string root = dataset;
+  while (root.size() > 1 && root.back() == '/') root.pop_back();
+  const std::string leaf = root.substr(root.find_last_of('/') + 1);
+  if (leaf == "mav0") root = root.size() > 4 ? root.substr(0, root.size() - 5) : ".";
+  const std::string path = root + "/truth/camchain-imucam.yaml";
+  if (!std::ifstream(path)) return handed;
+  return LoadCamchain(path);
+}
+
 CameraRig LoadCamchain(const std::string& path) {
   const YAML::Node root = LoadYamlFile(path);
   CameraRig rig;

@@ -48,6 +48,11 @@ struct ImuCalibration {
 
 CameraRig LoadCamchain(const std::string& path);
 void SaveCamchain(const CameraRig& rig, const std::string& path);
+// The rig that recorded an EuRoC/ASL folder (or its mav0/), where the folder says so: a
+// dataset whose handed calibration differs from the truth keeps the true one in
+// truth/camchain-imucam.yaml (mfvins sim with a scenario's calibration_error). Without it,
+// `handed`: the data was recorded with the calibration it hands over.
+CameraRig TrueRigOf(const std::string& dataset, const CameraRig& handed);
 ImuCalibration LoadImuCalibration(const std::string& path);
 void SaveImuCalibration(const ImuCalibration& imu, const std::string& path);
 

@@ -256,6 +256,9 @@ SystemConfig LoadSystemConfig(const std::string& path, const std::vector<std::st
                     "time_offset_settle_s",
                     "extrinsic_prior_deg",
                     "extrinsic_prior_mm",
+                    "extrinsic_update",
+                    "extrinsic_support_deg",
+                    "extrinsic_support_mm",
                     "use_depth",
                     "depth_delta",
                     "depth_sigma_rel",
@@ -327,6 +330,14 @@ SystemConfig LoadSystemConfig(const std::string& path, const std::vector<std::st
   es.Get("time_offset_settle_s", &e.time_offset_settle_s);
   es.Get("extrinsic_prior_deg", &e.extrinsic_prior_deg);
   es.Get("extrinsic_prior_mm", &e.extrinsic_prior_mm);
+  es.Get("extrinsic_update", &e.extrinsic_update);
+  if (e.extrinsic_update != "all" && e.extrinsic_update != "supported")
+    throw ConfigError(path, "estimator.extrinsic_update", "expected all or supported");
+  es.Get("extrinsic_support_deg", &e.extrinsic_support_deg);
+  es.Get("extrinsic_support_mm", &e.extrinsic_support_mm);
+  if (!(e.extrinsic_support_deg > 0) || !(e.extrinsic_support_mm > 0))
+    throw ConfigError(path, "estimator.extrinsic_support_deg",
+                      "extrinsic_support_deg and _mm must be positive");
   es.Get("use_depth", &e.use_depth);
   es.Get("depth_delta", &e.depth_delta);
   es.Get("depth_sigma_rel", &e.depth_sigma_rel);
