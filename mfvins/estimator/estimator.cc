@@ -963,10 +963,11 @@ std::vector<std::array<int, 2>> Estimator::ExtrinsicSupport() const {
   std::vector<std::array<int, 2>> out(extrinsics_.size(), {0, 0});
   if (!options_.estimate_extrinsics) return out;
   for (size_t c = 0; c < extrinsics_.size(); ++c) {
-    if (options_.extrinsic_update != "supported" || c >= extrinsic_basis_.size()) {
+    if (options_.extrinsic_update != "supported") {
       out[c] = {3, 3};
       continue;
     }
+    if (c >= extrinsic_basis_.size()) continue;  // no solve yet: the first one holds them all
     const Eigen::MatrixXd& B = extrinsic_basis_[c];
     for (int j = 0; j < B.cols(); ++j) {
       // Whitened, so that a millimetre and a tenth of a degree weigh alike.
