@@ -122,7 +122,21 @@ void WriteJson(const std::string& path, const TrackOptions& o, const FrontendOpt
                      static_cast<long long>(bins[b].observations), bins[b].median_px,
                      bins[b].p90_px, bins[b].rms_px);
       }
-      std::fprintf(f, "]}");
+      std::fprintf(f, "]");
+      if (c >= 0) {
+        std::fprintf(f, ", \"flow_bias\": [");
+        const auto fb = accuracy->FlowBiasBins(c);
+        for (size_t b = 0; b < fb.size(); ++b)
+          std::fprintf(f,
+                       "%s{\"min_age\": %d, \"observations\": %lld, \"along_median_px\": %.4f, "
+                       "\"along_mean_px\": %.4f, \"across_median_px\": %.4f, "
+                       "\"across_mean_px\": %.4f}",
+                       b ? ", " : "", fb[b].min_age, static_cast<long long>(fb[b].observations),
+                       fb[b].along_median_px, fb[b].along_mean_px, fb[b].across_median_px,
+                       fb[b].across_mean_px);
+        std::fprintf(f, "]");
+      }
+      std::fprintf(f, "}");
     }
     std::fprintf(f, "\n  ]}");
   }
@@ -288,6 +302,20 @@ void AddTrackCommand(CLI::App& app) {
       print_bins(accuracy->StaticPointBins(TrackAccuracy::FirstPixel::kGrazing));
       std::printf("features on outlines (a jump of the range), against their best static point:\n");
       print_bins(accuracy->StaticPointBins(TrackAccuracy::FirstPixel::kOutline));
+      std::printf(
+          "the lifted features' error along and across the true flow (negative along: behind "
+          "the motion), median [mean] px:\n");
+      for (int c = 0; c < static_cast<int>(m.detection_calls.size()); ++c) {
+        for (const TrackAccuracy::FlowBias& b : accuracy->FlowBiasBins(c)) {
+          char ages[32];
+          std::snprintf(ages, sizeof(ages), b.min_age >= 20 ? "%d+" : "%d-19", b.min_age);
+          std::printf(
+              "  camera %d, age %-5s %8lld observations, along %+.3f [%+.3f], across %+.3f "
+              "[%+.3f]\n",
+              c, ages, static_cast<long long>(b.observations), b.along_median_px, b.along_mean_px,
+              b.across_median_px, b.across_mean_px);
+        }
+      }
       const auto pairs = accuracy->CrossPairs();
       if (!pairs.empty()) {
         std::printf("cross-camera matches against the truth (camera a -> b):\n");

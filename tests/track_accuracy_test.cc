@@ -53,6 +53,7 @@ cv::Mat WallRange(const CameraRig& rig, const SE3& T_w_b, int edge_column) {
 
 struct Outcome {
   std::vector<TrackErrorBin> bins;
+  std::vector<TrackAccuracy::FlowBias> flow;               // camera 0: ages 1-19, 20+
   std::vector<TrackErrorBin> static_lifted, static_edges;  // StaticPointBins: lifted, outline
   int64_t lifted = 0, skipped = 0;
 };
@@ -98,8 +99,12 @@ Outcome Track(const Observe& observe, int edge_column = 1000) {
     }
     acc.Add(ff, {WallRange(rig, T_w_b, edge_column)});
   }
-  return {acc.Bins(0), acc.StaticPointBins(TrackAccuracy::FirstPixel::kLifted),
-          acc.StaticPointBins(TrackAccuracy::FirstPixel::kOutline), acc.lifted(), acc.skipped()};
+  return {acc.Bins(0),
+          acc.FlowBiasBins(0),
+          acc.StaticPointBins(TrackAccuracy::FirstPixel::kLifted),
+          acc.StaticPointBins(TrackAccuracy::FirstPixel::kOutline),
+          acc.lifted(),
+          acc.skipped()};
 }
 
 // Each true pixel with `shift` added.
@@ -166,6 +171,25 @@ TEST(TrackAccuracy, TheBestStaticPointTellsASliderFromAnotherPoint) {
   EXPECT_EQ(edge.static_edges[0].observations, 5);
   EXPECT_EQ(edge.static_lifted[0].observations, 10);
   for (const auto& b : edge.static_edges) EXPECT_LT(b.p90_px, 0.01);
+}
+
+// The error split along and across the true flow: the wall's points flow along +u at 2 px
+// per frame; a track 0.3 px behind them lags along the flow, one 0.2 px below them is off
+// across it, and exact pixels are off neither way.
+TEST(TrackAccuracy, AnErrorSplitsAlongAndAcrossTheTrueFlow) {
+  const Outcome lag = Track(Vec2(-0.3, 0.0));
+  ASSERT_EQ(lag.flow.size(), 2u);
+  EXPECT_EQ(lag.flow[0].observations, 3 * 18);  // from the second judged frame on
+  EXPECT_EQ(lag.flow[1].observations, 0);       // no track is 20 frames old
+  EXPECT_NEAR(lag.flow[0].along_median_px, -0.3, 0.01);
+  EXPECT_NEAR(lag.flow[0].along_mean_px, -0.3, 0.01);
+  EXPECT_NEAR(lag.flow[0].across_mean_px, 0.0, 0.01);
+  const Outcome below = Track(Vec2(0.0, 0.2));
+  EXPECT_NEAR(below.flow[0].along_mean_px, 0.0, 0.01);
+  EXPECT_NEAR(std::abs(below.flow[0].across_median_px), 0.2, 0.01);
+  const Outcome exact = Track(Vec2::Zero());
+  EXPECT_NEAR(exact.flow[0].along_mean_px, 0.0, 1e-6);
+  EXPECT_NEAR(exact.flow[0].across_mean_px, 0.0, 1e-6);
 }
 
 // A floor seen at a grazing angle has a steep but smooth range: the 3x3 spread calls it a

@@ -84,6 +84,7 @@ std::optional<Vec2> TrackTruth::Project(int camera, int64_t t_ns, const Vec3& P_
 TrackAccuracy::TrackAccuracy(const CameraRig& rig, std::vector<StampedPose> truth)
     : truth_(rig, std::move(truth)) {
   errors_.assign(truth_.cameras(), std::vector<std::vector<double>>(kBins));
+  flow_.resize(truth_.cameras());
   static_residuals_.assign(3, std::vector<std::vector<double>>(kBins));
 }
 
@@ -122,12 +123,26 @@ void TrackAccuracy::Add(const FeatureFrame& frame, const std::vector<cv::Mat>& r
       features_[o.id] = f;
       continue;
     }
-    const Feature& f = it->second;
+    Feature& f = it->second;
     if (!f.ok || f.camera != o.camera) continue;
     const auto px = truth_.Project(o.camera, frame.t_ns, f.P_w);
-    if (!px) continue;
+    if (!px) {
+      f.has_last = false;
+      continue;
+    }
     const double e = (o.px - *px).norm();
     errors_[o.camera][BinOf(o.track_length - 1)].push_back(e);
+    if (f.has_last) {
+      const Vec2 flow = *px - f.last_true_px;
+      if (flow.norm() >= 1.0 && e <= 20.0) {
+        const Vec2 d = flow.normalized();
+        const Vec2 err = o.px - *px;
+        flow_[o.camera][o.track_length - 1 >= 20 ? 1 : 0].push_back(
+            Vec2(err.dot(d), err.dot(Vec2(-d.y(), d.x()))));
+      }
+    }
+    f.has_last = true;
+    f.last_true_px = *px;
     if (on_error) on_error(frame.t_ns, o, *px, e);
   }
   ++frames_;
@@ -281,6 +296,40 @@ std::vector<TrackErrorBin> TrackAccuracy::Bins(int camera) const {
       if (camera < 0 || static_cast<int>(c) == camera)
         e.insert(e.end(), errors_[c][b].begin(), errors_[c][b].end());
     out.push_back(MakeBin(b, std::move(e)));
+  }
+  return out;
+}
+
+std::vector<TrackAccuracy::FlowBias> TrackAccuracy::FlowBiasBins(int camera) const {
+  std::vector<FlowBias> out;
+  for (int b = 0; b < 2; ++b) {
+    FlowBias bin;
+    bin.min_age = b == 0 ? 1 : 20;
+    bin.max_age = b == 0 ? 19 : std::numeric_limits<int>::max();
+    std::vector<double> along, across;
+    for (size_t c = 0; c < flow_.size(); ++c) {
+      if (camera >= 0 && static_cast<int>(c) != camera) continue;
+      for (const Vec2& e : flow_[c][b]) {
+        along.push_back(e.x());
+        across.push_back(e.y());
+      }
+    }
+    bin.observations = static_cast<int64_t>(along.size());
+    auto median = [](std::vector<double> v) {
+      if (v.empty()) return 0.0;
+      std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+      return v[v.size() / 2];
+    };
+    auto mean = [](const std::vector<double>& v) {
+      double s = 0.0;
+      for (double x : v) s += x;
+      return v.empty() ? 0.0 : s / static_cast<double>(v.size());
+    };
+    bin.along_median_px = median(along);
+    bin.along_mean_px = mean(along);
+    bin.across_median_px = median(across);
+    bin.across_mean_px = mean(across);
+    out.push_back(bin);
   }
   return out;
 }

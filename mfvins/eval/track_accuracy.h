@@ -11,6 +11,7 @@
 // not a point) is not lifted and its feature is skipped. The calibrated model is the one
 // the frontend uses; where it differs from the lens that rendered the images (the
 // simulator's differs by up to 2 px at 90 deg), that difference shows in e_k.
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <map>
@@ -98,6 +99,18 @@ class TrackAccuracy {
   // jump). Ages as in Bins; the first frame counts as 1.
   enum class FirstPixel { kLifted = 0, kGrazing = 1, kOutline = 2 };
   std::vector<TrackErrorBin> StaticPointBins(FirstPixel group) const;
+  // The lifted features' error split along and across the true flow (the true pixel's motion
+  // since the feature's previous frame, where it moved at least 1 px): a tracker that lags
+  // behind the motion has a negative along-flow error, white noise none either way. Two bins
+  // per camera: ages 1-19 and 20+ (frames since the first observation); errors beyond 20 px
+  // (lost tracks) are left out, so that the means say what the estimator's loss lets in.
+  struct FlowBias {
+    int min_age = 0, max_age = 0;
+    int64_t observations = 0;
+    double along_median_px = 0.0, along_mean_px = 0.0;
+    double across_median_px = 0.0, across_mean_px = 0.0;
+  };
+  std::vector<FlowBias> FlowBiasBins(int camera) const;
   // Cross-camera matches by ordered pair (those seen at least once), and the frames added.
   std::vector<CrossPairAccuracy> CrossPairs() const;
   int64_t frames() const { return frames_; }
@@ -117,6 +130,8 @@ class TrackAccuracy {
     Vec3 P_w = Vec3::Zero();
     bool ok = false;
     bool jump = false;  // the first pixel is on a jump of the range
+    bool has_last = false;
+    Vec2 last_true_px = Vec2::Zero();  // for FlowBiasBins
   };
 
   // Every observation of a feature through the true pose, for StaticPointBins.
@@ -137,6 +152,8 @@ class TrackAccuracy {
   StaticResiduals static_residuals_;           // of the closed tracks
   // errors_[camera][bin]
   std::vector<std::vector<std::vector<double>>> errors_;
+  // flow_[camera][young, old]: (along, across) errors [px]
+  std::vector<std::array<std::vector<Vec2>, 2>> flow_;
   int64_t lifted_ = 0, skipped_ = 0, frames_ = 0, on_jump_ = 0, skipped_on_jump_ = 0;
   struct CrossErrors {
     int64_t matched = 0;
