@@ -940,12 +940,7 @@ void Estimator::UpdateExtrinsicSupport(ceres::Problem* problem) {
         Hco.col(j) = H.block(6 * c, other[j], 6, 1);
         for (size_t i = 0; i < other.size(); ++i) Hoo(i, j) = H(other[i], other[j]);
       }
-      Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eo(0.5 * (Hoo + Hoo.transpose()));
-      const double tol = 1e-10 * std::max(1.0, eo.eigenvalues().cwiseAbs().maxCoeff());
-      const Eigen::VectorXd inv =
-          (eo.eigenvalues().array() > tol).select(eo.eigenvalues().array().inverse(), 0.0);
-      Hc -= Hco * eo.eigenvectors() * inv.asDiagonal() * eo.eigenvectors().transpose() *
-            Hco.transpose();
+      Hc -= Hco * SymmetricPseudoInverse(Hoo) * Hco.transpose();
     }
     const Eigen::MatrixXd Hw = s.asDiagonal() * (0.5 * (Hc + Hc.transpose())) * s.asDiagonal();
     Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(Hw);

@@ -172,9 +172,6 @@ bool MarginalizationPrior::Evaluate(double const* const* parameters, double* res
   return true;
 }
 
-namespace {
-
-// The pseudo-inverse of a symmetric matrix, through its eigenvalues.
 Eigen::MatrixXd SymmetricPseudoInverse(const Eigen::MatrixXd& A) {
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(0.5 * (A + A.transpose()));
   const double tol = 1e-10 * std::max(1.0, es.eigenvalues().cwiseAbs().maxCoeff());
@@ -182,8 +179,6 @@ Eigen::MatrixXd SymmetricPseudoInverse(const Eigen::MatrixXd& A) {
       (es.eigenvalues().array() > tol).select(es.eigenvalues().array().inverse(), 0.0);
   return es.eigenvectors() * inv.asDiagonal() * es.eigenvectors().transpose();
 }
-
-}  // namespace
 
 Eigen::MatrixXd MarginalInformation(ceres::Problem* problem, const std::vector<double*>& keep,
                                     const std::set<double*>& scalars) {

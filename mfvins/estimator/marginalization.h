@@ -48,6 +48,10 @@ class MarginalizationPrior {
   Eigen::VectorXd r0_;
 };
 
+// The pseudo-inverse of a symmetric matrix through its eigenvalues: directions whose
+// eigenvalue is below 1e-10 of the largest carry no information and are dropped.
+Eigen::MatrixXd SymmetricPseudoInverse(const Eigen::MatrixXd& A);
+
 // The information a problem holds on the blocks `keep` at their current values, every other
 // variable block eliminated (a Schur complement; constant blocks count as known): the
 // Hessian J^T J of the whole problem, robust losses applied, in each block's tangent space,
