@@ -38,9 +38,12 @@ void AddRunCommand(CLI::App& app) {
   cmd->add_option("--track-oracle", o->track_oracle,
                   "Probe: screen or replace the frontend's tracks with the truth before the "
                   "estimator (subset: the liftable tracks as tracked; exact: their true pixels "
-                  "plus --track-noise-px; inliers: tracks end beyond --track-max-error-px). "
+                  "plus --track-noise-px; inliers: tracks end beyond --track-max-error-px; "
+                  "flipped: the true pixels plus the tracker's error, negated on a random half "
+                  "of the tracks; along / across: the true pixels plus the part of the "
+                  "tracker's error along / across the true flow). "
                   "Needs ground truth and range images")
-      ->check(CLI::IsMember({"subset", "exact", "inliers"}));
+      ->check(CLI::IsMember({"subset", "exact", "inliers", "flipped", "along", "across"}));
   cmd->add_option("--track-noise-px", o->track_noise_px,
                   "--track-oracle exact: white pixel noise added, per axis")
       ->capture_default_str()
@@ -49,6 +52,12 @@ void AddRunCommand(CLI::App& app) {
                   "--track-oracle inliers: a track ends at its first pixel this far from the truth")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
+  cmd->add_option("--track-error-on", o->track_error_on,
+                  "--track-oracle subset, flipped, along, across: keep the tracker's error on "
+                  "all tracks, or only on those born on an outline (a jump of the range) or "
+                  "on a surface; the others get their true pixels plus --track-noise-px")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"all", "outline", "surface"}));
   cmd->add_option("--track-max-range-spread", o->track_max_range_spread,
                   "--track-oracle: lift (and pass) only features whose first pixel's 3x3 range "
                   "spans at most this, relative (0.02: none on depth edges; default: no limit)")

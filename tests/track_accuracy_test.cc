@@ -8,7 +8,9 @@
 
 #include <cstdlib>
 #include <functional>
+#include <map>
 
+#include "mfvins/eval/track_oracle.h"
 #include "mfvins/io/euroc_dataset.h"
 
 namespace mfvins {
@@ -190,6 +192,97 @@ TEST(TrackAccuracy, AnErrorSplitsAlongAndAcrossTheTrueFlow) {
   const Outcome exact = Track(Vec2::Zero());
   EXPECT_NEAR(exact.flow[0].along_mean_px, 0.0, 1e-6);
   EXPECT_NEAR(exact.flow[0].across_mean_px, 0.0, 1e-6);
+}
+
+// What TrackOracle hands the estimator in its error-transplant modes: 40 features on the wall,
+// each tracked with the same error `shift` (a lag behind the horizontal flow plus a vertical
+// offset); returns each feature's handed pixel minus its true one, frame by frame.
+std::map<uint64_t, std::vector<Vec2>> Transplanted(TrackOracleMode mode, const Vec2& shift,
+                                                   TrackErrorOn error_on = TrackErrorOn::kAll,
+                                                   int edge_column = 1000) {
+  const CameraRig rig = OneCamera();
+  const CameraCalibration& cal = rig.cameras[0];
+  std::vector<StampedPose> gt;
+  for (int i = 0; i <= 400; ++i) gt.push_back({0.005 * i, BodyAt(0.005 * i)});
+  TrackOracleOptions oo;
+  oo.mode = mode;
+  oo.seed = 7;
+  oo.error_on = error_on;
+  TrackOracle oracle(rig, gt, oo);
+  const auto model = MakeCameraModel(cal, "test");
+  std::vector<Vec2> first;
+  for (int i = 0; i < 40; ++i) first.emplace_back(100 + 10 * (i % 8), 90 + 12 * (i / 8));
+  std::vector<Vec3> points;
+  {
+    const SE3 T_w_c = BodyAt(cal.timeshift_cam_imu) * cal.T_c_b.Inverse();
+    const cv::Mat range = WallRange(rig, BodyAt(cal.timeshift_cam_imu), edge_column);
+    for (const Vec2& px : first)
+      points.push_back(T_w_c * (*model->Unproject(px) * range.at<float>(static_cast<int>(px.y()),
+                                                                        static_cast<int>(px.x()))));
+  }
+  std::map<uint64_t, std::vector<Vec2>> errors;
+  for (int k = 0; k < 10; ++k) {
+    const double t_cam = 0.05 * k;
+    const SE3 T_w_b = BodyAt(t_cam + cal.timeshift_cam_imu);
+    FeatureFrame ff;
+    ff.t_ns = static_cast<int64_t>(std::llround(t_cam * 1e9));
+    std::map<uint64_t, Vec2> truth;
+    for (size_t i = 0; i < points.size(); ++i) {
+      FeatureObservation o;
+      o.id = i + 1;
+      o.camera = 0;
+      o.track_length = k + 1;
+      const auto px = model->Project(cal.T_c_b * T_w_b.Inverse() * points[i]);
+      EXPECT_TRUE(px);
+      truth[o.id] = *px;
+      o.px = k == 0 ? first[i] : Vec2(*px + shift);
+      ff.features.push_back(o);
+    }
+    oracle.Apply(&ff, {WallRange(rig, T_w_b, edge_column)});
+    for (const FeatureObservation& o : ff.features) {
+      if (k > 0) errors[o.id].push_back(o.px - truth.at(o.id));
+      // The bearing is the handed pixel's own (subset hands the tracker's, unset here).
+      if (mode != TrackOracleMode::kSubset)
+        EXPECT_LT((*model->Project(o.bearing) - o.px).norm(), 1e-6);
+    }
+  }
+  return errors;
+}
+
+TEST(TrackOracle, TransplantsTheTrackersErrorFlippedOrSplitByTheFlow) {
+  const Vec2 shift(-0.3, 0.2);  // the flow here is along +u: -0.3 px lags, 0.2 px is across
+  const auto subset = Transplanted(TrackOracleMode::kSubset, shift);
+  ASSERT_EQ(subset.size(), 40u);
+  for (const auto& [id, e] : subset)
+    for (const Vec2& x : e) EXPECT_NEAR((x - shift).norm(), 0.0, 1e-9) << id;
+  // flipped: every track keeps +shift or -shift over its whole life; both signs occur.
+  int negated = 0;
+  for (const auto& [id, e] : Transplanted(TrackOracleMode::kFlipped, shift)) {
+    ASSERT_EQ(e.size(), 9u);
+    const double sign = e[0].dot(shift) > 0 ? 1.0 : -1.0;
+    negated += sign < 0;
+    for (const Vec2& x : e) EXPECT_NEAR((x - sign * shift).norm(), 0.0, 1e-9) << id;
+  }
+  EXPECT_GT(negated, 8);
+  EXPECT_LT(negated, 32);
+  // along keeps the lag, across the offset (the flow is horizontal up to the lens's tilt of it).
+  for (const auto& [id, e] : Transplanted(TrackOracleMode::kAlong, shift))
+    for (const Vec2& x : e) EXPECT_NEAR((x - Vec2(-0.3, 0.0)).norm(), 0.0, 0.02) << id;
+  for (const auto& [id, e] : Transplanted(TrackOracleMode::kAcross, shift))
+    for (const Vec2& x : e) EXPECT_NEAR((x - Vec2(0.0, 0.2)).norm(), 0.0, 0.02) << id;
+  // A nearer surface right of column 129: the features born at column 130 (on the jump, ids
+  // 4, 12, ...) keep the error with error_on outline; those born elsewhere are made exact.
+  // (The points right of the edge were lifted at their own range, so their truth holds.)
+  for (TrackErrorOn on : {TrackErrorOn::kOutline, TrackErrorOn::kSurface}) {
+    int kept = 0;
+    for (const auto& [id, e] : Transplanted(TrackOracleMode::kSubset, shift, on, 129)) {
+      const bool outline = (id - 1) % 8 == 3;  // column 130
+      const bool keeps = (on == TrackErrorOn::kOutline) == outline;
+      kept += keeps;
+      for (const Vec2& x : e) EXPECT_NEAR(x.norm(), keeps ? shift.norm() : 0.0, 1e-9) << id;
+    }
+    EXPECT_EQ(kept, on == TrackErrorOn::kOutline ? 5 : 35);
+  }
 }
 
 // A floor seen at a grazing angle has a steep but smooth range: the 3x3 spread calls it a

@@ -10,8 +10,19 @@ TrackOracleMode ParseTrackOracleMode(const std::string& name) {
   if (name == "subset") return TrackOracleMode::kSubset;
   if (name == "exact") return TrackOracleMode::kExact;
   if (name == "inliers") return TrackOracleMode::kInliers;
+  if (name == "flipped") return TrackOracleMode::kFlipped;
+  if (name == "along") return TrackOracleMode::kAlong;
+  if (name == "across") return TrackOracleMode::kAcross;
   throw std::invalid_argument("unknown track oracle mode '" + name +
-                              "' (subset, exact or inliers)");
+                              "' (subset, exact, inliers, flipped, along or across)");
+}
+
+TrackErrorOn ParseTrackErrorOn(const std::string& name) {
+  if (name == "all") return TrackErrorOn::kAll;
+  if (name == "outline") return TrackErrorOn::kOutline;
+  if (name == "surface") return TrackErrorOn::kSurface;
+  throw std::invalid_argument("unknown track error selection '" + name +
+                              "' (all, outline or surface)");
 }
 
 std::string TrackOracleModeName(TrackOracleMode mode) {
@@ -22,6 +33,12 @@ std::string TrackOracleModeName(TrackOracleMode mode) {
       return "exact";
     case TrackOracleMode::kInliers:
       return "inliers";
+    case TrackOracleMode::kFlipped:
+      return "flipped";
+    case TrackOracleMode::kAlong:
+      return "along";
+    case TrackOracleMode::kAcross:
+      return "across";
   }
   return "?";
 }
@@ -42,6 +59,7 @@ TrackOracle::TrackOracle(const CameraRig& rig, std::vector<StampedPose> truth,
 void TrackOracle::Apply(FeatureFrame* frame, const std::vector<cv::Mat>& range) {
   static const cv::Mat kNone;
   std::normal_distribution<double> noise(0.0, 1.0);
+  std::bernoulli_distribution coin(0.5);
   std::vector<FeatureObservation> kept;
   kept.reserve(frame->features.size());
   for (FeatureObservation o : frame->features) {
@@ -57,6 +75,8 @@ void TrackOracle::Apply(FeatureFrame* frame, const std::vector<cv::Mat>& range) 
         if (const auto P_w = truth_.Lift(o.camera, frame->t_ns, o.px, r)) {
           f.ok = true;
           f.P_w = *P_w;
+          f.sign = coin(rng_) ? 1.0 : -1.0;
+          f.outline = TrackTruth::OnRangeJump(o.px, r);
           ++stats_.passed;
         }
       }
@@ -66,7 +86,15 @@ void TrackOracle::Apply(FeatureFrame* frame, const std::vector<cv::Mat>& range) 
     if (!f.ok) continue;
     const auto truth_px = truth_.Project(o.camera, frame->t_ns, f.P_w);
     if (!truth_px) continue;  // behind the camera or off the lens: this frame only
-    switch (options_.mode) {
+    // The true flow since this track's last handed-on frame, for along and across.
+    const Vec2 flow = f.has_truth ? Vec2(*truth_px - f.last_truth_px) : Vec2::Zero();
+    f.last_truth_px = *truth_px;
+    f.has_truth = true;
+    TrackOracleMode mode = options_.mode;
+    const bool keeps_error = options_.error_on == TrackErrorOn::kAll ||
+                             (options_.error_on == TrackErrorOn::kOutline) == f.outline;
+    if (!keeps_error && mode != TrackOracleMode::kInliers) mode = TrackOracleMode::kExact;
+    switch (mode) {
       case TrackOracleMode::kSubset:
         break;
       case TrackOracleMode::kInliers:
@@ -78,6 +106,30 @@ void TrackOracle::Apply(FeatureFrame* frame, const std::vector<cv::Mat>& range) 
         break;
       case TrackOracleMode::kExact: {
         const Vec2 px = *truth_px + options_.noise_px * Vec2(noise(rng_), noise(rng_));
+        const double dt = (frame->t_ns - f.last_t_ns) * 1e-9;
+        o.velocity = o.track_length > 1 && dt > 0 ? Vec2((px - f.last_px) / dt) : Vec2::Zero();
+        o.px = px;
+        const auto b = truth_.model(o.camera).Unproject(px);
+        if (!b) continue;
+        o.bearing = *b;
+        break;
+      }
+      case TrackOracleMode::kFlipped:
+      case TrackOracleMode::kAlong:
+      case TrackOracleMode::kAcross: {
+        const Vec2 e = o.px - *truth_px;
+        Vec2 handed = e;
+        if (mode == TrackOracleMode::kFlipped) {
+          handed = f.sign * e;
+        } else {
+          // No flow (the first frame, or a still pixel): no direction to split by, and the
+          // error is then all "across" (the along part needs a motion to lag behind).
+          const double n = flow.norm();
+          const Vec2 u = n > 1e-9 ? Vec2(flow / n) : Vec2::Zero();
+          const Vec2 along = u.dot(e) * u;
+          handed = mode == TrackOracleMode::kAlong ? along : Vec2(e - along);
+        }
+        const Vec2 px = *truth_px + handed;
         const double dt = (frame->t_ns - f.last_t_ns) * 1e-9;
         o.velocity = o.track_length > 1 && dt > 0 ? Vec2((px - f.last_px) / dt) : Vec2::Zero();
         o.px = px;

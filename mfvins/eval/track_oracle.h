@@ -10,7 +10,18 @@
 //   exact    each pixel replaced by its true one, plus white Gaussian noise of noise_px per axis
 //            (drawn per observation from `seed`), velocity taken from consecutive true pixels;
 //   inliers  the tracker's pixels, but a track ends at its first observation more than
-//            max_error_px from the truth (a feature on a mover ends there as well).
+//            max_error_px from the truth (a feature on a mover ends there as well);
+//   flipped  the true pixel plus the tracker's error e = tracker - truth, negated on a random
+//            half of the tracks (drawn once per track from `seed`): each track keeps its
+//            error's size and its course over the track's life, but what the tracks share in
+//            direction (a lag behind the motion, a radial pull) cancels on average;
+//   along    the true pixel plus the part of the tracker's error along the true flow (the
+//            true pixel's motion since the frame before);
+//   across   the true pixel plus the part across it.
+// The last three change the camera's own pixels only; cross-camera matches stay the
+// tracker's (as in subset). In subset and the last three, `error_on` can keep the tracker's
+// error to the tracks born on an outline (a jump of the range under their first pixel,
+// TrackTruth::OnRangeJump) or to those born on a surface; the others are handed as in exact.
 #include <cstdint>
 #include <limits>
 #include <map>
@@ -22,8 +33,12 @@
 
 namespace mfvins {
 
-enum class TrackOracleMode { kSubset, kExact, kInliers };
-// "subset", "exact", "inliers"; throws std::invalid_argument on anything else.
+enum class TrackOracleMode { kSubset, kExact, kInliers, kFlipped, kAlong, kAcross };
+enum class TrackErrorOn { kAll, kOutline, kSurface };
+// "all", "outline", "surface"; throws std::invalid_argument on anything else.
+TrackErrorOn ParseTrackErrorOn(const std::string& name);
+// "subset", "exact", "inliers", "flipped", "along", "across"; throws std::invalid_argument on
+// anything else.
 TrackOracleMode ParseTrackOracleMode(const std::string& name);
 std::string TrackOracleModeName(TrackOracleMode mode);
 
@@ -31,7 +46,8 @@ struct TrackOracleOptions {
   TrackOracleMode mode = TrackOracleMode::kExact;
   double noise_px = 0.0;      // exact: per-axis sigma of the added noise
   double max_error_px = 2.0;  // inliers: a track ends beyond this
-  uint64_t seed = 1;          // exact: the noise's draw
+  uint64_t seed = 1;          // exact: the noise's draw; flipped: which tracks are negated
+  TrackErrorOn error_on = TrackErrorOn::kAll;  // subset, flipped, along, across: see above
   // A first pixel is lifted only where its 3x3 range neighbourhood spans at most this (relative);
   // 0.02 keeps the corners on smooth surfaces and drops those on depth edges (T-junctions).
   double max_range_spread = std::numeric_limits<double>::infinity();
@@ -54,9 +70,13 @@ class TrackOracle {
 
  private:
   struct Feature {
-    bool ok = false;  // lifted, and not cut
+    bool ok = false;       // lifted, and not cut
+    bool outline = false;  // its first pixel lies on a jump of the range
     Vec3 P_w = Vec3::Zero();
-    Vec2 last_px = Vec2::Zero();
+    Vec2 last_px = Vec2::Zero();        // the pixel handed on last
+    Vec2 last_truth_px = Vec2::Zero();  // the true pixel there
+    bool has_truth = false;             // last_truth_px is set
+    double sign = 1.0;                  // flipped: +1 or -1 for the whole track
     int64_t last_t_ns = 0;
   };
   TrackTruth truth_;
