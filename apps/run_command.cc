@@ -35,17 +35,19 @@ void AddRunCommand(CLI::App& app) {
   cmd->add_flag("--quiet", o->quiet, "No progress line");
   cmd->add_flag("--loop-log-all", o->loop_log_all,
                 "result.json lists every verified loop candidate (accepted or not)");
-  cmd->add_option("--track-oracle", o->track_oracle,
-                  "Probe: screen or replace the frontend's tracks with the truth before the "
-                  "estimator (subset: the liftable tracks as tracked; exact: their true pixels "
-                  "plus --track-noise-px; inliers: tracks end beyond --track-max-error-px; "
-                  "flipped: the true pixels plus the tracker's error, negated on a random half "
-                  "of the tracks; along / across: the true pixels plus the part of the "
-                  "tracker's error along / across the true flow). "
-                  "Needs ground truth and range images")
-      ->check(CLI::IsMember({"subset", "exact", "inliers", "flipped", "along", "across"}));
+  cmd->add_option(
+         "--track-oracle", o->track_oracle,
+         "Probe: screen or replace the frontend's tracks with the truth before the "
+         "estimator (subset: the liftable tracks as tracked; exact: their true pixels "
+         "plus --track-noise-px; inliers: tracks end beyond --track-max-error-px; "
+         "flipped: the true pixels plus the tracker's error, negated on a random half "
+         "of the tracks; along / across: the true pixels plus the part of the "
+         "tracker's error along / across the true flow; walk: the true pixels plus a random "
+         "walk from each track's birth, steps of --track-noise-px). "
+         "Needs ground truth and range images")
+      ->check(CLI::IsMember({"subset", "exact", "inliers", "flipped", "along", "across", "walk"}));
   cmd->add_option("--track-noise-px", o->track_noise_px,
-                  "--track-oracle exact: white pixel noise added, per axis")
+                  "--track-oracle exact: white pixel noise added, per axis; walk: each step's")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--track-max-error-px", o->track_max_error_px,

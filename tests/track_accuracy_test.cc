@@ -199,7 +199,7 @@ TEST(TrackAccuracy, AnErrorSplitsAlongAndAcrossTheTrueFlow) {
 // offset); returns each feature's handed pixel minus its true one, frame by frame.
 std::map<uint64_t, std::vector<Vec2>> Transplanted(TrackOracleMode mode, const Vec2& shift,
                                                    TrackErrorOn error_on = TrackErrorOn::kAll,
-                                                   int edge_column = 1000) {
+                                                   int edge_column = 1000, double noise_px = 0.0) {
   const CameraRig rig = OneCamera();
   const CameraCalibration& cal = rig.cameras[0];
   std::vector<StampedPose> gt;
@@ -208,6 +208,7 @@ std::map<uint64_t, std::vector<Vec2>> Transplanted(TrackOracleMode mode, const V
   oo.mode = mode;
   oo.seed = 7;
   oo.error_on = error_on;
+  oo.noise_px = noise_px;
   TrackOracle oracle(rig, gt, oo);
   const auto model = MakeCameraModel(cal, "test");
   std::vector<Vec2> first;
@@ -283,6 +284,23 @@ TEST(TrackOracle, TransplantsTheTrackersErrorFlippedOrSplitByTheFlow) {
     }
     EXPECT_EQ(kept, on == TrackErrorOn::kOutline ? 5 : 35);
   }
+}
+
+TEST(TrackOracle, AWalkStartsAtTheBirthAndGrowsAsTheRootOfTheAge) {
+  const double step = 0.1;
+  const auto walks =
+      Transplanted(TrackOracleMode::kWalk, Vec2(5, 5), TrackErrorOn::kAll, 1000, step);
+  ASSERT_EQ(walks.size(), 40u);
+  double second = 0, last = 0;  // mean squared error at age 2 and at age 10, over the tracks
+  for (const auto& [id, e] : walks) {
+    ASSERT_EQ(e.size(), 9u);
+    second += e.front().squaredNorm() / 40;
+    last += e.back().squaredNorm() / 40;
+    for (size_t k = 1; k < e.size(); ++k) EXPECT_LT((e[k] - e[k - 1]).norm(), 6 * step) << id;
+  }
+  // A step per observation after the first: 1 step at age 2, 9 at age 10 (2 axes each).
+  EXPECT_NEAR(second, 2 * step * step, step * step);
+  EXPECT_NEAR(last, 18 * step * step, 8 * step * step);
 }
 
 // A floor seen at a grazing angle has a steep but smooth range: the 3x3 spread calls it a

@@ -13,8 +13,9 @@ TrackOracleMode ParseTrackOracleMode(const std::string& name) {
   if (name == "flipped") return TrackOracleMode::kFlipped;
   if (name == "along") return TrackOracleMode::kAlong;
   if (name == "across") return TrackOracleMode::kAcross;
+  if (name == "walk") return TrackOracleMode::kWalk;
   throw std::invalid_argument("unknown track oracle mode '" + name +
-                              "' (subset, exact, inliers, flipped, along or across)");
+                              "' (subset, exact, inliers, flipped, along, across or walk)");
 }
 
 TrackErrorOn ParseTrackErrorOn(const std::string& name) {
@@ -39,6 +40,8 @@ std::string TrackOracleModeName(TrackOracleMode mode) {
       return "along";
     case TrackOracleMode::kAcross:
       return "across";
+    case TrackOracleMode::kWalk:
+      return "walk";
   }
   return "?";
 }
@@ -104,8 +107,14 @@ void TrackOracle::Apply(FeatureFrame* frame, const std::vector<cv::Mat>& range) 
           continue;
         }
         break;
-      case TrackOracleMode::kExact: {
-        const Vec2 px = *truth_px + options_.noise_px * Vec2(noise(rng_), noise(rng_));
+      case TrackOracleMode::kExact:
+      case TrackOracleMode::kWalk: {
+        Vec2 error = options_.noise_px * Vec2(noise(rng_), noise(rng_));
+        if (mode == TrackOracleMode::kWalk) {
+          if (o.track_length > 1) f.walk += error;
+          error = f.walk;
+        }
+        const Vec2 px = *truth_px + error;
         const double dt = (frame->t_ns - f.last_t_ns) * 1e-9;
         o.velocity = o.track_length > 1 && dt > 0 ? Vec2((px - f.last_px) / dt) : Vec2::Zero();
         o.px = px;

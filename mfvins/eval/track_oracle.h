@@ -17,9 +17,12 @@
 //            direction (a lag behind the motion, a radial pull) cancels on average;
 //   along    the true pixel plus the part of the tracker's error along the true flow (the
 //            true pixel's motion since the frame before);
-//   across   the true pixel plus the part across it.
+//   across   the true pixel plus the part across it;
+//   walk     the true pixel plus a random walk that starts at zero at the track's birth and
+//            takes a step of noise_px per axis (white, from `seed`) at each observation: an
+//            error correlated over the track's life, of no direction that tracks share.
 // The last three change the camera's own pixels only; cross-camera matches stay the
-// tracker's (as in subset). In subset and the last three, `error_on` can keep the tracker's
+// tracker's (as in subset). In subset, flipped, along and across, `error_on` can keep the tracker's
 // error to the tracks born on an outline (a jump of the range under their first pixel,
 // TrackTruth::OnRangeJump) or to those born on a surface; the others are handed as in exact.
 #include <cstdint>
@@ -33,18 +36,18 @@
 
 namespace mfvins {
 
-enum class TrackOracleMode { kSubset, kExact, kInliers, kFlipped, kAlong, kAcross };
+enum class TrackOracleMode { kSubset, kExact, kInliers, kFlipped, kAlong, kAcross, kWalk };
 enum class TrackErrorOn { kAll, kOutline, kSurface };
 // "all", "outline", "surface"; throws std::invalid_argument on anything else.
 TrackErrorOn ParseTrackErrorOn(const std::string& name);
-// "subset", "exact", "inliers", "flipped", "along", "across"; throws std::invalid_argument on
-// anything else.
+// "subset", "exact", "inliers", "flipped", "along", "across", "walk"; throws std::invalid_argument
+// on anything else.
 TrackOracleMode ParseTrackOracleMode(const std::string& name);
 std::string TrackOracleModeName(TrackOracleMode mode);
 
 struct TrackOracleOptions {
   TrackOracleMode mode = TrackOracleMode::kExact;
-  double noise_px = 0.0;      // exact: per-axis sigma of the added noise
+  double noise_px = 0.0;      // exact: per-axis sigma of the added noise; walk: of each step
   double max_error_px = 2.0;  // inliers: a track ends beyond this
   uint64_t seed = 1;          // exact: the noise's draw; flipped: which tracks are negated
   TrackErrorOn error_on = TrackErrorOn::kAll;  // subset, flipped, along, across: see above
@@ -77,6 +80,7 @@ class TrackOracle {
     Vec2 last_truth_px = Vec2::Zero();  // the true pixel there
     bool has_truth = false;             // last_truth_px is set
     double sign = 1.0;                  // flipped: +1 or -1 for the whole track
+    Vec2 walk = Vec2::Zero();           // walk: the error so far
     int64_t last_t_ns = 0;
   };
   TrackTruth truth_;
