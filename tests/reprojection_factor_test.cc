@@ -253,6 +253,55 @@ TEST(ReprojectionFactor, AnalyticJacobiansMatchAutomaticDifferentiation) {
   }
 }
 
+// The along-flow whitening: the residual's part along the given tangent direction shrinks by
+// the factor, the part across stays, and the Jacobians follow the residual (a numeric
+// derivative of the wrapped factor's residual matches them).
+TEST(ReprojectionFactor, AlongFlowWhiteningScalesOnlyTheAlongPart) {
+  std::mt19937 rng(3);
+  std::normal_distribution<double> n;
+  for (int trial = 0; trial < 50; ++trial) {
+    const Vec3 f_i = Vec3(n(rng), n(rng), n(rng)).normalized();
+    const Vec3 f_j = Vec3(n(rng), n(rng), n(rng)).normalized();
+    const Eigen::Matrix<double, 2, 3> B = TangentBasis(f_j);
+    const Vec3 flow = B.transpose() * Vec2(n(rng), n(rng)) + 0.3 * f_j;  // off-plane part ignored
+    const Eigen::Matrix2d W = AlongFlowWhitening(f_j, flow, 3.0);
+    const Vec2 u = (B * flow).normalized();
+    const Vec2 v(-u.y(), u.x());
+    EXPECT_LT((W * u - u / 3.0).norm(), 1e-12);
+    EXPECT_LT((W * v - v).norm(), 1e-12);
+    EXPECT_EQ(AlongFlowWhitening(f_j, Vec3::Zero(), 3.0), Eigen::Matrix2d::Identity());
+    double pi[7], pj[7], ex[7];
+    ToBlock(SE3(ExpQuat(Vec3(n(rng), n(rng), n(rng)) * 0.3), Vec3(n(rng), n(rng), n(rng))), pi);
+    ToBlock(SE3(ExpQuat(Vec3(n(rng), n(rng), n(rng)) * 0.3), Vec3(n(rng), n(rng), n(rng))), pj);
+    ToBlock(SE3(ExpQuat(Vec3(n(rng), n(rng), n(rng)) * 0.1), Vec3(n(rng), n(rng), n(rng)) * 0.1),
+            ex);
+    const double lambda = 0.2 + 0.3 * std::abs(n(rng));
+    std::unique_ptr<ceres::CostFunction> plain(MakeSameCameraReprojectionFactor(f_i, f_j, 0.005));
+    std::unique_ptr<ceres::CostFunction> white(
+        MakeWhitenedFactor(MakeSameCameraReprojectionFactor(f_i, f_j, 0.005), W));
+    ASSERT_EQ(white->parameter_block_sizes(), plain->parameter_block_sizes());
+    const double* params[4] = {pi, pj, ex, &lambda};
+    Eigen::Matrix<double, 2, 7, Eigen::RowMajor> Jp[3], Jw[3];
+    Vec2 lp, lw, rp, rw;
+    double* jp[4] = {Jp[0].data(), Jp[1].data(), Jp[2].data(), lp.data()};
+    double* jw[4] = {Jw[0].data(), Jw[1].data(), Jw[2].data(), lw.data()};
+    ASSERT_TRUE(plain->Evaluate(params, rp.data(), jp));
+    ASSERT_TRUE(white->Evaluate(params, rw.data(), jw));
+    EXPECT_LT((rw - W * rp).norm(), 1e-12 * (1 + rp.norm()));
+    for (int b = 0; b < 3; ++b) EXPECT_LT((Jw[b] - W * Jp[b]).norm(), 1e-9 * (1 + Jp[b].norm()));
+    EXPECT_LT((lw - W * lp).norm(), 1e-9 * (1 + lp.norm()));
+    // The inverse depth's derivative, numerically, through the wrapper alone.
+    const double h = 1e-7;
+    const double up = lambda + h, down = lambda - h;
+    Vec2 r_up, r_down;
+    const double* p_up[4] = {pi, pj, ex, &up};
+    const double* p_down[4] = {pi, pj, ex, &down};
+    ASSERT_TRUE(white->Evaluate(p_up, r_up.data(), nullptr));
+    ASSERT_TRUE(white->Evaluate(p_down, r_down.data(), nullptr));
+    EXPECT_LT(((r_up - r_down) / (2 * h) - lw).norm(), 1e-4 * (1 + lw.norm()));
+  }
+}
+
 // The time-offset factor (online per-camera offsets): analytic against its AutoDiff twin,
 // the same as the same-camera factor at dt = 0, and zero where the offset moves both bearings
 // onto the point's true rays.

@@ -126,6 +126,10 @@ TEST(SystemConfig, MistakesNameTheFileAndTheKey) {
   EXPECT_NE(message(frac).find("estimator.slide_max_fraction"), std::string::npos) << message(frac);
   const std::string age = Write("mfvins_age.yaml", "estimator: {sigma_px_per_frame: -0.1}\n");
   EXPECT_NE(message(age).find("estimator.sigma_px_per_frame"), std::string::npos) << message(age);
+  const std::string along =
+      Write("mfvins_along.yaml", "estimator: {along_flow_sigma_factor: 0.5}\n");
+  EXPECT_NE(message(along).find("estimator.along_flow_sigma_factor"), std::string::npos)
+      << message(along);
   const std::string ref = Write("mfvins_ref.yaml", "estimator: {slide_reference: landmark}\n");
   EXPECT_NE(message(ref).find("anchor or best_point"), std::string::npos) << message(ref);
   const std::string upd = Write("mfvins_upd.yaml", "estimator: {extrinsic_update: some}\n");

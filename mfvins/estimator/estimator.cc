@@ -982,14 +982,23 @@ Estimator::CrossFactor Estimator::TrackFactor(Track& t, size_t j) {
                        rig_.cameras[t.camera].intrinsics[0];
   std::vector<double*> blocks = {frames_[t.start]->pose, frames_[t.start + j]->pose,
                                  extrinsics_[t.camera].data(), &t.inv_depth};
-  if (!OffsetsActive())
-    return {MakeSameCameraReprojectionFactor(t.obs[0].bearing, t.obs[j].bearing, sigma), blocks};
-  blocks.push_back(&dt_[t.camera]);
-  const Vec3 P_w = CameraPose(t.start, t.camera) * (t.obs[0].bearing / t.inv_depth);
-  return {MakeTimeOffsetReprojectionFactor(t.obs[0].bearing, BearingRate(t.start, t.camera, P_w),
-                                           t.obs[j].bearing,
-                                           BearingRate(t.start + j, t.camera, P_w), sigma),
-          blocks};
+  ceres::CostFunction* cost = nullptr;
+  if (!OffsetsActive()) {
+    cost = MakeSameCameraReprojectionFactor(t.obs[0].bearing, t.obs[j].bearing, sigma);
+  } else {
+    blocks.push_back(&dt_[t.camera]);
+    const Vec3 P_w = CameraPose(t.start, t.camera) * (t.obs[0].bearing / t.inv_depth);
+    cost = MakeTimeOffsetReprojectionFactor(t.obs[0].bearing, BearingRate(t.start, t.camera, P_w),
+                                            t.obs[j].bearing,
+                                            BearingRate(t.start + j, t.camera, P_w), sigma);
+  }
+  if (options_.along_flow_sigma_factor != 1.0) {
+    // The track's motion into observation j, from the one before it in the window.
+    const Vec3 d = t.obs[j].bearing - t.obs[j - 1].bearing;
+    cost = MakeWhitenedFactor(
+        cost, AlongFlowWhitening(t.obs[j].bearing, d, options_.along_flow_sigma_factor));
+  }
+  return {cost, blocks};
 }
 
 Vec3 Estimator::BearingRate(size_t k, int camera, const Vec3& P_w) const {

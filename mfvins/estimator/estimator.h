@@ -58,6 +58,13 @@ struct EstimatorOptions {
   // its track grows with the frames between them (mfvins track --against-truth, by age).
   // Off in every configuration: measured in docs/results.md, "Old observations weighed by age".
   double sigma_px_per_frame = 0.0;
+  // > 1: a track's own factor weighs the part of its residual along the track's image motion
+  // (the tangent direction from its previous observation in the window to this one) at
+  // sigma_px * along_flow_sigma_factor, the part across it at sigma_px. An error along the
+  // flow moves a pixel along its epipolar line, where the window's geometry cannot tell it
+  // from depth (docs/results.md, "Which part of the tracker's error does the damage").
+  // 1: off, as in every configuration.
+  double along_flow_sigma_factor = 1.0;
   double robust_px = 1.5;  // Huber threshold [px] (Cauchy: its scale)
   // The visual factors' robust loss: "huber" (linear beyond robust_px: a residual of any size
   // still pulls with the same force) or "cauchy" (its pull falls off beyond robust_px, as

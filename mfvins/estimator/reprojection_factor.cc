@@ -1,5 +1,7 @@
 #include "mfvins/estimator/reprojection_factor.h"
 
+#include <memory>
+
 namespace mfvins {
 
 Eigen::Matrix<double, 2, 3> TangentBasis(const Vec3& f_in) {
@@ -418,6 +420,48 @@ ceres::CostFunction* MakeFixedRigDepthTimeOffsetFactor(const Vec3& f_a, const Ve
                                                        const SE3& T_cb_ca, double sigma_rad) {
   return new ceres::AutoDiffCostFunction<FixedRigTimeOffsetResidual, 2, 1, 1, 1>(
       new FixedRigTimeOffsetResidual(f_a, g_a, f_b, g_b, T_cb_ca, sigma_rad));
+}
+
+namespace {
+
+class WhitenedFactor final : public ceres::CostFunction {
+ public:
+  WhitenedFactor(ceres::CostFunction* inner, const Eigen::Matrix2d& W) : inner_(inner), W_(W) {
+    set_num_residuals(2);
+    *mutable_parameter_block_sizes() = inner->parameter_block_sizes();
+  }
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override {
+    if (!inner_->Evaluate(parameters, residuals, jacobians)) return false;
+    Eigen::Map<Vec2> r(residuals);
+    r = W_ * r;
+    if (jacobians == nullptr) return true;
+    const std::vector<int32_t>& sizes = parameter_block_sizes();
+    for (size_t b = 0; b < sizes.size(); ++b) {
+      if (jacobians[b] == nullptr) continue;
+      Eigen::Map<Eigen::Matrix<double, 2, Eigen::Dynamic, Eigen::RowMajor>> J(jacobians[b], 2,
+                                                                              sizes[b]);
+      J = W_ * J;
+    }
+    return true;
+  }
+
+ private:
+  std::unique_ptr<ceres::CostFunction> inner_;
+  Eigen::Matrix2d W_;
+};
+
+}  // namespace
+
+ceres::CostFunction* MakeWhitenedFactor(ceres::CostFunction* inner, const Eigen::Matrix2d& W) {
+  return new WhitenedFactor(inner, W);
+}
+
+Eigen::Matrix2d AlongFlowWhitening(const Vec3& f_j, const Vec3& d, double factor) {
+  const Vec2 a = TangentBasis(f_j) * d;
+  if (!(a.norm() > 0) || !(factor > 0)) return Eigen::Matrix2d::Identity();
+  const Vec2 u = a.normalized();
+  return Eigen::Matrix2d::Identity() + (1.0 / factor - 1.0) * u * u.transpose();
 }
 
 }  // namespace mfvins

@@ -70,6 +70,14 @@ ceres::CostFunction* MakeFixedRigDepthTimeOffsetFactor(const Vec3& f_a, const Ve
                                                        const Vec3& f_b, const Vec3& g_b,
                                                        const SE3& T_cb_ca, double sigma_rad);
 
+// `inner` (any factor above, taken over) with its 2-vector residual and Jacobians multiplied by
+// W: a whitening of the tangent plane's two axes beyond the factor's own sigma. The rows of W
+// are in the basis TangentBasis(f_j) of the observed bearing. AlongFlowWhitening gives the W
+// that divides the part of the residual along the tangent direction `d` (3-vector at f_j,
+// any length) by `factor`, and leaves the part across it.
+ceres::CostFunction* MakeWhitenedFactor(ceres::CostFunction* inner, const Eigen::Matrix2d& W);
+Eigen::Matrix2d AlongFlowWhitening(const Vec3& f_j, const Vec3& d, double factor);
+
 // The whitened residual at given states (tests, consistency checks).
 Vec2 ReprojectionResidualAt(const Vec3& f_i, const Vec3& f_j, double sigma_rad,
                             const double* pose_i, const double* pose_j, const double* ex_a,

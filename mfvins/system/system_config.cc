@@ -230,6 +230,7 @@ SystemConfig LoadSystemConfig(const std::string& path, const std::vector<std::st
                     "sfm_cameras",
                     "sigma_px",
                     "sigma_px_per_frame",
+                    "along_flow_sigma_factor",
                     "robust_px",
                     "robust_loss",
                     "keyframe_parallax_px",
@@ -297,6 +298,7 @@ SystemConfig LoadSystemConfig(const std::string& path, const std::vector<std::st
   es.Get("sfm_cameras", &e.sfm_cameras);
   es.Get("sigma_px", &e.sigma_px);
   es.Get("sigma_px_per_frame", &e.sigma_px_per_frame);
+  es.Get("along_flow_sigma_factor", &e.along_flow_sigma_factor);
   es.Get("robust_px", &e.robust_px);
   es.Get("robust_loss", &e.robust_loss);
   if (e.robust_loss != "huber" && e.robust_loss != "cauchy")
@@ -378,6 +380,8 @@ SystemConfig LoadSystemConfig(const std::string& path, const std::vector<std::st
   if (e.sigma_px <= 0) throw ConfigError(path, "estimator.sigma_px", "must be positive");
   if (!(e.sigma_px_per_frame >= 0))
     throw ConfigError(path, "estimator.sigma_px_per_frame", "must be zero or positive");
+  if (!(e.along_flow_sigma_factor >= 1.0))
+    throw ConfigError(path, "estimator.along_flow_sigma_factor", "must be 1 (off) or more");
   for (int s : e.sfm_cameras) {
     if (std::find(c.cameras.begin(), c.cameras.end(), s) == c.cameras.end())
       throw ConfigError(path, "estimator.sfm_cameras",
