@@ -447,6 +447,52 @@ TEST(Frontend, EndedTracksLeaveAndNewCornersTakeTheirPlace) {
   EXPECT_EQ(moved, 0);
 }
 
+// split_age: a track that reaches that many frames goes on under a new id from the same pixel
+// (a new landmark), so no feature is ever older; the other tracks are untouched.
+TEST(Frontend, ATrackAtSplitAgeGoesOnUnderANewId) {
+  TumViPair tv = LoadTumViPair();
+  ASSERT_FALSE(tv.f0.empty());
+  tv.options.reference_refine = ReferenceRefine::kTranslation;
+  Frontend kept(tv.rig, tv.options);
+  tv.options.split_age = 3;
+  Frontend split(tv.rig, tv.options);
+  FeatureFrame k, s;
+  for (int i = 0; i < 4; ++i) {
+    const FrameBundle b{1000000000 + 50000000 * i, {i % 2 ? tv.f1 : tv.f0}, {}};
+    k = kept.Process(b, {});
+    s = split.Process(b, {});
+    if (i < 3) {  // no track has reached the age yet: both frontends agree
+      ASSERT_EQ(k.features.size(), s.features.size());
+      for (size_t j = 0; j < k.features.size(); ++j) {
+        EXPECT_EQ(k.features[j].id, s.features[j].id);
+        EXPECT_EQ(k.features[j].px, s.features[j].px);
+      }
+    }
+  }
+  std::map<uint64_t, Vec2> old;  // the unsplit frontend's tracks now 4 frames long
+  int longest = 0;
+  for (const auto& o : k.features)
+    if (o.track_length == 4) old[o.id] = o.px;
+  std::vector<Vec2> reborn;
+  for (const auto& o : s.features) {
+    longest = std::max(longest, o.track_length);
+    if (o.track_length == 1) reborn.push_back(o.px);
+  }
+  int found = 0;
+  for (const auto& [id, px] : old) {
+    for (const Vec2& q : reborn)
+      if ((q - px).norm() < 1e-3) {
+        ++found;
+        break;
+      }
+  }
+  std::printf("split_age 3: %zu tracks 4 frames old without it, %d of them reborn at their pixel\n",
+              old.size(), found);
+  EXPECT_LE(longest, 3);
+  EXPECT_GT(old.size(), 50u);
+  EXPECT_GE(found, static_cast<int>(0.9 * old.size()));
+}
+
 }  // namespace
 }  // namespace mfvins
 

@@ -513,7 +513,8 @@ void Frontend::CameraState::KeepTracks(const Candidates& c, int64_t t_ns) {
       continue;
     }
     const Vec2 q(c.p1[i].x, c.p1[i].y);
-    if (i < c.split.size() && c.split[i]) {  // ends here, and starts again as a new corner
+    const bool aged = options->split_age > 0 && length[i] + 1 > options->split_age;
+    if ((i < c.split.size() && c.split[i]) || aged) {  // ends here, starts again as a new corner
       finished_lengths.push_back(length[i]);
       new_corners.push_back(q);
       new_strength.push_back(strength[i]);

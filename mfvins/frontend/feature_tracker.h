@@ -70,6 +70,10 @@ struct FrontendOptions {
   std::vector<int> long_baseline_lags;
   double long_baseline_threshold_rad = 0.005;
   bool long_baseline_split = false;
+  // > 0: a track that reaches split_age frames goes on as a new feature (a new id from this
+  // frame, as long_baseline_split does), so that no landmark is held to one corner for longer
+  // and an error that grows over a track's life starts again from zero. 0: off.
+  int split_age = 0;
   int reference_window = 15;
   double reference_min_zncc = 0.9;
   double reference_max_shift_px = 1.0;

@@ -133,6 +133,7 @@ SystemConfig LoadSystemConfig(const std::string& path, const std::vector<std::st
                     "long_baseline_lags",
                     "long_baseline_threshold_rad",
                     "long_baseline_split",
+                    "split_age",
                     "cross_camera"});
   std::string detector = DetectorName(f.detector.type);
   fe.Get("detector", &detector);
@@ -180,6 +181,8 @@ SystemConfig LoadSystemConfig(const std::string& path, const std::vector<std::st
       throw ConfigError(path, "frontend.long_baseline_lags", "every lag must be at least 1 frame");
   fe.Get("long_baseline_threshold_rad", &f.long_baseline_threshold_rad);
   fe.Get("long_baseline_split", &f.long_baseline_split);
+  fe.Get("split_age", &f.split_age);
+  if (f.split_age < 0) throw ConfigError(path, "frontend.split_age", "must be 0 (off) or more");
   if (!(f.long_baseline_threshold_rad > 0))
     throw ConfigError(path, "frontend.long_baseline_threshold_rad", "must be positive");
   fe.Get("reference_window", &f.reference_window);
