@@ -53,6 +53,15 @@ cv::Mat WallRange(const CameraRig& rig, const SE3& T_w_b, int edge_column) {
   return r;
 }
 
+// Feature i (id i + 1) of camera 0 at frame k, its pixel still to be set.
+FeatureObservation FeatureAt(size_t i, int k) {
+  FeatureObservation o;
+  o.id = i + 1;
+  o.camera = 0;
+  o.track_length = k + 1;
+  return o;
+}
+
 struct Outcome {
   std::vector<TrackErrorBin> bins;
   std::vector<TrackAccuracy::FlowBias> flow;               // camera 0: ages 1-19, 20+
@@ -89,10 +98,7 @@ Outcome Track(const Observe& observe, int edge_column = 1000) {
     FeatureFrame ff;
     ff.t_ns = static_cast<int64_t>(std::llround(t_cam * 1e9));
     for (size_t i = 0; i < points.size(); ++i) {
-      FeatureObservation o;
-      o.id = i + 1;
-      o.camera = 0;
-      o.track_length = k + 1;
+      FeatureObservation o = FeatureAt(i, k);
       const auto px = model->Project(cal.T_c_b * T_w_b.Inverse() * points[i]);
       EXPECT_TRUE(px);
       const SE3 T_w_c = T_w_b * cal.T_c_b.Inverse();
@@ -229,10 +235,7 @@ std::map<uint64_t, std::vector<Vec2>> Transplanted(TrackOracleMode mode, const V
     ff.t_ns = static_cast<int64_t>(std::llround(t_cam * 1e9));
     std::map<uint64_t, Vec2> truth;
     for (size_t i = 0; i < points.size(); ++i) {
-      FeatureObservation o;
-      o.id = i + 1;
-      o.camera = 0;
-      o.track_length = k + 1;
+      FeatureObservation o = FeatureAt(i, k);
       const auto px = model->Project(cal.T_c_b * T_w_b.Inverse() * points[i]);
       EXPECT_TRUE(px);
       truth[o.id] = *px;
@@ -243,8 +246,9 @@ std::map<uint64_t, std::vector<Vec2>> Transplanted(TrackOracleMode mode, const V
     for (const FeatureObservation& o : ff.features) {
       if (k > 0) errors[o.id].push_back(o.px - truth.at(o.id));
       // The bearing is the handed pixel's own (subset hands the tracker's, unset here).
-      if (mode != TrackOracleMode::kSubset)
+      if (mode != TrackOracleMode::kSubset) {
         EXPECT_LT((*model->Project(o.bearing) - o.px).norm(), 1e-6);
+      }
     }
   }
   return errors;

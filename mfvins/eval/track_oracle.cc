@@ -107,32 +107,21 @@ void TrackOracle::Apply(FeatureFrame* frame, const std::vector<cv::Mat>& range) 
           continue;
         }
         break;
-      case TrackOracleMode::kExact:
-      case TrackOracleMode::kWalk: {
-        Vec2 error = options_.noise_px * Vec2(noise(rng_), noise(rng_));
-        if (mode == TrackOracleMode::kWalk) {
-          if (o.track_length > 1) f.walk += error;
-          error = f.walk;
-        }
-        const Vec2 px = *truth_px + error;
-        const double dt = (frame->t_ns - f.last_t_ns) * 1e-9;
-        o.velocity = o.track_length > 1 && dt > 0 ? Vec2((px - f.last_px) / dt) : Vec2::Zero();
-        o.px = px;
-        const auto b = truth_.model(o.camera).Unproject(px);
-        if (!b) continue;
-        o.bearing = *b;
-        break;
-      }
-      case TrackOracleMode::kFlipped:
-      case TrackOracleMode::kAlong:
-      case TrackOracleMode::kAcross: {
-        const Vec2 e = o.px - *truth_px;
-        Vec2 handed = e;
-        if (mode == TrackOracleMode::kFlipped) {
-          handed = f.sign * e;
-        } else {
+      default: {
+        // The error handed on in place of the tracker's (the tracker's e, changed per mode).
+        Vec2 handed = Vec2::Zero();
+        if (mode == TrackOracleMode::kExact || mode == TrackOracleMode::kWalk) {
+          handed = options_.noise_px * Vec2(noise(rng_), noise(rng_));
+          if (mode == TrackOracleMode::kWalk) {
+            if (o.track_length > 1) f.walk += handed;
+            handed = f.walk;
+          }
+        } else if (mode == TrackOracleMode::kFlipped) {
+          handed = f.sign * (o.px - *truth_px);
+        } else {  // along or across
           // No flow (the first frame, or a still pixel): no direction to split by, and the
           // error is then all "across" (the along part needs a motion to lag behind).
+          const Vec2 e = o.px - *truth_px;
           const double n = flow.norm();
           const Vec2 u = n > 1e-9 ? Vec2(flow / n) : Vec2::Zero();
           const Vec2 along = u.dot(e) * u;
