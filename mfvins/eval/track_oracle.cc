@@ -78,7 +78,9 @@ void TrackOracle::Apply(FeatureFrame* frame, const std::vector<cv::Mat>& range) 
         if (const auto P_w = truth_.Lift(o.camera, frame->t_ns, o.px, r)) {
           f.ok = true;
           f.P_w = *P_w;
-          f.sign = coin(rng_) ? 1.0 : -1.0;
+          // Drawn in every mode but exact, whose noise stream stays the one it had before
+          // the flipped mode existed (its figures and tests reproduce to the last digit).
+          if (options_.mode != TrackOracleMode::kExact) f.sign = coin(rng_) ? 1.0 : -1.0;
           f.outline = TrackTruth::OnRangeJump(o.px, r);
           ++stats_.passed;
         }
