@@ -21,10 +21,11 @@
 //   walk     the true pixel plus a random walk that starts at zero at the track's birth and
 //            takes a step of noise_px per axis (white, from `seed`) at each observation: an
 //            error correlated over the track's life, of no direction that tracks share.
-// The last three change the camera's own pixels only; cross-camera matches stay the
-// tracker's (as in subset). In subset, flipped, along and across, `error_on` can keep the tracker's
-// error to the tracks born on an outline (a jump of the range under their first pixel,
-// TrackTruth::OnRangeJump) or to those born on a surface; the others are handed as in exact.
+// The last four change the camera's own pixels only; cross-camera matches stay the
+// tracker's (as in subset). In subset, flipped, along and across, `error_on` can keep the
+// tracker's error to the tracks born on an outline (a jump of the range under their first
+// pixel, TrackTruth::OnRangeJump) or to those born on a surface; the others are handed as in
+// exact.
 #include <cstdint>
 #include <limits>
 #include <map>
