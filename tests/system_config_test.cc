@@ -77,6 +77,12 @@ TEST(SystemConfig, OverridesChangeKeysAndMistakesNameThem) {
   EXPECT_TRUE(c.loop.enabled);
   EXPECT_FALSE(c.pipeline);
   EXPECT_EQ(c.name, "omni");
+  const SystemConfig lk =
+      LoadSystemConfig(omni, {"frontend.lk_epsilon_px=0.001", "frontend.lk_max_iterations=50",
+                              "frontend.reference_lk_window=11"});
+  EXPECT_DOUBLE_EQ(lk.frontend.lk_epsilon_px, 0.001);
+  EXPECT_EQ(lk.frontend.lk_max_iterations, 50);
+  EXPECT_EQ(lk.frontend.reference_lk_window, 11);
   // A section the file does not have is created.
   const std::string bare = Write("mfvins_bare.yaml", "name: bare\ncameras: [0]\n");
   EXPECT_EQ(LoadSystemConfig(bare, {"estimator.window=6"}).estimator.window, 6);
@@ -136,10 +142,16 @@ TEST(SystemConfig, MistakesNameTheFileAndTheKey) {
   EXPECT_NE(message(upd).find("estimator.extrinsic_update"), std::string::npos) << message(upd);
   const std::string sup = Write("mfvins_sup.yaml", "estimator: {extrinsic_support_mm: 0}\n");
   EXPECT_NE(message(sup).find("must be positive"), std::string::npos) << message(sup);
+  const std::string eps = Write("mfvins_eps.yaml", "frontend: {lk_epsilon_px: 0}\n");
+  EXPECT_NE(message(eps).find("frontend.lk_epsilon_px"), std::string::npos) << message(eps);
+  const std::string its = Write("mfvins_its.yaml", "frontend: {lk_max_iterations: 0}\n");
+  EXPECT_NE(message(its).find("frontend.lk_max_iterations"), std::string::npos) << message(its);
+  const std::string rwin = Write("mfvins_rwin.yaml", "frontend: {reference_lk_window: 10}\n");
+  EXPECT_NE(message(rwin).find("odd and at least 5"), std::string::npos) << message(rwin);
   const std::string broken = Write("mfvins_broken.yaml", "name: [unclosed\n");
   EXPECT_NE(message(broken).find("not valid YAML"), std::string::npos) << message(broken);
   for (const std::string& p :
-       {typo, type, det, sfm, fast, kernel, frac, age, ref, upd, sup, broken}) {
+       {typo, type, det, sfm, fast, kernel, frac, age, ref, upd, sup, eps, its, rwin, broken}) {
     EXPECT_EQ(message(p).find('\n'), std::string::npos) << "one line: " << message(p);
   }
 }

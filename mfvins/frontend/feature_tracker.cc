@@ -143,6 +143,15 @@ std::string CameraHealthName(CameraHealth h) {
   return "?";
 }
 
+namespace {
+
+cv::TermCriteria LkCriteria(const FrontendOptions& o) {
+  return cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, o.lk_max_iterations,
+                          o.lk_epsilon_px);
+}
+
+}  // namespace
+
 double CornerStrength(const cv::Mat& gray, const cv::Point2f& p, int half) {
   const int cx = static_cast<int>(std::lround(p.x)), cy = static_cast<int>(std::lround(p.y));
   double xx = 0, xy = 0, yy = 0;
@@ -311,7 +320,7 @@ Frontend::CameraState::Candidates Frontend::CameraState::FollowTracks(
   }
   std::vector<uchar> status, status_back;
   std::vector<float> err;
-  const cv::TermCriteria crit(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 30, 0.01);
+  const cv::TermCriteria crit = LkCriteria(o);
   cv::calcOpticalFlowPyrLK(prev, pyramid, p0, c.p1, status, err, win, o.lk_levels, crit,
                            cv::OPTFLOW_USE_INITIAL_FLOW);
   if (o.forward_backward) {
@@ -461,8 +470,10 @@ void Frontend::CameraState::RefineTranslation(const std::vector<cv::Mat>& pyrami
   std::map<const std::vector<cv::Mat>*, std::vector<size_t>> by_image;
   for (size_t i = 0; i < c->p1.size(); ++i)
     if (c->alive[i] && ref_image[i]) by_image[ref_image[i].get()].push_back(i);
-  const cv::Size win(options->lk_window, options->lk_window);
-  const cv::TermCriteria crit(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 30, 0.01);
+  const int w =
+      options->reference_lk_window > 0 ? options->reference_lk_window : options->lk_window;
+  const cv::Size win(w, w);
+  const cv::TermCriteria crit = LkCriteria(*options);
   for (const auto& [image, members] : by_image) {
     std::vector<cv::Point2f> from, to;
     for (size_t i : members) {

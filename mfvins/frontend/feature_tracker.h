@@ -40,6 +40,12 @@ struct FrontendOptions {
   int border_px = 8;            // and this far from the image edge
   int lk_window = 21;
   int lk_levels = 3;
+  // LK's stop: an update under lk_epsilon_px, or lk_max_iterations per pyramid level. A
+  // loose stop leaves each frame's track short of its target by up to about the last step,
+  // always towards the initial guess (the IMU's rotation-only prediction), so on a drive a
+  // track falls behind its flow by a little each frame.
+  double lk_epsilon_px = 0.01;
+  int lk_max_iterations = 30;
   // Drift: LK from frame to frame adds each frame's error to the track's, a random walk that
   // bends every long track. With reference_refine each track also keeps its reference, the
   // image and pixel where it was born, and after the frame-to-frame step it is refined against
@@ -75,6 +81,11 @@ struct FrontendOptions {
   // and an error that grows over a track's life starts again from zero. 0: off.
   int split_age = 0;
   int reference_window = 15;
+  // The translation refinement's LK window [px, odd]; 0: lk_window. A window reaches beyond
+  // the corner's own surface (a nearer outline, the background behind it), and what it holds
+  // there moves unlike the corner: the wider the window, the farther old tracks slide off
+  // their point (docs/results.md, "The LK window sets the slide").
+  int reference_lk_window = 0;
   double reference_min_zncc = 0.9;
   double reference_max_shift_px = 1.0;
   int reference_max_age = 40;

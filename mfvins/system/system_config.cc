@@ -118,6 +118,8 @@ SystemConfig LoadSystemConfig(const std::string& path, const std::vector<std::st
                     "mask_radius",
                     "lk_window",
                     "lk_levels",
+                    "lk_epsilon_px",
+                    "lk_max_iterations",
                     "parallel",
                     "health_checks",
                     "dark_mean",
@@ -126,6 +128,7 @@ SystemConfig LoadSystemConfig(const std::string& path, const std::vector<std::st
                     "reference_refine",
                     "reference_drop",
                     "reference_window",
+                    "reference_lk_window",
                     "reference_min_zncc",
                     "reference_max_shift_px",
                     "reference_max_age",
@@ -165,6 +168,11 @@ SystemConfig LoadSystemConfig(const std::string& path, const std::vector<std::st
   fe.Get("mask_radius", &f.mask_radius);
   fe.Get("lk_window", &f.lk_window);
   fe.Get("lk_levels", &f.lk_levels);
+  fe.Get("lk_epsilon_px", &f.lk_epsilon_px);
+  fe.Get("lk_max_iterations", &f.lk_max_iterations);
+  if (!(f.lk_epsilon_px > 0)) throw ConfigError(path, "frontend.lk_epsilon_px", "must be positive");
+  if (f.lk_max_iterations < 1)
+    throw ConfigError(path, "frontend.lk_max_iterations", "must be at least 1");
   fe.Get("parallel", &f.parallel);
   std::string refine = ReferenceRefineName(f.reference_refine);
   fe.Get("reference_refine", &refine);
@@ -186,6 +194,10 @@ SystemConfig LoadSystemConfig(const std::string& path, const std::vector<std::st
   if (!(f.long_baseline_threshold_rad > 0))
     throw ConfigError(path, "frontend.long_baseline_threshold_rad", "must be positive");
   fe.Get("reference_window", &f.reference_window);
+  fe.Get("reference_lk_window", &f.reference_lk_window);
+  if (f.reference_lk_window != 0 && (f.reference_lk_window < 5 || f.reference_lk_window % 2 == 0))
+    throw ConfigError(path, "frontend.reference_lk_window",
+                      "must be 0 (lk_window) or odd and at least 5");
   fe.Get("reference_min_zncc", &f.reference_min_zncc);
   fe.Get("reference_max_shift_px", &f.reference_max_shift_px);
   if (f.reference_window < 5 || f.reference_window % 2 == 0)
