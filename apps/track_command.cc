@@ -316,6 +316,31 @@ void AddTrackCommand(CLI::App& app) {
               b.across_median_px, b.across_mean_px);
         }
       }
+      // What the tracks read as a change of speed, window by window (TrackAccuracy).
+      std::printf(
+          "the speed change the tracks read over 2 s windows of travel (0 on exact pixels), "
+          "median [quartiles] %% per second:\n");
+      using DP = TrackAccuracy::DriftPixels;
+      for (int c = -1; c < static_cast<int>(m.detection_calls.size()); ++c) {
+        std::printf("  %-8s", c < 0 ? "all" : ("camera " + std::to_string(c)).c_str());
+        for (DP which : {DP::kAll, DP::kLiftedTracker, DP::kLiftedTruth}) {
+          std::vector<double> a;
+          for (const auto& d : accuracy->SpeedDriftWindows(c, which))
+            a.push_back(100.0 * d.alpha_per_s);
+          if (a.empty()) {
+            std::printf("  %s: none", which == DP::kAll ? "every track" : "");
+            continue;
+          }
+          std::sort(a.begin(), a.end());
+          const auto q = [&](double f) { return a[std::min(a.size() - 1, size_t(f * a.size()))]; };
+          std::printf("  %s %2zu windows %+.2f [%+.2f, %+.2f]",
+                      which == DP::kAll             ? "every track:"
+                      : which == DP::kLiftedTracker ? "| lifted, tracker:"
+                                                    : "| lifted, truth:",
+                      a.size(), q(0.5), q(0.25), q(0.75));
+        }
+        std::printf("\n");
+      }
       const auto pairs = accuracy->CrossPairs();
       if (!pairs.empty()) {
         std::printf("cross-camera matches against the truth (camera a -> b):\n");

@@ -184,6 +184,49 @@ TEST(TrackAccuracy, TheBestStaticPointTellsASliderFromAnotherPoint) {
 // The error split along and across the true flow: the wall's points flow along +u at 2 px
 // per frame; a track 0.3 px behind them lags along the flow, one 0.2 px below them is off
 // across it, and exact pixels are off neither way.
+// Thirty wall points watched for 2 s while the body drives at 1 m/s (the truth), their pixels
+// taken from a body whose speed grows by `alpha` per second: the probe reads alpha back, and
+// 0 from the truth's own pixels.
+double ReadSpeedDrift(double alpha, TrackAccuracy::DriftPixels pixels) {
+  const CameraRig rig = OneCamera();
+  const CameraCalibration& cal = rig.cameras[0];
+  std::vector<StampedPose> gt;
+  for (int i = 0; i <= 600; ++i) gt.push_back({0.005 * i, BodyAt(0.005 * i)});
+  TrackAccuracy acc(rig, gt);
+  const auto model = MakeCameraModel(cal, "test");
+  std::vector<Vec3> points;
+  for (int i = 0; i < 30; ++i) points.emplace_back(5.0, 0.6 + 0.03 * i, -0.8 + 0.055 * i);
+  for (int k = 0; k <= 41; ++k) {
+    const double t_cam = 0.05 * k, t = t_cam + cal.timeshift_cam_imu;
+    const SE3 seen_from(Quat::Identity(), Vec3(0, t + 0.5 * alpha * t * t, 0));
+    FeatureFrame ff;
+    ff.t_ns = static_cast<int64_t>(std::llround(t_cam * 1e9));
+    for (size_t i = 0; i < points.size(); ++i) {
+      FeatureObservation o = FeatureAt(i, k);
+      const auto px = model->Project(cal.T_c_b * seen_from.Inverse() * points[i]);
+      EXPECT_TRUE(px);
+      o.px = *px;
+      ff.features.push_back(o);
+    }
+    acc.Add(ff, {WallRange(rig, BodyAt(t), 1000)});
+  }
+  const auto windows = acc.SpeedDriftWindows(0, pixels, 2.0, 1.0);
+  EXPECT_EQ(windows.size(), 1u);
+  if (windows.empty()) return 1e9;
+  EXPECT_EQ(windows[0].tracks, 30);
+  return windows[0].alpha_per_s;
+}
+
+TEST(TrackAccuracy, TheSpeedDriftProbeReadsAFalseAccelerationAndNoneOnTheTruth) {
+  using DP = TrackAccuracy::DriftPixels;
+  EXPECT_NEAR(ReadSpeedDrift(0.0, DP::kAll), 0.0, 5e-4);
+  EXPECT_NEAR(ReadSpeedDrift(0.02, DP::kAll), 0.02, 2e-3);
+  EXPECT_NEAR(ReadSpeedDrift(-0.03, DP::kAll), -0.03, 2e-3);
+  // The true pixels of the same lifted features carry no drift, whatever the tracker's do.
+  EXPECT_NEAR(ReadSpeedDrift(0.02, DP::kLiftedTruth), 0.0, 5e-4);
+  EXPECT_NEAR(ReadSpeedDrift(0.02, DP::kLiftedTracker), 0.02, 2e-3);
+}
+
 TEST(TrackAccuracy, AnErrorSplitsAlongAndAcrossTheTrueFlow) {
   const Outcome lag = Track(Vec2(-0.3, 0.0));
   ASSERT_EQ(lag.flow.size(), 2u);

@@ -35,6 +35,12 @@ std::optional<SE3> TrackTruth::CameraPose(int camera, int64_t t_ns) const {
   return *T_w_b * c.T_c_b.Inverse();
 }
 
+std::optional<Vec3> TrackTruth::BodyPosition(int camera, int64_t t_ns) const {
+  const auto T_w_b = InterpolatePose(truth_, t_ns * 1e-9 + rig_.cameras[camera].timeshift_cam_imu);
+  if (!T_w_b) return std::nullopt;
+  return T_w_b->translation();
+}
+
 std::optional<Vec3> TrackTruth::Lift(int camera, int64_t t_ns, const Vec2& px,
                                      const cv::Mat& r) const {
   const int u = static_cast<int>(std::lround(px.x()));
@@ -94,8 +100,13 @@ void TrackAccuracy::Add(const FeatureFrame& frame, const std::vector<cv::Mat>& r
   static const cv::Mat kNone;
   for (const FeatureObservation& o : frame.features) {
     if (o.camera < 0 || o.camera >= static_cast<int>(truth_.cameras())) continue;
+    Sighting* sighting = nullptr;
     if (const auto T_w_c = truth_.CameraPose(o.camera, frame.t_ns)) {
       auto r = rays_.find(o.id);
+      if (const auto p_w_b = truth_.BodyPosition(o.camera, frame.t_ns)) {
+        sightings_.push_back(Sighting{frame.t_ns, o.id, o.camera, *T_w_c, *p_w_b, o.px});
+        sighting = &sightings_.back();
+      }
       if (o.track_length <= 1 || r != rays_.end()) {
         if (r == rays_.end()) r = rays_.emplace(o.id, std::vector<Ray>{}).first;
         r->second.push_back(Ray{o.camera, o.track_length - 1, *T_w_c, o.px});
@@ -115,6 +126,10 @@ void TrackAccuracy::Add(const FeatureFrame& frame, const std::vector<cv::Mat>& r
         f.ok = true;
       }
       f.ok ? ++lifted_ : ++skipped_;
+      if (f.ok && sighting) {
+        sighting->has_truth = true;
+        sighting->true_px = o.px;
+      }
       if (TrackTruth::OnRangeJump(o.px, r)) {
         f.jump = true;
         ++on_jump_;
@@ -129,6 +144,10 @@ void TrackAccuracy::Add(const FeatureFrame& frame, const std::vector<cv::Mat>& r
     if (!px) {
       f.has_last = false;
       continue;
+    }
+    if (sighting) {
+      sighting->has_truth = true;
+      sighting->true_px = *px;
     }
     const double e = (o.px - *px).norm();
     errors_[o.camera][BinOf(o.track_length - 1)].push_back(e);
@@ -330,6 +349,105 @@ std::vector<TrackAccuracy::FlowBias> TrackAccuracy::FlowBiasBins(int camera) con
     bin.across_median_px = median(across);
     bin.across_mean_px = mean(across);
     out.push_back(bin);
+  }
+  return out;
+}
+
+namespace {
+
+// The least squares point of rays (c_i, d_i) weighted by inverse squared range (three rounds).
+Vec3 NearestPoint(const std::vector<Vec3>& c, const std::vector<Vec3>& d) {
+  Vec3 P = c[0] + 100.0 * d[0];
+  std::vector<double> w(c.size(), 1.0);
+  for (int round = 0; round < 4; ++round) {
+    Mat3 A = 1e-9 * Mat3::Identity();
+    Vec3 rhs = 1e-9 * (c[0] + 100.0 * d[0]);
+    for (size_t i = 0; i < c.size(); ++i) {
+      const Mat3 Ai = w[i] * (Mat3::Identity() - d[i] * d[i].transpose());
+      A += Ai;
+      rhs += Ai * c[i];
+    }
+    P = A.ldlt().solve(rhs);
+    for (size_t i = 0; i < c.size(); ++i) w[i] = 1.0 / std::max(1e-4, (P - c[i]).squaredNorm());
+  }
+  return P;
+}
+
+}  // namespace
+
+std::vector<TrackAccuracy::SpeedDrift> TrackAccuracy::SpeedDriftWindows(int camera,
+                                                                        DriftPixels pixels,
+                                                                        double window_s,
+                                                                        double min_travel_m) const {
+  std::vector<SpeedDrift> out;
+  if (sightings_.empty() || !(window_s > 0)) return out;
+  const int64_t w_ns = static_cast<int64_t>(window_s * 1e9);
+  const int64_t first = sightings_.front().t_ns, last = sightings_.back().t_ns;
+  size_t begin = 0;
+  for (int64_t t0 = first; t0 + w_ns <= last; t0 += w_ns) {
+    while (begin < sightings_.size() && sightings_[begin].t_ns < t0) ++begin;
+    size_t end = begin;
+    while (end < sightings_.size() && sightings_[end].t_ns < t0 + w_ns) ++end;
+    if (end == begin) continue;
+    // The window's tracks, each with its sightings in it, and the body's start and travel.
+    std::map<uint64_t, std::vector<const Sighting*>> tracks;
+    const Sighting* start = &sightings_[begin];
+    for (size_t i = begin; i < end; ++i) {
+      const Sighting& s = sightings_[i];
+      if (camera >= 0 && s.camera != camera) continue;
+      if (pixels != DriftPixels::kAll && !s.has_truth) continue;
+      tracks[s.id].push_back(&s);
+    }
+    for (auto it = tracks.begin(); it != tracks.end();)
+      it = it->second.size() < 4 ? tracks.erase(it) : std::next(it);
+    SpeedDrift d;
+    d.t0_s = (t0 - first) * 1e-9;
+    d.tracks = static_cast<int>(tracks.size());
+    d.travel_m = (sightings_[end - 1].p_w_b - start->p_w_b).norm();
+    if (d.tracks < 10 || d.travel_m < min_travel_m) continue;
+    const Vec3 p0 = start->p_w_b;
+    const double t0s = start->t_ns * 1e-9;
+    const auto pixel = [pixels](const Sighting& s) -> const Vec2& {
+      return pixels == DriftPixels::kLiftedTruth ? s.true_px : s.px;
+    };
+    auto cost = [&](double alpha) {
+      double total = 0.0;
+      std::vector<Vec3> c, dir;
+      for (const auto& [id, seen] : tracks) {
+        c.clear();
+        dir.clear();
+        for (const Sighting* s : seen) {
+          const auto b = truth_.model(s->camera).Unproject(pixel(*s));
+          if (!b) continue;
+          const double k = alpha * 0.5 * (s->t_ns * 1e-9 - t0s);
+          c.push_back(s->T_w_c.translation() + k * (s->p_w_b - p0));
+          dir.push_back((s->T_w_c.R() * *b).normalized());
+        }
+        if (c.size() < 4) continue;
+        const Vec3 P = NearestPoint(c, dir);
+        size_t j = 0;
+        for (const Sighting* s : seen) {
+          if (!truth_.model(s->camera).Unproject(pixel(*s))) continue;
+          const SE3 T_w_c(s->T_w_c.R(), c[j++]);
+          const auto px = truth_.model(s->camera).Project(T_w_c.Inverse() * P);
+          const double r2 = px ? (pixel(*s) - *px).squaredNorm() : 100.0;
+          total += std::log1p(r2);  // Cauchy at 1 px
+        }
+      }
+      return total;
+    };
+    // A coarse scan of alpha, then a parabola through the best point and its neighbours.
+    const double step = 0.005;
+    double best = 0.0, best_cost = cost(0.0);
+    for (int i = -12; i <= 12; ++i) {
+      if (i == 0) continue;
+      const double a = i * step, v = cost(a);
+      if (v < best_cost) best_cost = v, best = a;
+    }
+    const double lo = cost(best - step), hi = cost(best + step);
+    const double curvature = lo - 2.0 * best_cost + hi;
+    d.alpha_per_s = curvature > 0 ? best + 0.5 * step * (lo - hi) / curvature : best;
+    out.push_back(d);
   }
   return out;
 }

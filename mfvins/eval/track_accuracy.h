@@ -40,6 +40,8 @@ class TrackTruth {
   double timeshift(int camera) const { return rig_.cameras[camera].timeshift_cam_imu; }
   // T_w_c of `camera`'s image stamped t_ns (its time shift applied); none outside the truth.
   std::optional<SE3> CameraPose(int camera, int64_t t_ns) const;
+  // The body's true position when `camera`'s image stamped t_ns was taken.
+  std::optional<Vec3> BodyPosition(int camera, int64_t t_ns) const;
   // The world point seen at `px` (range image CV_32F metres along the ray, 0 = none).
   std::optional<Vec3> Lift(int camera, int64_t t_ns, const Vec2& px, const cv::Mat& range) const;
   // Where `P_w` appears in `camera`'s image stamped t_ns.
@@ -111,6 +113,25 @@ class TrackAccuracy {
     double across_median_px = 0.0, across_mean_px = 0.0;
   };
   std::vector<FlowBias> FlowBiasBins(int camera) const;
+  // What the tracks say about the travel's speed, apart from its scale. Over each window of
+  // `window_s` in which the body travels at least `min_travel_m`, the true body path is warped
+  // to p(t0) + (p(t) - p(t0)) (1 + alpha (t - t0) / 2), the speed growing by alpha per second
+  // (an acceleration alpha |v|) while the rotations stay true, and every track seen in 4 or
+  // more of the window's frames is triangulated through the warped camera centres. The alpha
+  // of the least Cauchy cost (1 px) is what the tracks read as a change of speed: 0 on exact
+  // pixels, and an estimator that believes them lets its speed drift by alpha per second,
+  // which its IMU cannot see at constant speed (an accelerometer bias and a tilt absorb it).
+  // `camera` -1 pools every camera.
+  struct SpeedDrift {
+    double t0_s = 0.0, travel_m = 0.0;
+    int tracks = 0;
+    double alpha_per_s = 0.0;
+  };
+  // Which pixels: the tracker's on every track, or, on the lifted features' sightings alone
+  // (those with a true pixel), the tracker's or the true ones (the probe's own floor).
+  enum class DriftPixels { kAll = 0, kLiftedTracker = 1, kLiftedTruth = 2 };
+  std::vector<SpeedDrift> SpeedDriftWindows(int camera = -1, DriftPixels pixels = DriftPixels::kAll,
+                                            double window_s = 2.0, double min_travel_m = 1.0) const;
   // Cross-camera matches by ordered pair (those seen at least once), and the frames added.
   std::vector<CrossPairAccuracy> CrossPairs() const;
   int64_t frames() const { return frames_; }
@@ -134,6 +155,18 @@ class TrackAccuracy {
     Vec2 last_true_px = Vec2::Zero();  // for FlowBiasBins
   };
 
+  // Every observation, for SpeedDriftWindows: its true camera pose and body position.
+  struct Sighting {
+    int64_t t_ns = 0;
+    uint64_t id = 0;
+    int camera = 0;
+    SE3 T_w_c;
+    Vec3 p_w_b = Vec3::Zero();
+    Vec2 px;
+    bool has_truth = false;
+    Vec2 true_px = Vec2::Zero();
+  };
+  std::vector<Sighting> sightings_;
   // Every observation of a feature through the true pose, for StaticPointBins.
   struct Ray {
     int camera = 0;
