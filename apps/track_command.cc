@@ -319,25 +319,26 @@ void AddTrackCommand(CLI::App& app) {
       // What the tracks read as a change of speed, window by window (TrackAccuracy).
       std::printf(
           "the speed change the tracks read over 2 s windows of travel (0 on exact pixels), "
-          "median [quartiles] %% per second:\n");
+          "median [quartiles] %% per second, and pooled (the windows' summed cost):\n");
       using DP = TrackAccuracy::DriftPixels;
       for (int c = -1; c < static_cast<int>(m.detection_calls.size()); ++c) {
         std::printf("  %-8s", c < 0 ? "all" : ("camera " + std::to_string(c)).c_str());
         for (DP which : {DP::kAll, DP::kLiftedTracker, DP::kLiftedTruth}) {
           std::vector<double> a;
-          for (const auto& d : accuracy->SpeedDriftWindows(c, which))
-            a.push_back(100.0 * d.alpha_per_s);
+          const auto windows = accuracy->SpeedDriftWindows(c, which);
+          for (const auto& d : windows) a.push_back(100.0 * d.alpha_per_s);
           if (a.empty()) {
             std::printf("  %s: none", which == DP::kAll ? "every track" : "");
             continue;
           }
           std::sort(a.begin(), a.end());
           const auto q = [&](double f) { return a[std::min(a.size() - 1, size_t(f * a.size()))]; };
-          std::printf("  %s %2zu windows %+.2f [%+.2f, %+.2f]",
+          std::printf("  %s %2zu windows %+.2f [%+.2f, %+.2f] pooled %+.2f",
                       which == DP::kAll             ? "every track:"
                       : which == DP::kLiftedTracker ? "| lifted, tracker:"
                                                     : "| lifted, truth:",
-                      a.size(), q(0.5), q(0.25), q(0.75));
+                      a.size(), q(0.5), q(0.25), q(0.75),
+                      100.0 * TrackAccuracy::PooledSpeedDrift(windows));
         }
         std::printf("\n");
       }

@@ -214,6 +214,8 @@ double ReadSpeedDrift(double alpha, TrackAccuracy::DriftPixels pixels) {
   EXPECT_EQ(windows.size(), 1u);
   if (windows.empty()) return 1e9;
   EXPECT_EQ(windows[0].tracks, 30);
+  // One window pooled is that window.
+  EXPECT_DOUBLE_EQ(TrackAccuracy::PooledSpeedDrift(windows), windows[0].alpha_per_s);
   return windows[0].alpha_per_s;
 }
 

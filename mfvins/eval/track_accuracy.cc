@@ -355,6 +355,21 @@ std::vector<TrackAccuracy::FlowBias> TrackAccuracy::FlowBiasBins(int camera) con
 
 namespace {
 
+constexpr int kDriftSteps = 12;       // the grid of alpha: -12 .. 12 steps
+constexpr double kDriftStep = 0.005;  // [1/s]
+
+// The alpha of a grid's least cost, refined by a parabola through its neighbours.
+double GridMinimum(const std::vector<double>& cost) {
+  size_t best = 0;
+  for (size_t k = 1; k < cost.size(); ++k)
+    if (cost[k] < cost[best]) best = k;
+  const double at = (static_cast<double>(best) - kDriftSteps) * kDriftStep;
+  if (best == 0 || best + 1 == cost.size()) return at;
+  const double lo = cost[best - 1], mid = cost[best], hi = cost[best + 1];
+  const double curvature = lo - 2.0 * mid + hi;
+  return curvature > 0 ? at + 0.5 * kDriftStep * (lo - hi) / curvature : at;
+}
+
 // The least squares point of rays (c_i, d_i) weighted by inverse squared range (three rounds).
 Vec3 NearestPoint(const std::vector<Vec3>& c, const std::vector<Vec3>& d) {
   Vec3 P = c[0] + 100.0 * d[0];
@@ -374,6 +389,14 @@ Vec3 NearestPoint(const std::vector<Vec3>& c, const std::vector<Vec3>& d) {
 }
 
 }  // namespace
+
+double TrackAccuracy::PooledSpeedDrift(const std::vector<SpeedDrift>& windows) {
+  if (windows.empty()) return 0.0;
+  std::vector<double> sum(windows[0].grid_cost.size(), 0.0);
+  for (const SpeedDrift& w : windows)
+    for (size_t k = 0; k < sum.size() && k < w.grid_cost.size(); ++k) sum[k] += w.grid_cost[k];
+  return GridMinimum(sum);
+}
 
 std::vector<TrackAccuracy::SpeedDrift> TrackAccuracy::SpeedDriftWindows(int camera,
                                                                         DriftPixels pixels,
@@ -436,17 +459,10 @@ std::vector<TrackAccuracy::SpeedDrift> TrackAccuracy::SpeedDriftWindows(int came
       }
       return total;
     };
-    // A coarse scan of alpha, then a parabola through the best point and its neighbours.
-    const double step = 0.005;
-    double best = 0.0, best_cost = cost(0.0);
-    for (int i = -12; i <= 12; ++i) {
-      if (i == 0) continue;
-      const double a = i * step, v = cost(a);
-      if (v < best_cost) best_cost = v, best = a;
-    }
-    const double lo = cost(best - step), hi = cost(best + step);
-    const double curvature = lo - 2.0 * best_cost + hi;
-    d.alpha_per_s = curvature > 0 ? best + 0.5 * step * (lo - hi) / curvature : best;
+    // The cost on a grid of alpha (kept, so that windows can be pooled), then a parabola
+    // through the best point and its neighbours.
+    for (int k = -kDriftSteps; k <= kDriftSteps; ++k) d.grid_cost.push_back(cost(k * kDriftStep));
+    d.alpha_per_s = GridMinimum(d.grid_cost);
     out.push_back(d);
   }
   return out;

@@ -126,12 +126,15 @@ class TrackAccuracy {
     double t0_s = 0.0, travel_m = 0.0;
     int tracks = 0;
     double alpha_per_s = 0.0;
+    std::vector<double> grid_cost;  // the cost at alpha = -0.06, -0.055, ..., 0.06 per second
   };
   // Which pixels: the tracker's on every track, or, on the lifted features' sightings alone
   // (those with a true pixel), the tracker's or the true ones (the probe's own floor).
   enum class DriftPixels { kAll = 0, kLiftedTracker = 1, kLiftedTruth = 2 };
   std::vector<SpeedDrift> SpeedDriftWindows(int camera = -1, DriftPixels pixels = DriftPixels::kAll,
                                             double window_s = 2.0, double min_travel_m = 1.0) const;
+  // The alpha of the windows' summed cost: one reading for a whole run.
+  static double PooledSpeedDrift(const std::vector<SpeedDrift>& windows);
   // Cross-camera matches by ordered pair (those seen at least once), and the frames added.
   std::vector<CrossPairAccuracy> CrossPairs() const;
   int64_t frames() const { return frames_; }
