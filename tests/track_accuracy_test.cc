@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <functional>
 #include <map>
+#include <random>
 
 #include "mfvins/eval/track_oracle.h"
 #include "mfvins/io/euroc_dataset.h"
@@ -187,7 +188,10 @@ TEST(TrackAccuracy, TheBestStaticPointTellsASliderFromAnotherPoint) {
 // Thirty wall points watched for 2 s while the body drives at 1 m/s (the truth), their pixels
 // taken from a body whose speed grows by `alpha` per second: the probe reads alpha back, and
 // 0 from the truth's own pixels.
-double ReadSpeedDrift(double alpha, TrackAccuracy::DriftPixels pixels) {
+double ReadSpeedDrift(double alpha, TrackAccuracy::DriftPixels pixels, double noise_px = 0.0,
+                      uint64_t seed = 1) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> noise(0.0, noise_px > 0 ? noise_px : 1.0);
   const CameraRig rig = OneCamera();
   const CameraCalibration& cal = rig.cameras[0];
   std::vector<StampedPose> gt;
@@ -206,6 +210,7 @@ double ReadSpeedDrift(double alpha, TrackAccuracy::DriftPixels pixels) {
       const auto px = model->Project(cal.T_c_b * seen_from.Inverse() * points[i]);
       EXPECT_TRUE(px);
       o.px = *px;
+      if (noise_px > 0 && k > 0) o.px += Vec2(noise(rng), noise(rng));
       ff.features.push_back(o);
     }
     acc.Add(ff, {WallRange(rig, BodyAt(t), 1000)});
@@ -227,6 +232,15 @@ TEST(TrackAccuracy, TheSpeedDriftProbeReadsAFalseAccelerationAndNoneOnTheTruth) 
   // The true pixels of the same lifted features carry no drift, whatever the tracker's do.
   EXPECT_NEAR(ReadSpeedDrift(0.02, DP::kLiftedTruth), 0.0, 5e-4);
   EXPECT_NEAR(ReadSpeedDrift(0.02, DP::kLiftedTracker), 0.02, 2e-3);
+  // White noise of 0.5 px reads no drift on average (measured: within 0.21 % per second on
+  // each of 8 draws, 0.02 % per second on their mean).
+  double sum = 0.0;
+  for (uint64_t seed = 1; seed <= 8; ++seed) {
+    const double a = ReadSpeedDrift(0.0, DP::kAll, 0.5, seed);
+    EXPECT_LT(std::abs(a), 0.004) << "noise draw " << seed;
+    sum += a;
+  }
+  EXPECT_LT(std::abs(sum / 8), 0.001);
 }
 
 TEST(TrackAccuracy, AnErrorSplitsAlongAndAcrossTheTrueFlow) {
