@@ -138,6 +138,29 @@ void WriteJson(const std::string& path, const TrackOptions& o, const FrontendOpt
       }
       std::fprintf(f, "}");
     }
+    std::fprintf(f, "\n  ]");
+    // The speed change the tracks read, window by window (TrackAccuracy::SpeedDriftWindows).
+    std::fprintf(f, ",\n  \"speed_drift\": [");
+    using DP = TrackAccuracy::DriftPixels;
+    const char* names[] = {"every_track", "lifted_tracker", "lifted_truth"};
+    bool first_drift = true;
+    for (int c = -1; c < static_cast<int>(m.detection_calls.size()); ++c)
+      for (DP which : {DP::kAll, DP::kLiftedTracker, DP::kLiftedTruth}) {
+        const auto windows = accuracy->SpeedDriftWindows(c, which);
+        std::fprintf(f,
+                     "%s\n    {\"camera\": %d, \"pixels\": \"%s\", \"pooled_per_s\": %.5f, "
+                     "\"windows\": [",
+                     first_drift ? "" : ",", c, names[static_cast<int>(which)],
+                     TrackAccuracy::PooledSpeedDrift(windows));
+        first_drift = false;
+        for (size_t k = 0; k < windows.size(); ++k)
+          std::fprintf(f,
+                       "%s{\"t0_s\": %.2f, \"travel_m\": %.3f, \"tracks\": %d, "
+                       "\"alpha_per_s\": %.5f}",
+                       k ? ", " : "", windows[k].t0_s, windows[k].travel_m, windows[k].tracks,
+                       windows[k].alpha_per_s);
+        std::fprintf(f, "]}");
+      }
     std::fprintf(f, "\n  ]}");
   }
   std::fprintf(f, "\n}\n");

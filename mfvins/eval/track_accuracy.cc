@@ -355,7 +355,7 @@ std::vector<TrackAccuracy::FlowBias> TrackAccuracy::FlowBiasBins(int camera) con
 
 namespace {
 
-constexpr int kDriftSteps = 12;       // the grid of alpha: -12 .. 12 steps
+constexpr int kDriftSteps = 20;       // the grid of alpha: -20 .. 20 steps
 constexpr double kDriftStep = 0.005;  // [1/s]
 
 // The alpha of a grid's least cost, refined by a parabola through its neighbours.

@@ -126,7 +126,7 @@ class TrackAccuracy {
     double t0_s = 0.0, travel_m = 0.0;
     int tracks = 0;
     double alpha_per_s = 0.0;
-    std::vector<double> grid_cost;  // the cost at alpha = -0.06, -0.055, ..., 0.06 per second
+    std::vector<double> grid_cost;  // the cost at alpha = -0.1, -0.095, ..., 0.1 per second
   };
   // Which pixels: the tracker's on every track, or, on the lifted features' sightings alone
   // (those with a true pixel), the tracker's or the true ones (the probe's own floor).
