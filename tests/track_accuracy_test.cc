@@ -243,6 +243,65 @@ TEST(TrackAccuracy, TheSpeedDriftProbeReadsAFalseAccelerationAndNoneOnTheTruth) 
   EXPECT_LT(std::abs(sum / 8), 0.001);
 }
 
+// A camera looking along the travel (1 m/s towards points 4-16 m ahead), tracks of 40 frames
+// born at random frames, their pixels the true ones changed by `err` (the true pixel, the
+// birth pixel, the true pixel a frame before and the age): the pooled speed-drift reading.
+double ForwardSpeedDrift(
+    const std::function<Vec2(const Vec2& px, const Vec2& px0, const Vec2& prev, int age)>& err) {
+  const CameraRig rig = OneCamera();
+  const CameraCalibration& cal = rig.cameras[0];
+  auto body = [](double t) { return SE3(Quat::Identity(), Vec3(t, 0, 0)); };
+  std::vector<StampedPose> gt;
+  for (int i = 0; i <= 2400; ++i) gt.push_back({0.005 * i, body(0.005 * i)});
+  const auto model = MakeCameraModel(cal, "test");
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(0, 1);
+  std::vector<std::pair<Vec3, int>> points;  // the point and the frame its track is born in
+  for (int i = 0; i < 3000; ++i)
+    points.emplace_back(Vec3(4 + 12 * u(rng), -3 + 6 * u(rng), -1.5 + 3 * u(rng)),
+                        static_cast<int>(u(rng) * 200));
+  TrackAccuracy acc(rig, gt);
+  const cv::Mat no_range;
+  const auto seen = [&](const Vec3& X, double t) {
+    return model->Project(cal.T_c_b * body(t + cal.timeshift_cam_imu).Inverse() * X);
+  };
+  for (int k = 0; k < 200; ++k) {
+    FeatureFrame ff;
+    ff.t_ns = static_cast<int64_t>(std::llround(0.05 * k * 1e9));
+    for (size_t i = 0; i < points.size(); ++i) {
+      const auto& [X, born] = points[i];
+      const int age = k - born;
+      if (age < 0 || age >= 40) continue;
+      const auto px = seen(X, 0.05 * k), px0 = seen(X, 0.05 * born),
+                 prev = seen(X, 0.05 * k - 0.05);
+      if (!px || !px0 || !prev || px->x() < 5 || px->y() < 5 || px->x() > 315 || px->y() > 235)
+        continue;
+      FeatureObservation o = FeatureAt(i, age);
+      o.px = age == 0 ? *px0 : err(*px, *px0, *prev, age);
+      ff.features.push_back(o);
+    }
+    acc.Add(ff, {no_range});
+  }
+  return TrackAccuracy::PooledSpeedDrift(
+      acc.SpeedDriftWindows(0, TrackAccuracy::DriftPixels::kAll, 2.0, 1.0));
+}
+
+// What the docs found on the front camera: its tracks fall short of their displacement by a
+// share that grows with age. Seen along the travel, that reads as the speed growing (it is no
+// depth error: the flow of a nearing point grows unlike a farther point's). (A lag of a fixed
+// number of pixels per frame of age reads +3.8 % per second here, -2.6 % with the points
+// spread to 26 m: its sign hangs on the depths.)
+TEST(TrackAccuracy, ALagShareOfTheDisplacementReadsAsASpeedGrowingAlongTheTravel) {
+  const double exact =
+      ForwardSpeedDrift([](const Vec2& px, const Vec2&, const Vec2&, int) { return px; });
+  EXPECT_LT(std::abs(exact), 0.0005);
+  // 2 % short of the displacement since birth: measured +0.94 % per second (+0.90 with the
+  // points spread to 26 m).
+  const double share = ForwardSpeedDrift(
+      [](const Vec2& px, const Vec2& px0, const Vec2&, int) { return px0 + 0.98 * (px - px0); });
+  EXPECT_GT(share, 0.005);
+}
+
 TEST(TrackAccuracy, AnErrorSplitsAlongAndAcrossTheTrueFlow) {
   const Outcome lag = Track(Vec2(-0.3, 0.0));
   ASSERT_EQ(lag.flow.size(), 2u);
