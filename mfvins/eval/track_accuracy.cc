@@ -245,6 +245,28 @@ std::vector<CrossPairAccuracy> TrackAccuracy::CrossPairs() const {
   return out;
 }
 
+namespace {
+
+// The least squares point of rays (c_i, d_i) weighted by inverse squared range (three rounds).
+Vec3 NearestPoint(const std::vector<Vec3>& c, const std::vector<Vec3>& d) {
+  Vec3 P = c[0] + 100.0 * d[0];
+  std::vector<double> w(c.size(), 1.0);
+  for (int round = 0; round < 4; ++round) {
+    Mat3 A = 1e-9 * Mat3::Identity();
+    Vec3 rhs = 1e-9 * (c[0] + 100.0 * d[0]);
+    for (size_t i = 0; i < c.size(); ++i) {
+      const Mat3 Ai = w[i] * (Mat3::Identity() - d[i] * d[i].transpose());
+      A += Ai;
+      rhs += Ai * c[i];
+    }
+    P = A.ldlt().solve(rhs);
+    for (size_t i = 0; i < c.size(); ++i) w[i] = 1.0 / std::max(1e-4, (P - c[i]).squaredNorm());
+  }
+  return P;
+}
+
+}  // namespace
+
 // The point minimizing the rays' angular distances: least squares on the distances to each
 // ray, each weighted by the inverse squared range of the last estimate (three rounds), with a
 // faint pull to 100 m along the first ray where the rays are parallel.
@@ -260,19 +282,7 @@ void TrackAccuracy::JudgeStatic(uint64_t id, const std::vector<Ray>& rays,
     c.push_back(r.T_w_c.translation());
     d.push_back((r.T_w_c.R() * *b).normalized());
   }
-  Vec3 P = c[0] + 100.0 * d[0];
-  std::vector<double> w(rays.size(), 1.0);
-  for (int round = 0; round < 4; ++round) {
-    Mat3 A = 1e-9 * Mat3::Identity();
-    Vec3 rhs = 1e-9 * (c[0] + 100.0 * d[0]);
-    for (size_t i = 0; i < rays.size(); ++i) {
-      const Mat3 Ai = w[i] * (Mat3::Identity() - d[i] * d[i].transpose());
-      A += Ai;
-      rhs += Ai * c[i];
-    }
-    P = A.ldlt().solve(rhs);
-    for (size_t i = 0; i < rays.size(); ++i) w[i] = 1.0 / std::max(1e-4, (P - c[i]).squaredNorm());
-  }
+  const Vec3 P = NearestPoint(c, d);
   for (const Ray& r : rays) {
     const auto px = truth_.model(r.camera).Project(r.T_w_c.Inverse() * P);
     out[BinOf(std::max(1, r.age))].push_back(px ? (r.px - *px).norm() : 1e3);
@@ -368,24 +378,6 @@ double GridMinimum(const std::vector<double>& cost) {
   const double lo = cost[best - 1], mid = cost[best], hi = cost[best + 1];
   const double curvature = lo - 2.0 * mid + hi;
   return curvature > 0 ? at + 0.5 * kDriftStep * (lo - hi) / curvature : at;
-}
-
-// The least squares point of rays (c_i, d_i) weighted by inverse squared range (three rounds).
-Vec3 NearestPoint(const std::vector<Vec3>& c, const std::vector<Vec3>& d) {
-  Vec3 P = c[0] + 100.0 * d[0];
-  std::vector<double> w(c.size(), 1.0);
-  for (int round = 0; round < 4; ++round) {
-    Mat3 A = 1e-9 * Mat3::Identity();
-    Vec3 rhs = 1e-9 * (c[0] + 100.0 * d[0]);
-    for (size_t i = 0; i < c.size(); ++i) {
-      const Mat3 Ai = w[i] * (Mat3::Identity() - d[i] * d[i].transpose());
-      A += Ai;
-      rhs += Ai * c[i];
-    }
-    P = A.ldlt().solve(rhs);
-    for (size_t i = 0; i < c.size(); ++i) w[i] = 1.0 / std::max(1e-4, (P - c[i]).squaredNorm());
-  }
-  return P;
 }
 
 }  // namespace
