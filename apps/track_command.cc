@@ -54,9 +54,26 @@ struct CornerDensity {
   double Mean(size_t c) const { return frames[c] ? sum[c] / frames[c] : 0.0; }
 };
 
+// The speed-drift windows (TrackAccuracy::SpeedDriftWindows) of every camera (-1: all of them)
+// and every kind of pixels, computed once for the JSON and the printout.
+struct DriftReading {
+  int camera = -1;
+  TrackAccuracy::DriftPixels pixels = TrackAccuracy::DriftPixels::kAll;
+  std::vector<TrackAccuracy::SpeedDrift> windows;
+};
+
+std::vector<DriftReading> DriftReadings(const TrackAccuracy& accuracy, int cameras) {
+  using DP = TrackAccuracy::DriftPixels;
+  std::vector<DriftReading> out;
+  for (int c = -1; c < cameras; ++c)
+    for (DP which : {DP::kAll, DP::kLiftedTracker, DP::kLiftedTruth})
+      out.push_back({c, which, accuracy.SpeedDriftWindows(c, which)});
+  return out;
+}
+
 void WriteJson(const std::string& path, const TrackOptions& o, const FrontendOptions& fo,
                const FrontendMetrics& m, double seconds, const TrackAccuracy* accuracy,
-               const CornerDensity& density) {
+               const std::vector<DriftReading>& drift, const CornerDensity& density) {
   FILE* f = std::fopen(path.c_str(), "w");
   if (!f) throw std::runtime_error(path + ": cannot write");
   std::fprintf(f, "{\n  \"input\": \"%s\",\n  \"config\": \"%s\",\n  \"detector\": \"%s\",\n",
@@ -141,26 +158,22 @@ void WriteJson(const std::string& path, const TrackOptions& o, const FrontendOpt
     std::fprintf(f, "\n  ]");
     // The speed change the tracks read, window by window (TrackAccuracy::SpeedDriftWindows).
     std::fprintf(f, ",\n  \"speed_drift\": [");
-    using DP = TrackAccuracy::DriftPixels;
     const char* names[] = {"every_track", "lifted_tracker", "lifted_truth"};
-    bool first_drift = true;
-    for (int c = -1; c < static_cast<int>(m.detection_calls.size()); ++c)
-      for (DP which : {DP::kAll, DP::kLiftedTracker, DP::kLiftedTruth}) {
-        const auto windows = accuracy->SpeedDriftWindows(c, which);
+    for (size_t r = 0; r < drift.size(); ++r) {
+      const auto& windows = drift[r].windows;
+      std::fprintf(f,
+                   "%s\n    {\"camera\": %d, \"pixels\": \"%s\", \"pooled_per_s\": %.5f, "
+                   "\"windows\": [",
+                   r ? "," : "", drift[r].camera, names[static_cast<int>(drift[r].pixels)],
+                   TrackAccuracy::PooledSpeedDrift(windows));
+      for (size_t k = 0; k < windows.size(); ++k)
         std::fprintf(f,
-                     "%s\n    {\"camera\": %d, \"pixels\": \"%s\", \"pooled_per_s\": %.5f, "
-                     "\"windows\": [",
-                     first_drift ? "" : ",", c, names[static_cast<int>(which)],
-                     TrackAccuracy::PooledSpeedDrift(windows));
-        first_drift = false;
-        for (size_t k = 0; k < windows.size(); ++k)
-          std::fprintf(f,
-                       "%s{\"t0_s\": %.2f, \"travel_m\": %.3f, \"tracks\": %d, "
-                       "\"alpha_per_s\": %.5f}",
-                       k ? ", " : "", windows[k].t0_s, windows[k].travel_m, windows[k].tracks,
-                       windows[k].alpha_per_s);
-        std::fprintf(f, "]}");
-      }
+                     "%s{\"t0_s\": %.2f, \"travel_m\": %.3f, \"tracks\": %d, "
+                     "\"alpha_per_s\": %.5f}",
+                     k ? ", " : "", windows[k].t0_s, windows[k].travel_m, windows[k].tracks,
+                     windows[k].alpha_per_s);
+      std::fprintf(f, "]}");
+    }
     std::fprintf(f, "\n  ]}");
   }
   std::fprintf(f, "\n}\n");
@@ -280,7 +293,10 @@ void AddTrackCommand(CLI::App& app) {
     const FrontendMetrics& m = run.metrics;
     const double seconds = run.wall_seconds;
     const std::string json = (fs::path(o->out) / "frontend.json").string();
-    WriteJson(json, *o, fo, m, seconds, accuracy.get(), density);
+    const std::vector<DriftReading> drift =
+        accuracy ? DriftReadings(*accuracy, static_cast<int>(m.detection_calls.size()))
+                 : std::vector<DriftReading>{};
+    WriteJson(json, *o, fo, m, seconds, accuracy.get(), drift, density);
     std::printf(
         "%d frames: detection %.3f ms/camera, %lld detected, %lld untracked (%.2f %%, %.1f per 100 "
         "s), "
@@ -344,26 +360,24 @@ void AddTrackCommand(CLI::App& app) {
           "the speed change the tracks read over 2 s windows of travel (0 on exact pixels), "
           "median [quartiles] %% per second, and pooled (the windows' summed cost):\n");
       using DP = TrackAccuracy::DriftPixels;
-      for (int c = -1; c < static_cast<int>(m.detection_calls.size()); ++c) {
-        std::printf("  %-8s", c < 0 ? "all" : ("camera " + std::to_string(c)).c_str());
-        for (DP which : {DP::kAll, DP::kLiftedTracker, DP::kLiftedTruth}) {
-          std::vector<double> a;
-          const auto windows = accuracy->SpeedDriftWindows(c, which);
-          for (const auto& d : windows) a.push_back(100.0 * d.alpha_per_s);
-          if (a.empty()) {
-            std::printf("  %s: none", which == DP::kAll ? "every track" : "");
-            continue;
-          }
+      for (const DriftReading& r : drift) {
+        if (r.pixels == DP::kAll)
+          std::printf("  %-8s",
+                      r.camera < 0 ? "all" : ("camera " + std::to_string(r.camera)).c_str());
+        std::vector<double> a;
+        for (const auto& d : r.windows) a.push_back(100.0 * d.alpha_per_s);
+        const char* label = r.pixels == DP::kAll             ? "every track:"
+                            : r.pixels == DP::kLiftedTracker ? "| lifted, tracker:"
+                                                             : "| lifted, truth:";
+        if (a.empty()) {
+          std::printf("  %s none", label);
+        } else {
           std::sort(a.begin(), a.end());
           const auto q = [&](double f) { return a[std::min(a.size() - 1, size_t(f * a.size()))]; };
-          std::printf("  %s %2zu windows %+.2f [%+.2f, %+.2f] pooled %+.2f",
-                      which == DP::kAll             ? "every track:"
-                      : which == DP::kLiftedTracker ? "| lifted, tracker:"
-                                                    : "| lifted, truth:",
-                      a.size(), q(0.5), q(0.25), q(0.75),
-                      100.0 * TrackAccuracy::PooledSpeedDrift(windows));
+          std::printf("  %s %2zu windows %+.2f [%+.2f, %+.2f] pooled %+.2f", label, a.size(),
+                      q(0.5), q(0.25), q(0.75), 100.0 * TrackAccuracy::PooledSpeedDrift(r.windows));
         }
-        std::printf("\n");
+        if (r.pixels == DP::kLiftedTruth) std::printf("\n");
       }
       const auto pairs = accuracy->CrossPairs();
       if (!pairs.empty()) {

@@ -425,27 +425,38 @@ std::vector<TrackAccuracy::SpeedDrift> TrackAccuracy::SpeedDriftWindows(int came
     const auto pixel = [pixels](const Sighting& s) -> const Vec2& {
       return pixels == DriftPixels::kLiftedTruth ? s.true_px : s.px;
     };
+    // What does not change with alpha, once per sighting: its ray's direction, and how far
+    // alpha moves its camera centre (per unit of alpha).
+    struct Ray {
+      const Sighting* s;
+      Mat3 R_c_w;
+      Vec3 centre, dir, shift;
+    };
+    std::vector<std::vector<Ray>> rays;
+    for (const auto& [id, seen] : tracks) {
+      std::vector<Ray> r;
+      for (const Sighting* s : seen)
+        if (const auto b = truth_.model(s->camera).Unproject(pixel(*s)))
+          r.push_back({s, s->T_w_c.R().transpose(), s->T_w_c.translation(),
+                       (s->T_w_c.R() * *b).normalized(),
+                       0.5 * (s->t_ns * 1e-9 - t0s) * (s->p_w_b - p0)});
+      if (r.size() >= 4) rays.push_back(std::move(r));
+    }
     auto cost = [&](double alpha) {
       double total = 0.0;
       std::vector<Vec3> c, dir;
-      for (const auto& [id, seen] : tracks) {
+      for (const std::vector<Ray>& track : rays) {
         c.clear();
         dir.clear();
-        for (const Sighting* s : seen) {
-          const auto b = truth_.model(s->camera).Unproject(pixel(*s));
-          if (!b) continue;
-          const double k = alpha * 0.5 * (s->t_ns * 1e-9 - t0s);
-          c.push_back(s->T_w_c.translation() + k * (s->p_w_b - p0));
-          dir.push_back((s->T_w_c.R() * *b).normalized());
+        for (const Ray& r : track) {
+          c.push_back(r.centre + alpha * r.shift);
+          dir.push_back(r.dir);
         }
-        if (c.size() < 4) continue;
         const Vec3 P = NearestPoint(c, dir);
-        size_t j = 0;
-        for (const Sighting* s : seen) {
-          if (!truth_.model(s->camera).Unproject(pixel(*s))) continue;
-          const SE3 T_w_c(s->T_w_c.R(), c[j++]);
-          const auto px = truth_.model(s->camera).Project(T_w_c.Inverse() * P);
-          const double r2 = px ? (pixel(*s) - *px).squaredNorm() : 100.0;
+        for (size_t j = 0; j < track.size(); ++j) {
+          const Sighting& s = *track[j].s;
+          const auto px = truth_.model(s.camera).Project(track[j].R_c_w * (P - c[j]));
+          const double r2 = px ? (pixel(s) - *px).squaredNorm() : 100.0;
           total += std::log1p(r2);  // Cauchy at 1 px
         }
       }
