@@ -7,10 +7,13 @@
 #include <GL/osmesa.h>
 #include <GL/glext.h>
 // clang-format on
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <iterator>
 #include <stdexcept>
 #include <string>
 
@@ -130,6 +133,31 @@ std::vector<float> Interleave(const Mesh& m) {
   return data;
 }
 
+// Concatenates the meshes that share a texture and an emission into one mesh each.
+std::vector<Mesh> BatchByMaterial(const std::vector<Mesh>& meshes) {
+  std::vector<Mesh> batches;
+  for (const Mesh& m : meshes) {
+    auto it = std::find_if(batches.begin(), batches.end(), [&](const Mesh& b) {
+      return b.texture == m.texture && b.emissive == m.emissive;
+    });
+    if (it == batches.end()) {
+      Mesh b;
+      b.name = "batch";
+      b.texture = m.texture;
+      b.emissive = m.emissive;
+      batches.push_back(std::move(b));
+      it = std::prev(batches.end());
+    }
+    const int base = static_cast<int>(it->vertices.size());
+    it->vertices.insert(it->vertices.end(), m.vertices.begin(), m.vertices.end());
+    it->uvs.insert(it->uvs.end(), m.uvs.begin(), m.uvs.end());
+    it->light.insert(it->light.end(), m.light.begin(), m.light.end());
+    for (const Eigen::Vector3i& tri : m.triangles)
+      it->triangles.push_back(tri + Eigen::Vector3i::Constant(base));
+  }
+  return batches;
+}
+
 }  // namespace
 
 OsmesaRenderer::OsmesaRenderer(const Scene& scene, std::vector<RigCamera> rig, SensorOptions sensor,
@@ -167,6 +195,10 @@ OsmesaRenderer::OsmesaRenderer(const Scene& scene, std::vector<RigCamera> rig, S
     lk.col.assign(n, 0.0f);
     lk.row.assign(n, 0.0f);
     lk.range_per_depth.assign(n, 0.0f);
+    lk.x0.fill(face_size_);
+    lk.y0.fill(face_size_);
+    lk.x1.fill(-1);
+    lk.y1.fill(-1);
     for (size_t i = 0; i < n; ++i) {
       if (!table.valid[i]) continue;
       const Eigen::Vector3f& b = table.bearings[i];
@@ -186,6 +218,13 @@ OsmesaRenderer::OsmesaRenderer(const Scene& scene, std::vector<RigCamera> rig, S
       // range = depth along the face axis * |(x/z, y/z, 1)|
       lk.range_per_depth[i] = static_cast<float>(p_f.norm() / p_f.z());
       lk.face_used[f] = true;
+      // The texels Trace's bilinear lookup can touch (its clamped x0, x0 + 1, y0, y0 + 1).
+      const int tx = std::clamp(static_cast<int>(std::floor(lk.col[i])), 0, face_size_ - 2);
+      const int ty = std::clamp(static_cast<int>(std::floor(lk.row[i])), 0, face_size_ - 2);
+      lk.x0[f] = std::min(lk.x0[f], tx);
+      lk.y0[f] = std::min(lk.y0[f], ty);
+      lk.x1[f] = std::max(lk.x1[f], tx + 1);
+      lk.y1[f] = std::max(lk.y1[f], ty + 1);
     }
     lookups_.push_back(std::move(lk));
   }
@@ -270,7 +309,12 @@ OsmesaRenderer::OsmesaRenderer(const Scene& scene, std::vector<RigCamera> rig, S
     glBindVertexArray(0);
     return g;
   };
-  for (const Mesh& m : scene_.static_meshes) gl_->static_meshes.push_back(upload(m, false));
+  // The static meshes drawn in batches, one per (texture, emissive) in the order each pair
+  // first appears: a few dozen draws per face instead of one per mesh (a driver's per-draw
+  // cost, not its rasterization, was most of a face's time). Each batch keeps its meshes'
+  // triangles in scene order.
+  for (const Mesh& m : BatchByMaterial(scene_.static_meshes))
+    gl_->static_meshes.push_back(upload(m, false));
   for (size_t i = 0; i < scene_.dynamic_objects.size(); ++i) {
     gl_->dynamic_meshes.push_back(upload(scene_.DynamicMeshAt(i, 0.0), true));
   }
@@ -402,48 +446,60 @@ void OsmesaRenderer::Trace(const std::vector<SE3>& T_w_c_all, double t,
       T_f_w.topLeftCorner<3, 3>() = R_f_c * T_c_w.R();
       T_f_w.topRightCorner<3, 1>() = R_f_c * T_c_w.translation();
       const Eigen::Matrix4f view_proj = P * gl_from_face * T_f_w.cast<float>();
+      // Only the face's part that the lens sees is rasterized and read back (a side face
+      // of a 183 deg lens: the half towards the optical axis). GL rows count bottom-up.
+      const int w = lk.x1[f] - lk.x0[f] + 1, h = lk.y1[f] - lk.y0[f] + 1;
+      const int gl_y = N - 1 - lk.y1[f];
+      glEnable(GL_SCISSOR_TEST);
+      glScissor(lk.x0[f], gl_y, w, h);
       DrawScene(view_proj, t, N, N);
-      glReadPixels(0, 0, N, N, GL_RG, GL_FLOAT, gl_->readback.data());
-      // Rows come bottom-up: flip so row 0 is the top (camera y down).
+      glReadPixels(lk.x0[f], gl_y, w, h, GL_RG, GL_FLOAT, gl_->readback.data());
+      glDisable(GL_SCISSOR_TEST);
+      // Flip so row 0 is the top (camera y down); texels outside the part stay unread.
       faces[f].create(N, N, CV_32FC2);
-      for (int r = 0; r < N; ++r) {
-        std::memcpy(faces[f].ptr<float>(N - 1 - r), gl_->readback.data() + 2 * r * N,
-                    2 * N * sizeof(float));
+      for (int r = 0; r < h; ++r) {
+        std::memcpy(faces[f].ptr<float>(lk.y1[f] - r) + 2 * lk.x0[f],
+                    gl_->readback.data() + 2 * static_cast<size_t>(r) * w, 2 * w * sizeof(float));
       }
     }
 
     // Resample the faces into the fisheye image.
     CameraFrame& frame = frames[c];
     const int W = frame.radiance.cols;
-    for (size_t i = 0; i < lk.face.size(); ++i) {
-      if (lk.face[i] < 0) continue;
-      const cv::Mat& face = faces[lk.face[i]];
-      const float x = lk.col[i], y = lk.row[i];
-      const int x0 = std::clamp(static_cast<int>(std::floor(x)), 0, N - 2);
-      const int y0 = std::clamp(static_cast<int>(std::floor(y)), 0, N - 2);
-      const float ax = std::clamp(x - x0, 0.0f, 1.0f), ay = std::clamp(y - y0, 0.0f, 1.0f);
-      const cv::Vec2f s00 = face.at<cv::Vec2f>(y0, x0), s10 = face.at<cv::Vec2f>(y0, x0 + 1);
-      const cv::Vec2f s01 = face.at<cv::Vec2f>(y0 + 1, x0),
-                      s11 = face.at<cv::Vec2f>(y0 + 1, x0 + 1);
-      const int v = static_cast<int>(i) / W, u = static_cast<int>(i) % W;
-      // Inverse depth is affine over a plane: when the four texels lie on one plane
-      // (s00 + s11 = s10 + s01) bilinear interpolation is exact; across a depth edge or
-      // background take the nearest texel rather than blend two surfaces.
-      const float dmin = std::min({s00[1], s10[1], s01[1], s11[1]});
-      const float dmax = std::max({s00[1], s10[1], s01[1], s11[1]});
-      const bool planar = dmin > 0.0f && std::abs(s00[1] + s11[1] - s10[1] - s01[1]) < 1e-3f * dmax;
-      cv::Vec2f value;
-      if (planar) {
-        value = (1 - ay) * ((1 - ax) * s00 + ax * s10) + ay * ((1 - ax) * s01 + ax * s11);
-      } else {
-        const int nx = ax < 0.5f ? x0 : x0 + 1, ny = ay < 0.5f ? y0 : y0 + 1;
-        value = face.at<cv::Vec2f>(ny, nx);
-      }
-      if (value[1] <= 0.0f) continue;
-      frame.radiance.at<float>(v, u) = value[0];
-      frame.range.at<float>(v, u) = lk.range_per_depth[i] / value[1];
-      frame.valid.at<unsigned char>(v, u) = 255;
-    }
+    tbb::parallel_for(
+        tbb::blocked_range<size_t>(0, lk.face.size(), 4096),
+        [&](const tbb::blocked_range<size_t>& range) {
+          for (size_t i = range.begin(); i < range.end(); ++i) {
+            if (lk.face[i] < 0) continue;
+            const cv::Mat& face = faces[lk.face[i]];
+            const float x = lk.col[i], y = lk.row[i];
+            const int x0 = std::clamp(static_cast<int>(std::floor(x)), 0, N - 2);
+            const int y0 = std::clamp(static_cast<int>(std::floor(y)), 0, N - 2);
+            const float ax = std::clamp(x - x0, 0.0f, 1.0f), ay = std::clamp(y - y0, 0.0f, 1.0f);
+            const cv::Vec2f s00 = face.at<cv::Vec2f>(y0, x0), s10 = face.at<cv::Vec2f>(y0, x0 + 1);
+            const cv::Vec2f s01 = face.at<cv::Vec2f>(y0 + 1, x0),
+                            s11 = face.at<cv::Vec2f>(y0 + 1, x0 + 1);
+            const int v = static_cast<int>(i) / W, u = static_cast<int>(i) % W;
+            // Inverse depth is affine over a plane: when the four texels lie on one plane
+            // (s00 + s11 = s10 + s01) bilinear interpolation is exact; across a depth edge or
+            // background take the nearest texel rather than blend two surfaces.
+            const float dmin = std::min({s00[1], s10[1], s01[1], s11[1]});
+            const float dmax = std::max({s00[1], s10[1], s01[1], s11[1]});
+            const bool planar =
+                dmin > 0.0f && std::abs(s00[1] + s11[1] - s10[1] - s01[1]) < 1e-3f * dmax;
+            cv::Vec2f value;
+            if (planar) {
+              value = (1 - ay) * ((1 - ax) * s00 + ax * s10) + ay * ((1 - ax) * s01 + ax * s11);
+            } else {
+              const int nx = ax < 0.5f ? x0 : x0 + 1, ny = ay < 0.5f ? y0 : y0 + 1;
+              value = face.at<cv::Vec2f>(ny, nx);
+            }
+            if (value[1] <= 0.0f) continue;
+            frame.radiance.at<float>(v, u) = value[0];
+            frame.range.at<float>(v, u) = lk.range_per_depth[i] / value[1];
+            frame.valid.at<unsigned char>(v, u) = 255;
+          }
+        });
   }
   glBindFramebuffer(GL_FRAMEBUFFER, 0);
 }

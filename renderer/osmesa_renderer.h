@@ -52,6 +52,9 @@ class OsmesaRenderer final : public Renderer {
     std::vector<float> col, row;
     std::vector<float> range_per_depth;
     std::array<bool, 6> face_used{};
+    // Per face, the texels the resampling reads (rows top-down), with their bilinear
+    // neighbours: only these are rasterized (a scissor) and read back.
+    std::array<int, 6> x0{}, y0{}, x1{}, y1{};  // inclusive bounds
   };
   std::vector<Lookup> lookups_;
 };
