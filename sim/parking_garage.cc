@@ -22,7 +22,13 @@ double RowY(const GarageOptions& o, int row) { return row == 0 ? 0.3 * o.width :
 struct TextureSet {
   int floor, ceiling, paint, plain_wall, tiles, hazard, dark, wheel, window;
   std::vector<int> posters, signs, car_paint, clothing;
+  // Surface detail (GarageOptions::surface_detail); -1 without it.
+  int floor_marked = -1, glass = -1, pipe = -1, tray = -1, housing = -1, switch_box = -1;
+  std::vector<int> plates, head_lights, tail_lights, rims, bay_numbers;
 };
+
+// Decal textures hold their picture in the top kDecalBand of the rows (wide quads).
+constexpr double kDecalBand = 0.25;
 
 int AddTexture(Scene& scene, const std::string& name, const cv::Mat& img) {
   scene.textures.push_back(Texture::FromImage(name, img));
@@ -68,6 +74,45 @@ TextureSet MakeTextures(const GarageOptions& o, Scene& scene) {
     t.clothing.push_back(
         AddTexture(scene, "clothing" + std::to_string(i), ClothingTexture(r, 128)));
   }
+  if (!o.surface_detail) return t;
+  {
+    Rng base = StreamFor(o.seed, "tex.floor");  // the floor's own concrete, then its marks
+    Rng marks = StreamFor(o.seed, "detail.tex.tyre_marks");
+    t.floor_marked = AddTexture(scene, "floor_marked",
+                                WithTyreMarks(marks, ConcreteTexture(base, n, 0.5, 0.12)));
+  }
+  Rng rg = StreamFor(o.seed, "detail.tex.glass");
+  t.glass = AddTexture(scene, "car_glass", CarGlassTexture(rg, 128));
+  Rng rp = StreamFor(o.seed, "detail.tex.pipe");
+  t.pipe = AddTexture(scene, "pipe", PaintTexture(rp, 64, 0.75));
+  Rng rt = StreamFor(o.seed, "detail.tex.tray");
+  t.tray = AddTexture(scene, "cable_tray", CableTrayTexture(rt, 128));
+  Rng rh = StreamFor(o.seed, "detail.tex.housing");
+  t.housing = AddTexture(scene, "lamp_housing", PaintTexture(rh, 64, 0.35));
+  Rng rs = StreamFor(o.seed, "detail.tex.switch_box");
+  t.switch_box = AddTexture(scene, "switch_box", SignTexture(rs, 128, "230V"));
+  for (int i = 0; i < 8; ++i) {
+    Rng r = StreamFor(o.seed, "detail.tex.plate", i);
+    t.plates.push_back(
+        AddTexture(scene, "plate" + std::to_string(i), PlateTexture(r, 256, kDecalBand)));
+  }
+  for (int i = 0; i < 4; ++i) {
+    Rng rh2 = StreamFor(o.seed, "detail.tex.head_light", i);
+    t.head_lights.push_back(AddTexture(scene, "head_light" + std::to_string(i),
+                                       LightClusterTexture(rh2, 128, kDecalBand, 0.95)));
+    Rng rt2 = StreamFor(o.seed, "detail.tex.tail_light", i);
+    t.tail_lights.push_back(AddTexture(scene, "tail_light" + std::to_string(i),
+                                       LightClusterTexture(rt2, 128, kDecalBand, 0.45)));
+    Rng rr = StreamFor(o.seed, "detail.tex.rim", i);
+    t.rims.push_back(AddTexture(scene, "rim" + std::to_string(i), WheelRimTexture(rr, 128)));
+  }
+  for (int i = 0; i < 12; ++i) {
+    Rng r = StreamFor(o.seed, "detail.tex.bay_number", i);
+    const std::string text =
+        std::string(1, static_cast<char>('A' + i % 3)) + std::to_string(10 + i);
+    t.bay_numbers.push_back(
+        AddTexture(scene, "bay_" + text, BayNumberTexture(r, 256, kDecalBand, text)));
+  }
   return t;
 }
 
@@ -79,16 +124,61 @@ Mesh NewMesh(const std::string& name, int texture) {
 }
 
 // A car in its own frame: x along its length, centred, wheels on z = 0.
-std::vector<Mesh> CarMeshes(const TextureSet& t, int paint, const std::string& name) {
+std::vector<Mesh> CarMeshes(const TextureSet& t, int paint, int window, const std::string& name) {
   Mesh body = NewMesh(name + ".body", paint);
   body.AddBox(Vec3f(-2.2f, -0.88f, 0.28f), Vec3f(2.2f, 0.88f, 0.95f), 1.5f, 1e9f, false);
-  Mesh cabin = NewMesh(name + ".cabin", t.window);
+  Mesh cabin = NewMesh(name + ".cabin", window);
   cabin.AddBox(Vec3f(-1.2f, -0.8f, 0.95f), Vec3f(1.0f, 0.8f, 1.42f), 1.6f);
   Mesh wheels = NewMesh(name + ".wheels", t.wheel);
   for (float x : {-1.4f, 1.4f})
     for (float y : {-0.9f, 0.68f})
       wheels.AddBox(Vec3f(x - 0.32f, y, 0.0f), Vec3f(x + 0.32f, y + 0.22f, 0.62f), 1.0f);
   return {body, cabin, wheels};
+}
+
+// The parked cars' surface detail in the car's frame (CarMeshes'; +x is the front): decals
+// 5 mm off the body, so that their corners are surface points, not outlines.
+std::vector<Mesh> CarDetailMeshes(const TextureSet& t, int index, const std::string& name) {
+  constexpr float kOff = 0.005f;
+  const auto pick = [index](const std::vector<int>& v, int salt) {
+    return v[static_cast<size_t>(index * 7 + salt) % v.size()];
+  };
+  std::vector<Mesh> out;
+  // A wide decal's texture holds its picture in the top kDecalBand of the rows: the tile is
+  // the quad's width along u, its height a band of it along v.
+  const auto decal = [&](const std::string& part, int texture, const Vec3f& origin,
+                         const Vec3f& edge_u, const Vec3f& edge_v) {
+    Mesh m = NewMesh(name + "." + part, texture);
+    const float width = edge_u.norm();
+    m.AddQuad(origin, edge_u, edge_v, width);
+    // Stretch v so that the quad's height maps onto the band.
+    const float v_scale = static_cast<float>(kDecalBand) * width / edge_v.norm();
+    for (auto& uv : m.uvs) uv.y() *= v_scale;
+    out.push_back(std::move(m));
+  };
+  const Vec3f ux(1, 0, 0), uy(0, 1, 0), uz(0, 0, 1);
+  // Front (+x): two head lights and the plate; back (-x): two tail lights and the plate.
+  for (float y0 : {-0.8f, 0.45f}) {
+    decal("head_light", pick(t.head_lights, 0), Vec3f(2.2f + kOff, y0, 0.72f), 0.35f * uy,
+          0.1f * uz);
+    decal("tail_light", pick(t.tail_lights, 1), Vec3f(-2.2f - kOff, y0 + 0.35f, 0.72f), -0.35f * uy,
+          0.1f * uz);
+  }
+  decal("plate", pick(t.plates, 2), Vec3f(2.2f + kOff, -0.26f, 0.42f), 0.52f * uy, 0.12f * uz);
+  decal("plate", pick(t.plates, 3), Vec3f(-2.2f - kOff, 0.26f, 0.42f), -0.52f * uy, 0.12f * uz);
+  // Door handles on both sides.
+  for (float x0 : {-0.55f, 0.35f}) {
+    decal("handle", t.dark, Vec3f(x0 + 0.16f, 0.88f + kOff, 0.8f), -0.16f * ux, 0.035f * uz);
+    decal("handle", t.dark, Vec3f(x0, -0.88f - kOff, 0.8f), 0.16f * ux, 0.035f * uz);
+  }
+  // Rims on the wheels' outer faces (square decals: tile = their size).
+  for (float x : {-1.4f, 1.4f}) {
+    Mesh rim = NewMesh(name + ".rim", pick(t.rims, static_cast<int>(x > 0)));
+    rim.AddQuad(Vec3f(x - 0.29f, 0.9f + kOff, 0.03f), 0.58f * uz, 0.58f * ux, 0.58f);
+    rim.AddQuad(Vec3f(x - 0.29f, -0.9f - kOff, 0.03f), 0.58f * ux, 0.58f * uz, 0.58f);
+    out.push_back(std::move(rim));
+  }
+  return out;
 }
 
 void Transform(Mesh& m, double yaw, const Vec3f& offset) {
@@ -129,7 +219,7 @@ render::Scene BuildParkingGarage(const GarageOptions& o,
   const float cell = 1.0f;  // lighting resolution of large surfaces
 
   // Floor and ceiling.
-  Mesh floor = NewMesh("floor", t.floor);
+  Mesh floor = NewMesh("floor", o.surface_detail ? t.floor_marked : t.floor);
   floor.AddQuad(Vec3f(0, 0, 0), Vec3f(L, 0, 0), Vec3f(0, W, 0), 3.0f, cell);
   scene.static_meshes.push_back(floor);
   Mesh ceiling = NewMesh("ceiling", t.ceiling);
@@ -198,7 +288,7 @@ render::Scene BuildParkingGarage(const GarageOptions& o,
 
   // Pillar rows with perpendicular bays on both sides.
   Rng bay_rng = StreamFor(o.seed, "layout.bays");
-  int car_index = 0, sign_index = 0;
+  int car_index = 0, sign_index = 0, bay_number = 0, pillar_index = 0;
   for (int row = 0; row < 2; ++row) {
     const float y_row = static_cast<float>(RowY(o, row));
     for (float x = static_cast<float>(o.pillar_spacing); x < L - 6.0f;
@@ -219,6 +309,14 @@ render::Scene BuildParkingGarage(const GarageOptions& o,
                      Vec3f(0, 0, 0.5f), 0.5f);
         scene.static_meshes.push_back(sign);
       }
+      if (o.surface_detail && pillar_index % 2 == 0) {
+        // A switch box's front, flush on the pillar's +x face (0.25 x 0.25 m).
+        Mesh box = NewMesh("switch_box", t.switch_box);
+        box.AddQuad(Vec3f(x + 0.305f, y_row - 0.125f, 1.95f), Vec3f(0, 0.25f, 0),
+                    Vec3f(0, 0, 0.25f), 0.25f);
+        scene.static_meshes.push_back(box);
+      }
+      ++pillar_index;
     }
     // Bays between pillar positions, both sides of the row.
     for (float side : {-1.0f, 1.0f}) {
@@ -231,6 +329,16 @@ render::Scene BuildParkingGarage(const GarageOptions& o,
         line.AddQuad(Vec3f(x0, std::min(y_in, y_out), kPaintLift), Vec3f(0.12f, 0, 0),
                      Vec3f(0, std::abs(y_out - y_in), 0), 1.0f);
         scene.static_meshes.push_back(line);
+        if (o.surface_detail) {
+          // The bay's number, painted in the lane just outside it (1.2 x 0.3 m).
+          Mesh number = NewMesh("bay_number", t.bay_numbers[bay_number++ % t.bay_numbers.size()]);
+          const float y_near = y_out + side * 0.1f, y_far = y_out + side * 0.4f;
+          number.AddQuad(Vec3f(x0 + 0.7f, std::min(y_near, y_far), kPaintLift), Vec3f(1.2f, 0, 0),
+                         Vec3f(0, 0.3f, 0), 1.2f);
+          const float v_scale = static_cast<float>(kDecalBand) * 1.2f / 0.3f;
+          for (auto& uv : number.uvs) uv.y() *= v_scale;
+          scene.static_meshes.push_back(number);
+        }
         if (uni(bay_rng) >= o.bay_occupancy) continue;
         const float cx = x0 + 0.5f * static_cast<float>(kBayWidth);
         if (std::fmod(std::abs(cx), static_cast<float>(o.pillar_spacing)) < 1.2f)
@@ -238,9 +346,21 @@ render::Scene BuildParkingGarage(const GarageOptions& o,
         const float cy = y_row + side * 2.6f;
         const double yaw = side * M_PI / 2 + (uni(bay_rng) - 0.5) * 0.08;
         const int paint = t.car_paint[car_index % t.car_paint.size()];
-        for (Mesh m : CarMeshes(t, paint, "car" + std::to_string(car_index))) {
-          Transform(m, yaw, Vec3f(cx + (uni(bay_rng) - 0.5f) * 0.2f, cy, 0));
+        const std::string car_name = "car" + std::to_string(car_index);
+        Vec3f body_offset = Vec3f::Zero();
+        bool first = true;
+        for (Mesh m : CarMeshes(t, paint, o.surface_detail ? t.glass : t.window, car_name)) {
+          const Vec3f offset(cx + (uni(bay_rng) - 0.5f) * 0.2f, cy, 0);
+          if (first) body_offset = offset;
+          first = false;
+          Transform(m, yaw, offset);
           scene.static_meshes.push_back(std::move(m));
+        }
+        if (o.surface_detail) {
+          for (Mesh m : CarDetailMeshes(t, car_index, car_name)) {
+            Transform(m, yaw, body_offset);
+            scene.static_meshes.push_back(std::move(m));
+          }
         }
         ++car_index;
       }
@@ -276,6 +396,14 @@ render::Scene BuildParkingGarage(const GarageOptions& o,
     const Vec3f half = along_x ? Vec3f(0.6f, 0.1f, 0.03f) : Vec3f(0.1f, 0.6f, 0.03f);
     fixture.AddBox(lamp.position - half, lamp.position + half, 1.0f);
     scene.static_meshes.push_back(fixture);
+    if (o.surface_detail) {
+      // The fixture's housing, between it and the ceiling.
+      Mesh housing = NewMesh("lamp_housing", t.housing);
+      const Vec3f hh = along_x ? Vec3f(0.7f, 0.16f, 0.025f) : Vec3f(0.16f, 0.7f, 0.025f);
+      const Vec3f c(x, y, H - 0.025f);
+      housing.AddBox(c - hh, c + hh, 1.0f);
+      scene.static_meshes.push_back(housing);
+    }
   };
   for (double y : lanes.lane_y)
     for (float x = 4.0f; x < L - 2.0f; x += static_cast<float>(o.lamp_spacing))
@@ -283,6 +411,26 @@ render::Scene BuildParkingGarage(const GarageOptions& o,
   for (double x : lanes.aisle_x)
     for (float y = 7.0f; y < W - 4.0f; y += static_cast<float>(o.lamp_spacing))
       add_lamp(static_cast<float>(x), y, false);
+
+  if (o.surface_detail) {
+    // Under the ceiling: a pipe beside each long lane with a sprinkler every 3 m, and a cable
+    // tray beside the central lane (its underside, seen from below).
+    for (double y : lanes.lane_y) {
+      const float yp = static_cast<float>(y) + 1.6f;
+      Mesh pipe = NewMesh("pipe", t.pipe);
+      pipe.AddBox(Vec3f(2.0f, yp - 0.06f, H - 0.3f), Vec3f(L - 2.0f, yp + 0.06f, H - 0.18f), 1.0f);
+      scene.static_meshes.push_back(pipe);
+      Mesh sprinklers = NewMesh("sprinklers", t.pipe);
+      for (float x = 3.5f; x < L - 2.5f; x += 3.0f)
+        sprinklers.AddBox(Vec3f(x - 0.025f, yp - 0.025f, H - 0.38f),
+                          Vec3f(x + 0.025f, yp + 0.025f, H - 0.3f), 0.2f);
+      scene.static_meshes.push_back(sprinklers);
+    }
+    const float yt = static_cast<float>(lanes.lane_y[1]) - 2.0f;
+    Mesh tray = NewMesh("cable_tray", t.tray);
+    tray.AddQuad(Vec3f(2.0f, yt - 0.3f, H - 0.4f), Vec3f(0, 0.3f, 0), Vec3f(L - 4.0f, 0, 0), 0.3f);
+    scene.static_meshes.push_back(tray);
+  }
 
   // Hanging signs over the central lane.
   for (int k = 0; k < 3; ++k) {
@@ -315,7 +463,7 @@ render::Scene BuildParkingGarage(const GarageOptions& o,
     scene.dynamic_objects.push_back(std::move(person));
   }
   if (o.moving_vehicle) {
-    std::vector<Mesh> car = CarMeshes(t, t.car_paint[1], "moving_car");
+    std::vector<Mesh> car = CarMeshes(t, t.car_paint[1], t.window, "moving_car");
     Mesh merged = car[0];
     for (size_t i = 1; i < car.size(); ++i) {
       // Merge the car's parts into one mesh (one texture: the body's) for the dynamic path.

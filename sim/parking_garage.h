@@ -29,6 +29,15 @@ struct GarageOptions {
   float lamp_intensity = 1.25f;
   double plain_wall_fraction = 0.35;  // share of wall segments left textureless
   int texture_size = 512;
+  // The surface detail of a real garage: number plates, head and tail lights, door handles,
+  // wheel rims and lamps mirrored in the windows of the parked cars; pipes with sprinklers,
+  // cable trays and lamp housings under the ceiling; tyre marks and painted bay numbers on the
+  // floor; switch boxes on some pillars. Each from its own seeded stream, after everything
+  // else, so that false is the world as it was, exactly. Off by default: measured on
+  // driving_case1_smoke it does not lower the share of corners on outlines (26.9 -> 27.3 %)
+  // and raises FAST's density further above the TUM VI frames' (36.6 -> 47.5 per 10,000 px;
+  // docs/results.md, "Surface detail").
+  bool surface_detail = false;
   // Noise seed (scenario.h, ApplyNoiseSeed): 0 keeps the walkers' start phases and the light's
   // drift and flicker phases that the world seed gives; any other value redraws them (never
   // the layout, textures or the walkers' routes and speeds).

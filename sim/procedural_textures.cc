@@ -220,4 +220,136 @@ cv::Mat ClothingTexture(Rng& rng, int size) {
   return ToU8(f);
 }
 
+cv::Mat PlateTexture(Rng& rng, int size, double band) {
+  std::uniform_real_distribution<double> uni(0.0, 1.0);
+  const int h = std::max(8, static_cast<int>(std::round(band * size)));
+  cv::Mat f(size, size, CV_32F, cv::Scalar(0.5));
+  cv::Mat plate = f(cv::Rect(0, 0, size, h));
+  plate.setTo(0.88);
+  cv::rectangle(plate, cv::Point(0, 0), cv::Point(size - 1, h - 1), cv::Scalar(0.08),
+                std::max(1, h / 10));
+  std::string text;
+  for (int k = 0; k < 7; ++k) {
+    text += k == 2 || k == 3 ? static_cast<char>('0' + static_cast<int>(uni(rng) * 10))
+                             : static_cast<char>('A' + static_cast<int>(uni(rng) * 26));
+  }
+  int baseline = 0;
+  const double scale = 0.7 * h / 22.0;
+  const cv::Size ts = cv::getTextSize(text, cv::FONT_HERSHEY_DUPLEX, scale, 1, &baseline);
+  cv::putText(plate, text, cv::Point((size - ts.width) / 2, (h + ts.height) / 2),
+              cv::FONT_HERSHEY_DUPLEX, scale, cv::Scalar(0.06), std::max(1, h / 14), cv::LINE_AA);
+  return ToU8(f);
+}
+
+cv::Mat LightClusterTexture(Rng& rng, int size, double band, double level) {
+  std::uniform_real_distribution<double> uni(0.0, 1.0);
+  const int h = std::max(8, static_cast<int>(std::round(band * size)));
+  cv::Mat f(size, size, CV_32F, cv::Scalar(0.1));
+  cv::Mat lamp = f(cv::Rect(0, 0, size, h));
+  const int segments = 2 + static_cast<int>(uni(rng) * 3);
+  const int w = size / segments;
+  for (int k = 0; k < segments; ++k) {
+    const cv::Rect r(k * w + w / 8, h / 5, w - w / 4, h - 2 * (h / 5));
+    cv::rectangle(lamp, r, cv::Scalar(level * (0.75 + 0.25 * uni(rng))), -1);
+  }
+  return ToU8(f);
+}
+
+cv::Mat WheelRimTexture(Rng& rng, int size) {
+  std::uniform_real_distribution<double> uni(0.0, 1.0);
+  cv::Mat f(size, size, CV_32F, cv::Scalar(0.07));
+  const cv::Point c(size / 2, size / 2);
+  const int rim = static_cast<int>(size * (0.3 + 0.05 * uni(rng)));
+  cv::circle(f, c, rim, cv::Scalar(0.55 + 0.2 * uni(rng)), -1, cv::LINE_AA);
+  const int spokes = 5 + static_cast<int>(uni(rng) * 3);
+  const double phase = uni(rng) * 2 * M_PI;
+  for (int k = 0; k < spokes; ++k) {
+    // The dark openings between the spokes.
+    const double a = phase + 2 * M_PI * (k + 0.5) / spokes;
+    const cv::Point p = c + cv::Point(static_cast<int>(0.62 * rim * std::cos(a)),
+                                      static_cast<int>(0.62 * rim * std::sin(a)));
+    cv::circle(f, p, std::max(2, rim / 5), cv::Scalar(0.12), -1, cv::LINE_AA);
+  }
+  cv::circle(f, c, std::max(2, rim / 5), cv::Scalar(0.3), -1, cv::LINE_AA);
+  f += TileableNoise(rng, size, 3, 4) * 0.02;
+  return ToU8(f);
+}
+
+cv::Mat CarGlassTexture(Rng& rng, int size) {
+  std::uniform_real_distribution<double> uni(0.0, 1.0);
+  cv::Mat f = TileableNoise(rng, size, 3, 2) * 0.05 + 0.12;
+  // The lamps above, mirrored: short bright bars in rows, as the fixtures run in rows.
+  const int bars = 2 + static_cast<int>(uni(rng) * 3);
+  for (int k = 0; k < bars; ++k) {
+    const cv::Point p(static_cast<int>(uni(rng) * size * 0.8),
+                      static_cast<int>(uni(rng) * size * 0.8));
+    const cv::Point q = p + cv::Point(size / 8 + static_cast<int>(uni(rng) * size / 8), size / 40);
+    cv::rectangle(f, p, q, cv::Scalar(0.75 + 0.2 * uni(rng)), -1, cv::LINE_AA);
+  }
+  cv::line(f, cv::Point(0, size / 3), cv::Point(size, 0), cv::Scalar(0.4), size / 16, cv::LINE_AA);
+  return ToU8(f);
+}
+
+cv::Mat BayNumberTexture(Rng& rng, int size, double band, const std::string& text) {
+  std::uniform_real_distribution<double> uni(0.0, 1.0);
+  const int h = std::max(8, static_cast<int>(std::round(band * size)));
+  cv::Mat f(size, size, CV_32F, cv::Scalar(0.3));
+  cv::Mat box = f(cv::Rect(0, 0, size, h));
+  box += TileableNoise(rng, size, 3, 4)(cv::Rect(0, 0, size, h)) * 0.03;
+  int baseline = 0;
+  const double scale = 0.8 * h / 22.0;
+  const int thick = std::max(1, h / 10);
+  const cv::Size ts = cv::getTextSize(text, cv::FONT_HERSHEY_DUPLEX, scale, thick, &baseline);
+  cv::putText(box, text, cv::Point((size - ts.width) / 2, (h + ts.height) / 2),
+              cv::FONT_HERSHEY_DUPLEX, scale, cv::Scalar(0.9), thick, cv::LINE_AA);
+  return ToU8(f);
+}
+
+cv::Mat CableTrayTexture(Rng& rng, int size) {
+  std::uniform_real_distribution<double> uni(0.0, 1.0);
+  cv::Mat f(size, size, CV_32F, cv::Scalar(0.2));
+  // Cables along u, in bundles of different greys.
+  for (int y = size / 8; y < size - size / 8;) {
+    const int w = 2 + static_cast<int>(uni(rng) * size / 20);
+    cv::rectangle(f, cv::Point(0, y), cv::Point(size, y + w), cv::Scalar(0.1 + 0.5 * uni(rng)), -1);
+    y += w + 1 + static_cast<int>(uni(rng) * 3);
+  }
+  // Rails on both sides, rungs across every eighth of the tile.
+  cv::rectangle(f, cv::Point(0, 0), cv::Point(size, size / 10), cv::Scalar(0.7), -1);
+  cv::rectangle(f, cv::Point(0, size - size / 10), cv::Point(size, size), cv::Scalar(0.7), -1);
+  for (int k = 0; k < 2; ++k) {
+    const int x = k * size / 2;
+    cv::rectangle(f, cv::Point(x, 0), cv::Point(x + size / 40, size), cv::Scalar(0.65), -1);
+  }
+  // Cables along v (the tray's length where it is drawn with u across it).
+  cv::Mat t;
+  cv::transpose(f, t);
+  return ToU8(t);
+}
+
+cv::Mat WithTyreMarks(Rng& rng, const cv::Mat& floor) {
+  std::uniform_real_distribution<double> uni(0.0, 1.0);
+  const int size = floor.cols;
+  cv::Mat marks = cv::Mat::zeros(size, size, CV_32F);
+  for (int i = 0; i < 4; ++i) {
+    // A pair of arcs, a car's track width apart, each a tyre's width.
+    const cv::Point c(static_cast<int>(uni(rng) * size), static_cast<int>(uni(rng) * size));
+    const int r = size / 3 + static_cast<int>(uni(rng) * size / 2);
+    const double a0 = uni(rng) * 360, span = 30 + uni(rng) * 40;
+    const double depth = 0.04 + 0.05 * uni(rng);
+    for (int k : {0, 1}) {
+      DrawWrapped(marks, [&](cv::Mat& m, cv::Point o) {
+        cv::ellipse(m, c + o, cv::Size(r + k * size / 6, r + k * size / 6), 0, a0, a0 + span,
+                    cv::Scalar(depth), std::max(2, size / 40), cv::LINE_AA);
+      });
+    }
+  }
+  cv::GaussianBlur(marks, marks, cv::Size(0, 0), 1.5);
+  cv::Mat f;
+  floor.convertTo(f, CV_32F, 1.0 / 255.0);
+  f -= marks;
+  cv::min(cv::max(f, 0.0), 1.0, f);
+  return ToU8(f);
+}
+
 }  // namespace mfvins::sim

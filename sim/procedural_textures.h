@@ -28,4 +28,21 @@ cv::Mat CarPaintTexture(Rng& rng, int size, double level);
 cv::Mat CarWindowTexture(Rng& rng, int size);
 cv::Mat ClothingTexture(Rng& rng, int size);
 
+// Surface detail (GarageOptions::surface_detail). Decals are drawn in the texture's top
+// `band` share of rows where the quad they go on is wider than tall.
+// A number plate: light plate, dark rim, seven dark glyphs.
+cv::Mat PlateTexture(Rng& rng, int size, double band);
+// A lamp cluster (head or tail light): a dark housing with bright segments.
+cv::Mat LightClusterTexture(Rng& rng, int size, double band, double level);
+// A wheel seen from the side: tyre, rim, spokes and hub.
+cv::Mat WheelRimTexture(Rng& rng, int size);
+// Car glass with the ceiling lamps mirrored in it: bright bars on dark glass, and a streak.
+cv::Mat CarGlassTexture(Rng& rng, int size);
+// A painted bay number: white glyphs on a dark painted box.
+cv::Mat BayNumberTexture(Rng& rng, int size, double band, const std::string& text);
+// A cable tray seen from below: rails, rungs and bundled cables.
+cv::Mat CableTrayTexture(Rng& rng, int size);
+// Tyre marks over a floor texture: soft dark arcs where cars turn into their bays.
+cv::Mat WithTyreMarks(Rng& rng, const cv::Mat& floor);
+
 }  // namespace mfvins::sim

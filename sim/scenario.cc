@@ -146,10 +146,11 @@ Scenario LoadScenario(const std::string& path, const std::string& root) {
 
   if (doc["world"]) {
     const YAML::Node w = doc["world"];
-    CheckKnown(w,
-               {"seed", "length", "width", "height", "pedestrians", "moving_vehicle",
-                "bay_occupancy", "plain_wall_fraction", "pillar_spacing", "lamp_spacing"},
-               path, "world/");
+    CheckKnown(
+        w,
+        {"seed", "length", "width", "height", "pedestrians", "moving_vehicle", "bay_occupancy",
+         "plain_wall_fraction", "pillar_spacing", "lamp_spacing", "surface_detail"},
+        path, "world/");
     GarageOptions& g = sc.world;
     Get(w, "seed", &g.seed, path, "world/");
     Get(w, "length", &g.length, path, "world/");
@@ -161,6 +162,7 @@ Scenario LoadScenario(const std::string& path, const std::string& root) {
     Get(w, "plain_wall_fraction", &g.plain_wall_fraction, path, "world/");
     Get(w, "pillar_spacing", &g.pillar_spacing, path, "world/");
     Get(w, "lamp_spacing", &g.lamp_spacing, path, "world/");
+    Get(w, "surface_detail", &g.surface_detail, path, "world/");
     if (g.length < 20 || g.width < 20)
       throw ConfigError(path, "world/length", "garage must be at least 20 x 20 m");
   }

@@ -264,6 +264,51 @@ TEST(Determinism, ObjectsDrawFromTheirOwnStreams) {
   EXPECT_EQ(sb.dynamic_objects.size(), sa.dynamic_objects.size() + 1);
 }
 
+TEST(Determinism, SurfaceDetailOnlyAddsToTheWorld) {
+  // surface_detail draws from streams of its own: the world without it keeps every texture
+  // it had, and every mesh that is not a car window or the floor (which take the detailed
+  // glass and the marked floor) keeps its place, texture and vertices among the detailed
+  // world's meshes; the detail adds meshes and corner texture.
+  sim::GarageOptions a = Driving1().world, b = a;
+  a.surface_detail = false;
+  b.surface_detail = true;
+  const render::Scene sa = sim::BuildParkingGarage(a), sb = sim::BuildParkingGarage(b);
+  ASSERT_GT(sb.textures.size(), sa.textures.size());
+  for (size_t i = 0; i < sa.textures.size(); ++i) {
+    EXPECT_EQ(cv::norm(sa.textures[i].levels[0], sb.textures[i].levels[0], cv::NORM_INF), 0.0);
+  }
+  EXPECT_GT(sb.TriangleCount(), sa.TriangleCount() + 1000);
+  size_t j = 0, windows = 0;
+  for (const render::Mesh& m : sa.static_meshes) {
+    while (j < sb.static_meshes.size() && sb.static_meshes[j].name != m.name) ++j;
+    ASSERT_LT(j, sb.static_meshes.size()) << m.name;
+    const render::Mesh& n = sb.static_meshes[j++];
+    ASSERT_EQ(m.vertices, n.vertices) << m.name;
+    if (m.name.find(".cabin") != std::string::npos) {
+      ++windows;
+      EXPECT_NE(m.texture, n.texture);
+    } else if (m.name != "floor") {
+      EXPECT_EQ(m.texture, n.texture) << m.name;
+    }
+  }
+  EXPECT_GT(windows, 10u);
+  // The parked cars' plates, lights and rims and the floor's marks give FAST more to find.
+  const sim::Trajectory trajectory(Driving1().trajectory);
+  auto corners = [&](const render::Scene& scene) {
+    auto r =
+        render::MakeRenderer(render::Backend::kEmbree, scene, render::MakeRenderRig(DefaultRig()));
+    const auto frames = r->Render(trajectory.Pose(10.0), 10.0);
+    size_t n = 0;
+    for (const auto& f : frames) {
+      std::vector<cv::KeyPoint> kp;
+      cv::FAST(f.gray, kp, 20, true);
+      for (const auto& k : kp) n += f.valid.at<uchar>(cvRound(k.pt.y), cvRound(k.pt.x)) != 0;
+    }
+    return static_cast<double>(n);
+  };
+  EXPECT_GT(corners(sb), 1.1 * corners(sa));
+}
+
 }  // namespace
 }  // namespace mfvins
 
