@@ -43,10 +43,16 @@ sim::Simulation MakeSim(const std::string& scenario, const std::string& root,
   return sim::Simulation(sim::LoadScenario(scenario, root), so);
 }
 
+// The range bins the errors are also given in [m].
+constexpr double kBinEdges[] = {0.0, 2.0, 5.0, 10.0, 20.0};
+constexpr int kBins = 4;
+
 // Errors of the network on frames with truth, at full camera resolution.
 struct EvalResult {
   depth::DepthErrors all, near;  // near: truth within 20 m (the depth hook's delta)
+  depth::DepthErrors within10;   // truth within 10 m
   std::vector<depth::DepthErrors> per_camera;
+  std::vector<depth::DepthErrors> bins;  // truth in (kBinEdges[k], kBinEdges[k + 1]]
   double ms_per_camera = 0.0;
 };
 
@@ -103,6 +109,11 @@ EvalResult Evaluate(depth::LearnedDepth& ld, const std::vector<sim::DepthDataFra
       add(r.all, e);
       add(r.per_camera[i], e);
       add(r.near, depth::CompareDepth(ranges[i], f.truth[i], 20.0));
+      add(r.within10, depth::CompareDepth(ranges[i], f.truth[i], 10.0));
+      r.bins.resize(kBins);
+      for (int k = 0; k < kBins; ++k)
+        add(r.bins[k],
+            depth::CompareDepth(ranges[i], f.truth[i], kBinEdges[k + 1], cv::Mat(), kBinEdges[k]));
     }
   }
   r.ms_per_camera = ld.ms_per_camera();
@@ -328,6 +339,9 @@ void AddDepthCommand(CLI::App& app) {
     std::printf("%s: %zu frames x %zu cameras: %s; within 20 m: %s; %.1f ms per camera\n",
                 sim.scenario().name.c_str(), frames.size(), sim.rig().cameras.size(),
                 ErrorsLine(r.all).c_str(), ErrorsLine(r.near).c_str(), r.ms_per_camera);
+    std::printf("  within 10 m: %s\n", ErrorsLine(r.within10).c_str());
+    for (int k = 0; k < static_cast<int>(r.bins.size()); ++k)
+      std::printf("  %g-%g m: %s\n", kBinEdges[k], kBinEdges[k + 1], ErrorsLine(r.bins[k]).c_str());
     for (size_t i = 0; i < r.per_camera.size(); ++i)
       std::printf("  cam%zu: %s\n", i, ErrorsLine(r.per_camera[i]).c_str());
     if (!e->json.empty()) {
@@ -343,7 +357,11 @@ void AddDepthCommand(CLI::App& app) {
       j << "{\"scenario\": \"" << sim.scenario().name << "\", \"model\": \"" << e->model
         << "\", \"frames\": " << frames.size() << ", \"ms_per_camera\": " << r.ms_per_camera
         << ",\n \"all\": " << obj(r.all) << ",\n \"within_20m\": " << obj(r.near)
-        << ",\n \"per_camera\": [";
+        << ",\n \"within_10m\": " << obj(r.within10) << ",\n \"range_bins\": [";
+      for (int k = 0; k < static_cast<int>(r.bins.size()); ++k)
+        j << (k ? ", " : "") << "{\"from_m\": " << kBinEdges[k]
+          << ", \"to_m\": " << kBinEdges[k + 1] << ", \"errors\": " << obj(r.bins[k]) << "}";
+      j << "],\n \"per_camera\": [";
       for (size_t i = 0; i < r.per_camera.size(); ++i) j << (i ? ", " : "") << obj(r.per_camera[i]);
       j << "]}\n";
     }

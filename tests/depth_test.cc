@@ -31,8 +31,12 @@ TEST(SparseTarget, PointsLandInTheirCellNearestWinsBackgroundPastAnEdgeIsDropped
   const int u0 = static_cast<int>((centre.x() + 0.5) * W / cam->width());
   const int v0 = static_cast<int>((centre.y() + 0.5) * H / cam->height());
   cv::Mat t = MakeSparseTarget(*cam, {Vec3(0, 0, 5), Vec3(0, 0, 7)}, W, H, 0.3, 50);
-  EXPECT_FLOAT_EQ(t.at<float>(v0, u0), 5.0f);  // the nearer of two on one ray
+  EXPECT_FLOAT_EQ(t.at<float>(v0, u0), 5.0f);  // 7 m is another surface behind: left out
   EXPECT_EQ(cv::countNonZero(t), 1);
+  // Two points of one surface in a cell (within 25 % of the nearest): their mean log range,
+  // not the nearest, which is short wherever the range changes across the cell.
+  t = MakeSparseTarget(*cam, {Vec3(0, 0, 5), Vec3(0, 0, 5.5)}, W, H, 0.3, 50);
+  EXPECT_NEAR(t.at<float>(v0, u0), std::sqrt(5.0 * 5.5), 1e-4);
   // Out of range and behind the lens: nothing.
   t = MakeSparseTarget(*cam, {Vec3(0, 0, 80), Vec3(0, 0, 0.1), Vec3(0, 0, -4)}, W, H, 0.3, 50);
   EXPECT_EQ(cv::countNonZero(t), 0);

@@ -44,8 +44,10 @@ cv::Mat DepthInputMaker::Make(const cv::Mat& gray) const {
 
 cv::Mat MakeSparseTarget(const CameraModel& camera, const std::vector<Vec3>& points_c,
                          int out_width, int out_height, double min_range, double max_range) {
-  cv::Mat nearest(out_height, out_width, CV_32F, cv::Scalar(0));
+  // Per cell, every point that lands in it (log range), and its nearest.
   const double sx = double(out_width) / camera.width(), sy = double(out_height) / camera.height();
+  std::vector<std::vector<float>> cells(static_cast<size_t>(out_width) * out_height);
+  cv::Mat nearest(out_height, out_width, CV_32F, cv::Scalar(0));
   for (const Vec3& p : points_c) {
     const double r = p.norm();
     if (!(r >= min_range && r <= max_range)) continue;
@@ -54,10 +56,31 @@ cv::Mat MakeSparseTarget(const CameraModel& camera, const std::vector<Vec3>& poi
     const int u = static_cast<int>((px->x() + 0.5) * sx),
               v = static_cast<int>((px->y() + 0.5) * sy);
     if (u < 0 || v < 0 || u >= out_width || v >= out_height) continue;
+    cells[static_cast<size_t>(v) * out_width + u].push_back(static_cast<float>(r));
     float& cell = nearest.at<float>(v, u);
     if (cell == 0.0f || r < cell) cell = static_cast<float>(r);
   }
-  cv::Mat target = nearest.clone();
+  // The cell's front surface: its points within kFrontBand of the nearest (a farther surface
+  // seen past an edge inside the cell is left out), averaged in log range. The nearest alone
+  // is short wherever the range changes across the cell (a grazing floor: 2.7 % short on
+  // garage 915); the front surface's mean samples the cell as the image does.
+  constexpr float kFrontBand = 1.25f;
+  cv::Mat front(out_height, out_width, CV_32F, cv::Scalar(0));
+  for (int v = 0; v < out_height; ++v) {
+    for (int u = 0; u < out_width; ++u) {
+      const float r0 = nearest.at<float>(v, u);
+      if (r0 == 0.0f) continue;
+      double sum = 0.0;
+      int n = 0;
+      for (float r : cells[static_cast<size_t>(v) * out_width + u]) {
+        if (r > kFrontBand * r0) continue;
+        sum += std::log(r);
+        ++n;
+      }
+      front.at<float>(v, u) = static_cast<float>(std::exp(sum / n));
+    }
+  }
+  cv::Mat target = front.clone();
   for (int v = 0; v < out_height; ++v) {
     for (int u = 0; u < out_width; ++u) {
       const float r = nearest.at<float>(v, u);
@@ -74,7 +97,7 @@ cv::Mat MakeSparseTarget(const CameraModel& camera, const std::vector<Vec3>& poi
 }
 
 DepthErrors CompareDepth(const cv::Mat& predicted, const cv::Mat& truth, double max_range,
-                         const cv::Mat& mask) {
+                         const cv::Mat& mask, double min_range) {
   DepthErrors e;
   if (predicted.size() != truth.size() || predicted.type() != CV_32F || truth.type() != CV_32F)
     return e;
@@ -84,7 +107,7 @@ DepthErrors CompareDepth(const cv::Mat& predicted, const cv::Mat& truth, double 
     for (int u = 0; u < truth.cols; ++u) {
       if (!mask.empty() && mask.at<uint8_t>(v, u) == 0) continue;
       const double t = truth.at<float>(v, u), d = predicted.at<float>(v, u);
-      if (!(t > 0 && t <= max_range && d > 0 && std::isfinite(d))) continue;
+      if (!(t > 0 && t > min_range && t <= max_range && d > 0 && std::isfinite(d))) continue;
       abs_rel += std::abs(d - t) / t;
       sq_rel += (d - t) * (d - t) / t;
       sq += (d - t) * (d - t);

@@ -92,9 +92,10 @@ class DepthInputMaker {
 };
 
 // Sparse range target at output resolution from 3D points in the camera frame (LiDAR points
-// moved into the camera), projected through the camera model: the nearest point per cell,
-// then a cell is dropped when a horizontal neighbour is more than 20 % nearer (a background
-// point seen past a foreground edge from the LiDAR's viewpoint).
+// moved into the camera), projected through the camera model: per cell the mean log range of
+// its front surface (its points within 25 % of its nearest), then a cell is dropped when a
+// horizontal neighbour's nearest point is more than 20 % nearer (a background point seen past
+// a foreground edge from the LiDAR's viewpoint).
 cv::Mat MakeSparseTarget(const CameraModel& camera, const std::vector<Vec3>& points_c,
                          int out_width, int out_height, double min_range, double max_range);
 
@@ -109,7 +110,8 @@ struct DepthErrors {
   double delta1 = 0.0;    // share with max(d/d*, d*/d) < 1.25
   size_t pixels = 0;
 };
+// Over the pixels whose truth lies in (min_range, max_range] [m] (and where mask != 0).
 DepthErrors CompareDepth(const cv::Mat& predicted, const cv::Mat& truth, double max_range,
-                         const cv::Mat& mask = cv::Mat());
+                         const cv::Mat& mask = cv::Mat(), double min_range = 0.0);
 
 }  // namespace mfvins::depth
