@@ -8,10 +8,14 @@ frontend:
   ransac: true
   outlier_filter: true  # the normalized-plane filter, ||p_n|| > tau removed
   tau: 6.0
+  # As omni (config/omni.yaml): this row is omni with the depth source, nothing else changed.
+  reference_refine: translation
 estimator:
   window: 10
   sfm_cameras: [0, 2, 1, 3]
   sigma_px: 1.0
+  robust_loss: cauchy
+  init_max_scale_sigma: 0.1
   max_iterations: 5
   use_depth: true
   depth_delta: 20.0      # a range is adopted when 0 < D < delta [m]

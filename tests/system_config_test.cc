@@ -52,6 +52,31 @@ TEST(SystemConfig, ShippedConfigurationsLoad) {
   }
 }
 
+// A _depth row is its base row with a depth source, nothing else: omni_depth once kept omni's
+// frontend and estimator of before three later changes, so omni_depth against omni measured
+// those changes as much as the depth.
+TEST(SystemConfig, DepthRowsAreTheirBaseRowsWithDepth) {
+  for (const std::string base : {"front", "front_rear", "omni"}) {
+    const SystemConfig a = LoadSystemConfig(test::SourceDir() + "/config/" + base + ".yaml");
+    const SystemConfig d = LoadSystemConfig(test::SourceDir() + "/config/" + base + "_depth.yaml");
+    EXPECT_FALSE(a.estimator.use_depth) << base;
+    EXPECT_TRUE(d.estimator.use_depth) << base;
+    EXPECT_EQ(a.cameras, d.cameras) << base;
+    EXPECT_EQ(a.frontend.max_features, d.frontend.max_features) << base;
+    EXPECT_EQ(a.frontend.detector.type, d.frontend.detector.type) << base;
+    EXPECT_EQ(a.frontend.lk_window, d.frontend.lk_window) << base;
+    EXPECT_EQ(a.frontend.reference_refine, d.frontend.reference_refine) << base;
+    EXPECT_EQ(a.frontend.normalized_plane_filter, d.frontend.normalized_plane_filter) << base;
+    EXPECT_EQ(a.frontend.tau, d.frontend.tau) << base;
+    EXPECT_EQ(a.estimator.window, d.estimator.window) << base;
+    EXPECT_EQ(a.estimator.sfm_cameras, d.estimator.sfm_cameras) << base;
+    EXPECT_EQ(a.estimator.sigma_px, d.estimator.sigma_px) << base;
+    EXPECT_EQ(a.estimator.robust_loss, d.estimator.robust_loss) << base;
+    EXPECT_EQ(a.estimator.init_max_scale_sigma, d.estimator.init_max_scale_sigma) << base;
+    EXPECT_EQ(a.estimator.max_iterations, d.estimator.max_iterations) << base;
+  }
+}
+
 // The rows name their cameras by where they look: front_rear is the front and the rear lens
 // (a copy of the rig's order once put the left camera in its place).
 TEST(SystemConfig, FrontRearLooksForwardAndBack) {
