@@ -314,8 +314,9 @@ TEST_F(VioSmoke, FrontWithLearnedDepthTracksDrivingCase1) {
   const SmokeMedians m = RunSeeds("front_depth");
   EXPECT_LT(m.init_after_s, 3.0);  // 2.25 s on every seed
   EXPECT_EQ(m.max_resets, 0);      // none on any seed
-  // 1.150 / 1.831 / 2.385 m on seeds 0-2 since ranges are read at birth only (1.495 / 2.063 /
-  // 1.491 m before; front without depth: 1.409 m).
+  // 0.454 / 1.043 / 1.323 m on seeds 0-2 with the network trained on front-surface targets
+  // (2026-12-25; 1.831 / 1.150 / 2.385 m with the one before, since ranges are read at birth
+  // only; front without depth: 1.409 m).
   EXPECT_LT(m.ate_m, 2.5);
 }
 
