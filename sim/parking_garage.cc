@@ -136,6 +136,18 @@ std::vector<Mesh> CarMeshes(const TextureSet& t, int paint, int window, const st
   return {body, cabin, wheels};
 }
 
+// A wide decal: a quad whose texture holds its picture in the top kDecalBand of the rows, the
+// tile the quad's width along u and its height stretched onto the band along v.
+Mesh Decal(const std::string& name, int texture, const Vec3f& origin, const Vec3f& edge_u,
+           const Vec3f& edge_v) {
+  Mesh m = NewMesh(name, texture);
+  const float width = edge_u.norm();
+  m.AddQuad(origin, edge_u, edge_v, width);
+  const float v_scale = static_cast<float>(kDecalBand) * width / edge_v.norm();
+  for (auto& uv : m.uvs) uv.y() *= v_scale;
+  return m;
+}
+
 // The parked cars' surface detail in the car's frame (CarMeshes'; +x is the front): decals
 // 5 mm off the body, so that their corners are surface points, not outlines.
 std::vector<Mesh> CarDetailMeshes(const TextureSet& t, int index, const std::string& name) {
@@ -144,17 +156,9 @@ std::vector<Mesh> CarDetailMeshes(const TextureSet& t, int index, const std::str
     return v[static_cast<size_t>(index * 7 + salt) % v.size()];
   };
   std::vector<Mesh> out;
-  // A wide decal's texture holds its picture in the top kDecalBand of the rows: the tile is
-  // the quad's width along u, its height a band of it along v.
   const auto decal = [&](const std::string& part, int texture, const Vec3f& origin,
                          const Vec3f& edge_u, const Vec3f& edge_v) {
-    Mesh m = NewMesh(name + "." + part, texture);
-    const float width = edge_u.norm();
-    m.AddQuad(origin, edge_u, edge_v, width);
-    // Stretch v so that the quad's height maps onto the band.
-    const float v_scale = static_cast<float>(kDecalBand) * width / edge_v.norm();
-    for (auto& uv : m.uvs) uv.y() *= v_scale;
-    out.push_back(std::move(m));
+    out.push_back(Decal(name + "." + part, texture, origin, edge_u, edge_v));
   };
   const Vec3f ux(1, 0, 0), uy(0, 1, 0), uz(0, 0, 1);
   // Front (+x): two head lights and the plate; back (-x): two tail lights and the plate.
@@ -331,13 +335,11 @@ render::Scene BuildParkingGarage(const GarageOptions& o,
         scene.static_meshes.push_back(line);
         if (o.surface_detail) {
           // The bay's number, painted in the lane just outside it (1.2 x 0.3 m).
-          Mesh number = NewMesh("bay_number", t.bay_numbers[bay_number++ % t.bay_numbers.size()]);
           const float y_near = y_out + side * 0.1f, y_far = y_out + side * 0.4f;
-          number.AddQuad(Vec3f(x0 + 0.7f, std::min(y_near, y_far), kPaintLift), Vec3f(1.2f, 0, 0),
-                         Vec3f(0, 0.3f, 0), 1.2f);
-          const float v_scale = static_cast<float>(kDecalBand) * 1.2f / 0.3f;
-          for (auto& uv : number.uvs) uv.y() *= v_scale;
-          scene.static_meshes.push_back(number);
+          scene.static_meshes.push_back(Decal("bay_number",
+                                              t.bay_numbers[bay_number++ % t.bay_numbers.size()],
+                                              Vec3f(x0 + 0.7f, std::min(y_near, y_far), kPaintLift),
+                                              Vec3f(1.2f, 0, 0), Vec3f(0, 0.3f, 0)));
         }
         if (uni(bay_rng) >= o.bay_occupancy) continue;
         const float cx = x0 + 0.5f * static_cast<float>(kBayWidth);

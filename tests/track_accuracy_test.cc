@@ -39,6 +39,13 @@ CameraRig OneCamera() {
 // The body drives along y at 1 m/s past a wall at x = 5, which the camera looks at.
 SE3 BodyAt(double t) { return SE3(Quat::Identity(), Vec3(0, t, 0)); }
 
+// The truth of BodyAt at 200 Hz from 0 to `last` / 200 s.
+std::vector<StampedPose> TruthTo(int last) {
+  std::vector<StampedPose> gt;
+  for (int i = 0; i <= last; ++i) gt.push_back({0.005 * i, BodyAt(0.005 * i)});
+  return gt;
+}
+
 // Range along each pixel's ray to the wall, seen from T_w_b; right of `edge_column` a surface
 // at half that range.
 cv::Mat WallRange(const CameraRig& rig, const SE3& T_w_b, int edge_column) {
@@ -80,9 +87,7 @@ using Observe =
 Outcome Track(const Observe& observe, int edge_column = 1000) {
   const CameraRig rig = OneCamera();
   const CameraCalibration& cal = rig.cameras[0];
-  std::vector<StampedPose> gt;
-  for (int i = 0; i <= 400; ++i) gt.push_back({0.005 * i, BodyAt(0.005 * i)});
-  TrackAccuracy acc(rig, gt);
+  TrackAccuracy acc(rig, TruthTo(400));
   const auto model = MakeCameraModel(cal, "test");
   const std::vector<Vec2> first = {{144, 108}, {128, 128}, {120, 116}};
   std::vector<Vec3> points;
@@ -194,9 +199,7 @@ double ReadSpeedDrift(double alpha, TrackAccuracy::DriftPixels pixels, double no
   std::normal_distribution<double> noise(0.0, noise_px > 0 ? noise_px : 1.0);
   const CameraRig rig = OneCamera();
   const CameraCalibration& cal = rig.cameras[0];
-  std::vector<StampedPose> gt;
-  for (int i = 0; i <= 600; ++i) gt.push_back({0.005 * i, BodyAt(0.005 * i)});
-  TrackAccuracy acc(rig, gt);
+  TrackAccuracy acc(rig, TruthTo(600));
   const auto model = MakeCameraModel(cal, "test");
   std::vector<Vec3> points;
   for (int i = 0; i < 30; ++i) points.emplace_back(5.0, 0.6 + 0.03 * i, -0.8 + 0.055 * i);
@@ -326,8 +329,7 @@ std::map<uint64_t, std::vector<Vec2>> Transplanted(TrackOracleMode mode, const V
                                                    int edge_column = 1000, double noise_px = 0.0) {
   const CameraRig rig = OneCamera();
   const CameraCalibration& cal = rig.cameras[0];
-  std::vector<StampedPose> gt;
-  for (int i = 0; i <= 400; ++i) gt.push_back({0.005 * i, BodyAt(0.005 * i)});
+  const std::vector<StampedPose> gt = TruthTo(400);
   TrackOracleOptions oo;
   oo.mode = mode;
   oo.seed = 7;
