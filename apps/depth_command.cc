@@ -32,7 +32,16 @@ struct TrainOptions {
   double every = 1.0, accumulate = 0.4, lr = 1e-3;
   int steps = 5000, batch = 8, threads = 1, log_every = 250;
   uint64_t seed = 7;
-  depth::DepthNetworkOptions net;
+  depth::DepthNetworkOptions net = [] {
+    depth::DepthNetworkOptions n;
+    n.uncertainty = true;
+    return n;
+  }();
+  depth::DepthAugmentation augment = [] {
+    depth::DepthAugmentation a;
+    a.enabled = true;
+    return a;
+  }();
 };
 
 sim::Simulation MakeSim(const std::string& scenario, const std::string& root,
@@ -54,7 +63,16 @@ struct EvalResult {
   std::vector<depth::DepthErrors> per_camera;
   std::vector<depth::DepthErrors> bins;  // truth in (kBinEdges[k], kBinEdges[k + 1]]
   double ms_per_camera = 0.0;
+  // The uncertainty output, within 10 m: per band of the predicted relative sigma, the share
+  // of pixels in it, their AbsRel, and the share whose |log error| is within their sigma (a
+  // Laplace distribution puts 1 - exp(-sqrt 2) = 0.757 there).
+  struct SigmaBand {
+    double pixels = 0, abs_rel = 0, covered = 0;
+  };
+  std::vector<SigmaBand> sigma_bands;  // sigma in (kSigmaEdges[k], kSigmaEdges[k + 1]]
 };
+constexpr double kSigmaEdges[] = {0.0, 0.05, 0.1, 0.2, 1e9};
+constexpr int kSigmaBands = 4;
 
 cv::Mat InverseColour(const cv::Mat& range) {
   cv::Mat inv(range.size(), CV_8U, cv::Scalar(0));
@@ -83,8 +101,25 @@ EvalResult Evaluate(depth::LearnedDepth& ld, const std::vector<sim::DepthDataFra
     acc.log_bias = (acc.log_bias * n0 + e.log_bias * n1) / n;
     acc.pixels += e.pixels;
   };
+  if (ld.has_uncertainty()) r.sigma_bands.resize(kSigmaBands);
   for (const sim::DepthDataFrame& f : frames) {
-    const std::vector<cv::Mat> ranges = ld.Infer(f.images);
+    std::vector<cv::Mat> sigmas;
+    const std::vector<cv::Mat> ranges = ld.Infer(f.images, &sigmas);
+    for (size_t i = 0; i < sigmas.size() && !r.sigma_bands.empty(); ++i) {
+      if (sigmas[i].empty()) continue;
+      for (int v = 0; v < ranges[i].rows; ++v)
+        for (int u = 0; u < ranges[i].cols; ++u) {
+          const float d = ranges[i].at<float>(v, u), g = f.truth[i].at<float>(v, u),
+                      s = sigmas[i].at<float>(v, u);
+          if (!(d > 0 && g > 0 && g <= 10.0 && s > 0)) continue;
+          int k = 0;
+          while (k + 1 < kSigmaBands && s > kSigmaEdges[k + 1]) ++k;
+          EvalResult::SigmaBand& b = r.sigma_bands[k];
+          b.pixels += 1;
+          b.abs_rel += std::abs(d - g) / g;
+          b.covered += std::abs(std::log(d / g)) <= s ? 1 : 0;
+        }
+    }
     if (r.per_camera.size() < ranges.size()) r.per_camera.resize(ranges.size());
     if (!images_dir.empty()) {
       // Per camera a row: the image, the true inverse range, the network's (same colours).
@@ -173,6 +208,14 @@ void AddDepthCommand(CLI::App& app) {
   train->add_option("--width", o->net.input_width, "Input width")->capture_default_str();
   train->add_option("--height", o->net.input_height, "Input height")->capture_default_str();
   train->add_option("--log-every", o->log_every, "Steps between log lines")->capture_default_str();
+  train
+      ->add_flag("--uncertainty,!--no-uncertainty", o->net.uncertainty,
+                 "Second output: each pixel's Laplace scale of log range, trained by its NLL")
+      ->capture_default_str();
+  train
+      ->add_flag("--augment,!--no-augment", o->augment.enabled,
+                 "Photometric augmentation: contrast, saturation, read noise, blur")
+      ->capture_default_str();
   train->callback([o]() {
     const auto t0 = Clock::now();
     depth::DepthNetwork::SetThreads(o->threads);
@@ -210,9 +253,11 @@ void AddDepthCommand(CLI::App& app) {
     std::printf("data: %zu training images, %zu validation frames in %.1f s\n", samples.size(),
                 val.size(), data_s);
     depth::DepthNetwork net(o->net, o->seed);
-    std::printf("network: %lld parameters, input %dx%d, output %dx%d\n",
+    std::printf("network: %lld parameters, input %dx%d, output %dx%d%s%s\n",
                 static_cast<long long>(net.parameter_count()), o->net.input_width,
-                o->net.input_height, net.output_width(), net.output_height());
+                o->net.input_height, net.output_width(), net.output_height(),
+                o->net.uncertainty ? ", with its uncertainty" : "",
+                o->augment.enabled ? ", augmented" : "");
     std::fflush(stdout);
     std::mt19937_64 rng(o->seed);
     std::vector<size_t> order(samples.size());
@@ -233,7 +278,7 @@ void AddDepthCommand(CLI::App& app) {
       }
       const double lr =
           o->lr * (0.05 + 0.95 * 0.5 * (1.0 + std::cos(M_PI * (step - 1) / std::max(1, o->steps))));
-      running += net.TrainStep(batch, lr);
+      running += net.TrainStep(batch, lr, true, o->augment);
       ++running_n;
       if (step % o->log_every == 0 || step == o->steps) {
         std::printf("step %d/%d: loss %.4f (lr %.2e, %.0f s)", step, o->steps, running / running_n,
@@ -344,6 +389,17 @@ void AddDepthCommand(CLI::App& app) {
       std::printf("  %g-%g m: %s\n", kBinEdges[k], kBinEdges[k + 1], ErrorsLine(r.bins[k]).c_str());
     for (size_t i = 0; i < r.per_camera.size(); ++i)
       std::printf("  cam%zu: %s\n", i, ErrorsLine(r.per_camera[i]).c_str());
+    double band_pixels = 0;
+    for (const auto& b : r.sigma_bands) band_pixels += b.pixels;
+    for (int k = 0; k < static_cast<int>(r.sigma_bands.size()); ++k) {
+      const auto& b = r.sigma_bands[k];
+      if (!b.pixels) continue;
+      std::printf(
+          "  predicted sigma %g-%g (within 10 m): %.1f %% of pixels, AbsRel %.3f, %.3f within "
+          "their sigma\n",
+          kSigmaEdges[k], std::min(kSigmaEdges[k + 1], 9.99), 100.0 * b.pixels / band_pixels,
+          b.abs_rel / b.pixels, b.covered / b.pixels);
+    }
     if (!e->json.empty()) {
       std::ofstream j(e->json);
       auto obj = [](const depth::DepthErrors& x) {
@@ -363,6 +419,14 @@ void AddDepthCommand(CLI::App& app) {
           << ", \"to_m\": " << kBinEdges[k + 1] << ", \"errors\": " << obj(r.bins[k]) << "}";
       j << "],\n \"per_camera\": [";
       for (size_t i = 0; i < r.per_camera.size(); ++i) j << (i ? ", " : "") << obj(r.per_camera[i]);
+      j << "],\n \"sigma_bands_within_10m\": [";
+      for (int k = 0; k < static_cast<int>(r.sigma_bands.size()); ++k) {
+        const auto& b = r.sigma_bands[k];
+        j << (k ? ", " : "") << "{\"from\": " << kSigmaEdges[k]
+          << ", \"to\": " << std::min(kSigmaEdges[k + 1], 1e3) << ", \"pixels\": " << b.pixels
+          << ", \"abs_rel\": " << (b.pixels ? b.abs_rel / b.pixels : 0.0)
+          << ", \"within_sigma\": " << (b.pixels ? b.covered / b.pixels : 0.0) << "}";
+      }
       j << "]}\n";
     }
   });
@@ -440,10 +504,11 @@ void AddDepthCommand(CLI::App& app) {
   info->callback([info_path]() {
     const depth::DepthNetwork net = depth::DepthNetwork::Load(*info_path);
     const depth::DepthNetworkOptions& x = net.options();
-    std::printf("%s: %lld parameters, input %dx%d, output %dx%d, channels %d, range %.2f-%.1f m\n",
-                info_path->c_str(), static_cast<long long>(net.parameter_count()), x.input_width,
-                x.input_height, net.output_width(), net.output_height(), x.channels, x.min_range,
-                x.max_range);
+    std::printf(
+        "%s: %lld parameters, input %dx%d, output %dx%d, channels %d, range %.2f-%.1f m, %s\n",
+        info_path->c_str(), static_cast<long long>(net.parameter_count()), x.input_width,
+        x.input_height, net.output_width(), net.output_height(), x.channels, x.min_range,
+        x.max_range, x.uncertainty ? "with an uncertainty output" : "range only");
   });
 }
 

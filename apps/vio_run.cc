@@ -576,6 +576,9 @@ VioRunOutput RunVioJob(const VioRunInput& in) {
     const TrackRejections& tr = vio.estimator().track_rejections();
     j << "  \"tracks_rejected\": {\"outliers\": " << tr.outliers << ", \"slid\": " << tr.slid
       << ", \"slide_vetoed_frames\": " << tr.slide_vetoed_frames << "},\n";
+    const DepthHookCounts& dh = vio.estimator().depth_hook_counts();
+    j << "  \"depth_hook\": {\"offered\": " << dh.offered << ", \"adopted\": " << dh.adopted
+      << ", \"refused_sigma\": " << dh.refused_sigma << "},\n";
     j << "  \"final_state\": {\"velocity\": " << v3(st.v_w)
       << ", \"accel_bias\": " << v3(st.accel_bias) << ", \"gyro_bias\": " << v3(st.gyro_bias)
       << "},\n";

@@ -6,6 +6,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <random>
 
 #include "mfvins/camera/kannala_brandt.h"
 #include "mfvins/depth/depth_network.h"
@@ -150,6 +151,80 @@ TEST(DepthNetwork, ModelFileRoundTripAndBrokenFiles) {
   EXPECT_THROW(DepthNetwork::Load(junk), std::runtime_error);
   std::filesystem::remove(junk);
   std::filesystem::remove(path);
+}
+
+TEST(DepthNetwork, ItsUncertaintyGrowsWhereTheTargetsDisagree) {
+  if (!HaveTorch()) GTEST_SKIP() << "built without LibTorch";
+  DepthNetwork::SetThreads(1);
+  DepthNetworkOptions o;
+  o.input_width = 64, o.input_height = 48, o.channels = 8;
+  o.uncertainty = true;
+  const auto cam = FrontCamera();
+  std::vector<DepthSample> batch = TinyBatch(*cam, o);
+  // The right half of every target is off by a random 30 % (log-normal), the left half exact:
+  // a network with an uncertainty output should say the right half is less certain.
+  std::mt19937_64 rng(11);
+  std::normal_distribution<double> n(0.0, 0.3);
+  for (DepthSample& s : batch)
+    for (int v = 0; v < s.target.rows; ++v)
+      for (int u = s.target.cols / 2; u < s.target.cols; ++u)
+        if (s.target.at<float>(v, u) > 0)
+          s.target.at<float>(v, u) *= static_cast<float>(std::exp(n(rng)));
+  std::vector<const DepthSample*> b;
+  for (const auto& s : batch) b.push_back(&s);
+  DepthNetwork net(o, 3);
+  for (int i = 0; i < 150; ++i) net.TrainStep(b, 3e-3, false);
+  std::vector<cv::Mat> sigma;
+  net.Predict({batch[0].input}, &sigma);
+  ASSERT_EQ(sigma.size(), 1u);
+  ASSERT_FALSE(sigma[0].empty());
+  double left = 0, right = 0;
+  int nl = 0, nr = 0;
+  for (const DepthSample& s : batch)
+    for (int v = 0; v < s.target.rows; ++v)
+      for (int u = 0; u < s.target.cols; ++u) {
+        if (!(s.target.at<float>(v, u) > 0)) continue;
+        (u < s.target.cols / 2 ? left : right) += sigma[0].at<float>(v, u);
+        ++(u < s.target.cols / 2 ? nl : nr);
+      }
+  ASSERT_GT(nl, 20);
+  ASSERT_GT(nr, 20);
+  left /= nl, right /= nr;
+  std::printf("predicted relative sigma: %.3f on the exact half, %.3f on the noisy half\n", left,
+              right);
+  EXPECT_GT(right, 1.5 * left);
+  // A network without the output gives no sigma.
+  DepthNetworkOptions plain = o;
+  plain.uncertainty = false;
+  const DepthNetwork p(plain, 3);
+  p.Predict({batch[0].input}, &sigma);
+  ASSERT_EQ(sigma.size(), 1u);
+  EXPECT_TRUE(sigma[0].empty());
+}
+
+TEST(DepthNetwork, TheUncertaintyOutputSurvivesTheModelFile) {
+  if (!HaveTorch()) GTEST_SKIP() << "built without LibTorch";
+  DepthNetwork::SetThreads(1);
+  DepthNetworkOptions o;
+  o.input_width = 64, o.input_height = 32, o.channels = 4;
+  o.uncertainty = true;
+  const DepthNetwork net(o, 5);
+  const std::string path =
+      (std::filesystem::temp_directory_path() / "mfvins_depth_unc.pt").string();
+  net.Save(path);
+  const DepthNetwork back = DepthNetwork::Load(path);
+  std::filesystem::remove(path);
+  EXPECT_TRUE(back.options().uncertainty);
+  cv::Mat x(32, 64, CV_32FC4);
+  cv::randu(x, -1, 1);
+  std::vector<cv::Mat> sa, sb;
+  const cv::Mat a = net.Predict({x}, &sa)[0], b2 = back.Predict({x}, &sb)[0];
+  EXPECT_EQ(cv::norm(a, b2, cv::NORM_INF), 0.0);
+  ASSERT_FALSE(sa[0].empty());
+  EXPECT_EQ(cv::norm(sa[0], sb[0], cv::NORM_INF), 0.0);
+  double lo, hi;
+  cv::minMaxLoc(sa[0], &lo, &hi);
+  EXPECT_GT(lo, 0.0);
 }
 
 TEST(LearnedDepth, FullResolutionRangesZeroOutsideTheLens) {

@@ -493,5 +493,68 @@ TEST(EstimatorRealData, EurocStandingStillGetsPosesFromTheStartAndStaysPut) {
   EXPECT_LT(worst, 0.01);
 }
 
+// The depth hook with a source that says how uncertain each range is (the learned network's
+// uncertainty output): the synthetic tracks' true ranges, scaled by range_factor, each handed
+// with a relative sigma.
+struct DepthHookRun {
+  DepthHookCounts counts;
+  EvalResult eval;
+};
+DepthHookRun RunWithDepth(float sigma_rel, double range_factor, EstimatorOptions eo) {
+  sim::SimulationOptions so;
+  so.render = false;
+  so.duration = 12.0;
+  sim::Simulation sim(sim::LoadScenario(test::SourceDir() + "/scenarios/driving_case1_smoke.yaml",
+                                        test::SourceDir()),
+                      so);
+  test::SyntheticTrackOptions to;
+  to.per_camera = 40;
+  test::SyntheticTracks tracks(sim, to);
+  eo.use_depth = true;
+  Estimator est(tracks.rig(), sim.imu_calibration(), eo);
+  std::vector<StampedPose> traj, gt;
+  size_t imu_i = 0;
+  const auto& imu = sim.imu();
+  for (double t_cam : sim.FrameTimes()) {
+    while (imu_i < imu.size() && imu[imu_i].t <= t_cam + 0.03) {
+      const auto& m = imu[imu_i++];
+      est.AddImu({sim.ToNs(m.t), m.gyro, m.accel});
+    }
+    const FeatureFrame ff = tracks.Frame(t_cam);
+    est.AddFrame(ff, tracks.RangeMaps(ff, t_cam, sigma_rel, range_factor));
+    if (est.State().initialized) traj.push_back({t_cam, est.State().T_w_b});
+  }
+  for (double t = 0; t <= sim.duration(); t += 0.01) gt.push_back({t, sim.trajectory().Pose(t)});
+  DepthHookRun r;
+  r.counts = est.depth_hook_counts();
+  if (traj.size() > 10) r.eval = EvaluateTrajectory(traj, gt, AlignMode::kPosYaw);
+  return r;
+}
+
+TEST(EstimatorDepthHook, TheSourcesSigmaGatesTheRangeAndWeighsItsFactor) {
+  EstimatorOptions gate;
+  gate.depth_max_sigma_rel = 0.1;
+  // Ranges the source is sure of pass the gate; ranges it doubts are refused, every one.
+  const DepthHookRun sure = RunWithDepth(0.02f, 1.0, gate);
+  EXPECT_GT(sure.counts.offered, 100);
+  EXPECT_GT(sure.counts.adopted, sure.counts.offered / 4);
+  EXPECT_EQ(sure.counts.refused_sigma, 0);
+  const DepthHookRun doubtful = RunWithDepth(0.3f, 1.0, gate);
+  EXPECT_GT(doubtful.counts.offered, 100);
+  EXPECT_EQ(doubtful.counts.refused_sigma, doubtful.counts.offered);
+  EXPECT_EQ(doubtful.counts.adopted, 0);
+  // A factor weighed by the source's sigma: ranges 15 % long that claim 1 % pull the scale
+  // off; the same ranges claiming 30 % (their real error) pull far less.
+  EstimatorOptions factor;
+  factor.depth_sigma_from_source = true;
+  const DepthHookRun overconfident = RunWithDepth(0.01f, 1.15, factor);
+  const DepthHookRun honest = RunWithDepth(0.3f, 1.15, factor);
+  std::printf("ranges 15 %% long as a factor: claiming 1 %%: %s; claiming 30 %%: %s\n",
+              EvalSummaryLine(overconfident.eval).c_str(), EvalSummaryLine(honest.eval).c_str());
+  ASSERT_GT(overconfident.eval.ate_rmse_m, 0.0);
+  ASSERT_GT(honest.eval.ate_rmse_m, 0.0);
+  EXPECT_LT(honest.eval.ate_rmse_m, 0.5 * overconfident.eval.ate_rmse_m);
+}
+
 }  // namespace
 }  // namespace mfvins

@@ -20,7 +20,7 @@ torch::nn::Conv2dOptions Conv3(int in, int out, int stride = 1) {
 // concatenation with the encoder level of the same size, one 3x3 convolution; the head
 // predicts at the first level (half the input resolution).
 struct NetImpl : torch::nn::Module {
-  explicit NetImpl(int c) {
+  NetImpl(int c, int outputs) {
     const int c1 = c, c2 = 2 * c, c3 = 4 * c, c4 = 6 * c;
     e1a = register_module("e1a", torch::nn::Conv2d(Conv3(4, c1, 2)));
     e1b = register_module("e1b", torch::nn::Conv2d(Conv3(c1, c1)));
@@ -33,7 +33,7 @@ struct NetImpl : torch::nn::Module {
     d3 = register_module("d3", torch::nn::Conv2d(Conv3(c4 + c3, c3)));
     d2 = register_module("d2", torch::nn::Conv2d(Conv3(c3 + c2, c2)));
     d1 = register_module("d1", torch::nn::Conv2d(Conv3(c2 + c1, c1)));
-    head = register_module("head", torch::nn::Conv2d(Conv3(c1, 1)));
+    head = register_module("head", torch::nn::Conv2d(Conv3(c1, outputs)));
   }
   static torch::Tensor Up(const torch::Tensor& x, const torch::Tensor& like) {
     return F::interpolate(x, F::InterpolateFuncOptions()
@@ -41,7 +41,8 @@ struct NetImpl : torch::nn::Module {
                                  .mode(torch::kBilinear)
                                  .align_corners(false));
   }
-  // Returns the pre-sigmoid logits at half resolution.
+  // Returns, at half resolution, the pre-sigmoid logits of inverse range (channel 0) and, with
+  // the uncertainty output, the pre-softplus Laplace scale of log range (channel 1).
   torch::Tensor forward(const torch::Tensor& x) {
     const torch::Tensor a = torch::elu(e1b(torch::elu(e1a(x))));
     const torch::Tensor b = torch::elu(e2b(torch::elu(e2a(a))));
@@ -77,14 +78,40 @@ struct DepthNetwork::Impl {
 
   double inv_min() const { return 1.0 / options.max_range; }
   double inv_max() const { return 1.0 / options.min_range; }
-  torch::Tensor InverseRange(const torch::Tensor& logits) const {
-    return inv_min() + (inv_max() - inv_min()) * torch::sigmoid(logits);
+  torch::Tensor InverseRange(const torch::Tensor& out) const {
+    return inv_min() + (inv_max() - inv_min()) * torch::sigmoid(out.slice(1, 0, 1));
+  }
+  // The Laplace scale b of log range (> 0), from the second output channel.
+  static torch::Tensor LogRangeScale(const torch::Tensor& out) {
+    return kMinScale + F::softplus(out.slice(1, 1, 2));
+  }
+  static constexpr double kMinScale = 0.005;
+  double Uniform(double lo, double hi) {
+    return lo + (hi - lo) * std::uniform_real_distribution<double>(0.0, 1.0)(rng);
+  }
+  // The gray channel of one input (1 x H x W) changed as a camera might have seen it
+  // differently; pixels outside the lens (zero bearing) stay zero.
+  torch::Tensor Augment(const torch::Tensor& gray, const torch::Tensor& valid,
+                        const DepthAugmentation& a) {
+    torch::Tensor g = gray * Uniform(a.gain_min, a.gain_max);
+    // Saturation: a bright lamp or a sunlit patch clips at the sensor's top.
+    g = torch::clamp_max(g, Uniform(1.5, 4.0));
+    g = g + torch::randn_like(g) * Uniform(0.0, a.noise_max);
+    if (Uniform(0.0, 1.0) < a.blur_probability)
+      g = F::avg_pool2d(g.unsqueeze(0),
+                        F::AvgPool2dFuncOptions(3).stride(1).padding(1).count_include_pad(false))
+              .squeeze(0);
+    return g * valid;
   }
   torch::Tensor Batch(const std::vector<const DepthSample*>& batch, bool targets,
-                      const std::vector<bool>& flip) const {
+                      const std::vector<bool>& flip, const DepthAugmentation* augment = nullptr) {
     std::vector<torch::Tensor> t;
     for (size_t i = 0; i < batch.size(); ++i) {
       torch::Tensor x = targets ? ToTensor(batch[i]->target, 1) : ToTensor(batch[i]->input, 4);
+      if (!targets && augment && augment->enabled) {
+        const torch::Tensor valid = (x.slice(0, 1, 4).abs().sum(0, true) > 0).to(torch::kFloat32);
+        x = torch::cat({Augment(x.slice(0, 0, 1), valid, *augment), x.slice(0, 1, 4)}, 0);
+      }
       if (flip[i]) {
         // Mirror the image (and target); the bearing channels are symmetric as they are.
         if (targets) {
@@ -98,20 +125,27 @@ struct DepthNetwork::Impl {
     return torch::stack(t);
   }
   torch::Tensor LossTensor(const std::vector<const DepthSample*>& batch,
-                           const std::vector<bool>& flip) {
+                           const std::vector<bool>& flip,
+                           const DepthAugmentation* augment = nullptr) {
     for (const DepthSample* s : batch) {
       if (s->input.type() != CV_32FC4 || s->input.rows != options.input_height ||
           s->input.cols != options.input_width || s->target.type() != CV_32F ||
           s->target.rows != options.input_height / 2 || s->target.cols != options.input_width / 2)
         throw std::invalid_argument("DepthNetwork: a sample's input or target has the wrong size");
     }
-    const torch::Tensor x = Batch(batch, false, flip);
+    const torch::Tensor x = Batch(batch, false, flip, augment);
     const torch::Tensor target = Batch(batch, true, flip);
-    const torch::Tensor inv = InverseRange(net->forward(x));
+    const torch::Tensor out = net->forward(x);
+    const torch::Tensor inv = InverseRange(out);
     const torch::Tensor mask = (target > 0).to(torch::kFloat32);
     const torch::Tensor log_target = torch::log(torch::clamp_min(target, 1e-3));
-    const torch::Tensor data = (torch::abs(-torch::log(inv) - log_target) * mask).sum() /
-                               torch::clamp_min(mask.sum(), 1.0);
+    torch::Tensor per_pixel = torch::abs(-torch::log(inv) - log_target);
+    if (options.uncertainty) {
+      // Laplace negative log-likelihood of log range (up to log 2).
+      const torch::Tensor b = LogRangeScale(out);
+      per_pixel = per_pixel / b + torch::log(b);
+    }
+    const torch::Tensor data = (per_pixel * mask).sum() / torch::clamp_min(mask.sum(), 1.0);
     // Edge-aware smoothness of log inverse range at output resolution.
     const torch::Tensor gray = F::avg_pool2d(x.slice(1, 0, 1), F::AvgPool2dFuncOptions(2));
     const torch::Tensor li = torch::log(inv);
@@ -132,7 +166,7 @@ DepthNetwork::DepthNetwork(const DepthNetworkOptions& options, uint64_t seed)
   impl_->options = options;
   torch::manual_seed(seed);
   impl_->rng.seed(seed);
-  impl_->net = Net(options.channels);
+  impl_->net = Net(options.channels, options.uncertainty ? 2 : 1);
 }
 
 DepthNetwork::~DepthNetwork() = default;
@@ -153,10 +187,11 @@ void DepthNetwork::Save(const std::string& path) const {
   torch::serialize::OutputArchive archive;
   impl_->net->save(archive);
   const DepthNetworkOptions& o = impl_->options;
-  archive.write("mfvins_depth_options",
-                torch::tensor({1.0, double(o.input_width), double(o.input_height),
-                               double(o.channels), o.min_range, o.max_range, o.smoothness},
-                              torch::kFloat64));
+  archive.write(
+      "mfvins_depth_options",
+      torch::tensor({2.0, double(o.input_width), double(o.input_height), double(o.channels),
+                     o.min_range, o.max_range, o.smoothness, o.uncertainty ? 1.0 : 0.0},
+                    torch::kFloat64));
   try {
     archive.save_to(path);
   } catch (const c10::Error&) {
@@ -176,8 +211,10 @@ DepthNetwork DepthNetwork::Load(const std::string& path) {
   } catch (const c10::Error&) {
     throw std::runtime_error(path + ": not an MFVINS depth model (or a damaged one)");
   }
-  if (meta.dim() != 1 || meta.numel() != 7 || meta[0].item<double>() != 1.0)
-    throw std::runtime_error(path + ": depth model of an unknown version");
+  // Version 1: seven entries, no uncertainty output; version 2 adds its flag.
+  const bool v1 = meta.dim() == 1 && meta.numel() == 7 && meta[0].item<double>() == 1.0;
+  const bool v2 = meta.dim() == 1 && meta.numel() == 8 && meta[0].item<double>() == 2.0;
+  if (!v1 && !v2) throw std::runtime_error(path + ": depth model of an unknown version");
   DepthNetworkOptions o;
   o.input_width = static_cast<int>(meta[1].item<double>());
   o.input_height = static_cast<int>(meta[2].item<double>());
@@ -185,6 +222,7 @@ DepthNetwork DepthNetwork::Load(const std::string& path) {
   o.min_range = meta[4].item<double>();
   o.max_range = meta[5].item<double>();
   o.smoothness = meta[6].item<double>();
+  o.uncertainty = v2 && meta[7].item<double>() != 0.0;
   DepthNetwork net(o);
   try {
     net.impl_->net->load(archive);
@@ -194,8 +232,10 @@ DepthNetwork DepthNetwork::Load(const std::string& path) {
   return net;
 }
 
-std::vector<cv::Mat> DepthNetwork::Predict(const std::vector<cv::Mat>& inputs) const {
+std::vector<cv::Mat> DepthNetwork::Predict(const std::vector<cv::Mat>& inputs,
+                                           std::vector<cv::Mat>* sigma_rel) const {
   std::vector<cv::Mat> out;
+  if (sigma_rel) sigma_rel->clear();
   if (inputs.empty()) return out;
   torch::NoGradGuard no_grad;
   impl_->net->eval();
@@ -205,12 +245,19 @@ std::vector<cv::Mat> DepthNetwork::Predict(const std::vector<cv::Mat>& inputs) c
       throw std::invalid_argument("DepthNetwork::Predict: input of the wrong size or type");
     t.push_back(ToTensor(m, 4));
   }
-  const torch::Tensor range =
-      (1.0 / impl_->InverseRange(impl_->net->forward(torch::stack(t)))).contiguous();
+  const torch::Tensor net_out = impl_->net->forward(torch::stack(t));
+  const torch::Tensor range = (1.0 / impl_->InverseRange(net_out)).contiguous();
+  torch::Tensor sigma;
+  if (sigma_rel && options().uncertainty)
+    sigma = (std::sqrt(2.0) * Impl::LogRangeScale(net_out)).contiguous();
+  auto to_mat = [](const torch::Tensor& x) {
+    cv::Mat m(static_cast<int>(x.size(1)), static_cast<int>(x.size(2)), CV_32F);
+    std::memcpy(m.data, x.data_ptr<float>(), sizeof(float) * m.total());
+    return m;
+  };
   for (int64_t i = 0; i < range.size(0); ++i) {
-    cv::Mat m(static_cast<int>(range.size(2)), static_cast<int>(range.size(3)), CV_32F);
-    std::memcpy(m.data, range[i].data_ptr<float>(), sizeof(float) * m.total());
-    out.push_back(m);
+    out.push_back(to_mat(range[i]));
+    if (sigma_rel) sigma_rel->push_back(sigma.defined() ? to_mat(sigma[i]) : cv::Mat());
   }
   return out;
 }
@@ -222,7 +269,7 @@ double DepthNetwork::Loss(const std::vector<const DepthSample*>& batch) const {
 }
 
 double DepthNetwork::TrainStep(const std::vector<const DepthSample*>& batch, double learning_rate,
-                               bool flip) {
+                               bool flip, const DepthAugmentation& augmentation) {
   if (batch.empty()) return 0.0;
   impl_->net->train();
   if (!impl_->optimizer)
@@ -234,7 +281,7 @@ double DepthNetwork::TrainStep(const std::vector<const DepthSample*>& batch, dou
   if (flip)
     for (size_t i = 0; i < flips.size(); ++i) flips[i] = (impl_->rng() & 1u) != 0;
   impl_->optimizer->zero_grad();
-  torch::Tensor loss = impl_->LossTensor(batch, flips);
+  torch::Tensor loss = impl_->LossTensor(batch, flips, &augmentation);
   loss.backward();
   impl_->optimizer->step();
   return loss.item<double>();

@@ -29,6 +29,22 @@ struct DepthNetworkOptions {
   int channels = 16;                         // first level; x1, x2, x4, x6 down the encoder
   double min_range = 0.3, max_range = 60.0;  // [m] the span of the output
   double smoothness = 0.02;                  // weight of the smoothness term in the loss
+  // A second output: each pixel's uncertainty, the scale b of a Laplace distribution of its
+  // log range, trained with that distribution's negative log-likelihood |e| / b + log b in place
+  // of the plain L1 (e the log-range error). The data term's minimizer per pixel is still the
+  // median, so the range stays as the L1 trains it; b learns where the network errs (edges,
+  // far or textureless surfaces). A model file without it (version 1) loads with false.
+  bool uncertainty = false;
+};
+
+// Photometric augmentation of the training images, drawn per image and step (the inputs are
+// already normalized by their own mean and spread, so a plain gain or offset changes nothing):
+// a contrast change, Gaussian read noise, and a blur (motion or defocus).
+struct DepthAugmentation {
+  bool enabled = false;
+  double gain_min = 0.7, gain_max = 1.3;  // of the normalized image, then clipped at +-3
+  double noise_max = 0.1;                 // sigma, uniform in [0, noise_max], of the spread
+  double blur_probability = 0.3;          // a 3 x 3 box blur
 };
 
 // A training sample: the network input and a sparse range target [m] at output resolution
@@ -61,14 +77,18 @@ class DepthNetwork {
   static void SetThreads(int threads);
 
   // Range maps [m] (CV_32F, output resolution), one per input (CV_32FC4, input resolution).
-  std::vector<cv::Mat> Predict(const std::vector<cv::Mat>& inputs) const;
+  // With `sigma_rel`, also each pixel's relative standard deviation of the range (sqrt(2) b,
+  // the Laplace scale of log range; CV_32F, output resolution), or empty Mats when the model
+  // has no uncertainty output.
+  std::vector<cv::Mat> Predict(const std::vector<cv::Mat>& inputs,
+                               std::vector<cv::Mat>* sigma_rel = nullptr) const;
   // Mean loss over a batch, without a step.
   double Loss(const std::vector<const DepthSample*>& batch) const;
   // One Adam step on the batch; returns the batch's loss before the step. Random horizontal
   // flips (image and target together; the bearing channels are left-right symmetric for a
   // centred lens) when `flip` is set.
   double TrainStep(const std::vector<const DepthSample*>& batch, double learning_rate,
-                   bool flip = true);
+                   bool flip = true, const DepthAugmentation& augmentation = {});
 
  private:
   struct Impl;

@@ -24,8 +24,14 @@ void DepthNetwork::Save(const std::string&) const { NoTorch(); }
 const DepthNetworkOptions& DepthNetwork::options() const { return impl_->options; }
 int64_t DepthNetwork::parameter_count() const { return 0; }
 void DepthNetwork::SetThreads(int) {}
-std::vector<cv::Mat> DepthNetwork::Predict(const std::vector<cv::Mat>&) const { NoTorch(); }
+std::vector<cv::Mat> DepthNetwork::Predict(const std::vector<cv::Mat>&,
+                                           std::vector<cv::Mat>*) const {
+  NoTorch();
+}
 double DepthNetwork::Loss(const std::vector<const DepthSample*>&) const { NoTorch(); }
-double DepthNetwork::TrainStep(const std::vector<const DepthSample*>&, double, bool) { NoTorch(); }
+double DepthNetwork::TrainStep(const std::vector<const DepthSample*>&, double, bool,
+                               const DepthAugmentation&) {
+  NoTorch();
+}
 
 }  // namespace mfvins::depth

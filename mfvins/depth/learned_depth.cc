@@ -35,7 +35,8 @@ LearnedDepth::LearnedDepth(DepthNetwork network, const CameraRig& rig)
   AddCameras(ptrs);
 }
 
-std::vector<cv::Mat> LearnedDepth::Infer(const std::vector<cv::Mat>& images) {
+std::vector<cv::Mat> LearnedDepth::Infer(const std::vector<cv::Mat>& images,
+                                         std::vector<cv::Mat>* sigma_rel) {
   if (images.size() > makers_.size())
     throw std::invalid_argument("LearnedDepth::Infer: more images than cameras");
   const auto t0 = std::chrono::steady_clock::now();
@@ -46,8 +47,10 @@ std::vector<cv::Mat> LearnedDepth::Infer(const std::vector<cv::Mat>& images) {
     inputs.push_back(makers_[i].Make(images[i]));
     which.push_back(i);
   }
-  const std::vector<cv::Mat> ranges = network_.Predict(inputs);
+  std::vector<cv::Mat> sigmas;
+  const std::vector<cv::Mat> ranges = network_.Predict(inputs, sigma_rel ? &sigmas : nullptr);
   std::vector<cv::Mat> out(images.size());
+  if (sigma_rel) sigma_rel->assign(images.size(), cv::Mat());
   for (size_t k = 0; k < which.size(); ++k) {
     const size_t i = which[k];
     // Interpolate inverse range (smooth across the image), then invert.
@@ -57,6 +60,12 @@ std::vector<cv::Mat> LearnedDepth::Infer(const std::vector<cv::Mat>& images) {
     cv::Mat range = 1.0 / full;
     range.setTo(0.0f, valid_[i] == 0);
     out[i] = range;
+    if (sigma_rel && !sigmas[k].empty()) {
+      cv::Mat s;
+      cv::resize(sigmas[k], s, range.size(), 0, 0, cv::INTER_LINEAR);
+      s.setTo(0.0f, valid_[i] == 0);
+      (*sigma_rel)[i] = s;
+    }
   }
   total_ms_ +=
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();

@@ -19,7 +19,12 @@ class LearnedDepth {
   LearnedDepth(DepthNetwork network, const CameraRig& rig);
 
   // One range map per image (an empty Mat for an empty image), all cameras in one batch.
-  std::vector<cv::Mat> Infer(const std::vector<cv::Mat>& images);
+  // With `sigma_rel`, also each pixel's relative standard deviation of its range, at the same
+  // resolution (empty Mats when the network has no uncertainty output).
+  std::vector<cv::Mat> Infer(const std::vector<cv::Mat>& images,
+                             std::vector<cv::Mat>* sigma_rel = nullptr);
+  // The network says how uncertain each range is.
+  bool has_uncertainty() const { return network_.options().uncertainty; }
 
   const DepthNetwork& network() const { return network_; }
   // Mean milliseconds per camera image over every call so far.

@@ -37,21 +37,35 @@ void SE3ToBlock(const SE3& T, double* b) {
 
 // Range [m] at a pixel of a range image, 0 when there is none or the 3x3 neighbourhood spans
 // a depth edge (a corner on a silhouette could take either side's range).
-double SampleRange(const cv::Mat& range, const Vec2& px, double edge_rel, int radius) {
-  if (range.empty() || range.type() != CV_32F) return 0.0;
+// The range [m] at `px` of a depth source's map: CV_32F range, or CV_32FC2 (range, the
+// source's relative standard deviation of it). 0 where there is none or the neighbourhood
+// spreads by more than edge_rel (a depth edge). *sigma_rel gets the source's sigma (0: none).
+double SampleRange(const cv::Mat& range, const Vec2& px, double edge_rel, int radius,
+                   double* sigma_rel) {
+  *sigma_rel = 0.0;
+  if (range.empty() || (range.type() != CV_32F && range.type() != CV_32FC2)) return 0.0;
+  const bool with_sigma = range.type() == CV_32FC2;
+  auto at = [&](int v, int u) {
+    return with_sigma ? range.at<cv::Vec2f>(v, u)[0] : range.at<float>(v, u);
+  };
   const int u = static_cast<int>(std::lround(px.x())), v = static_cast<int>(std::lround(px.y()));
   if (u < radius || v < radius || u >= range.cols - radius || v >= range.rows - radius) return 0.0;
   float lo = std::numeric_limits<float>::max(), hi = 0.0f;
   for (int dv = -radius; dv <= radius; ++dv) {
     for (int du = -radius; du <= radius; ++du) {
-      const float d = range.at<float>(v + dv, u + du);
+      const float d = at(v + dv, u + du);
       if (!(d > 0.0f) || !std::isfinite(d)) return 0.0;
       lo = std::min(lo, d);
       hi = std::max(hi, d);
     }
   }
   if (hi - lo > edge_rel * lo) return 0.0;
-  return range.at<float>(v, u);
+  if (with_sigma) {
+    const float s = range.at<cv::Vec2f>(v, u)[1];
+    if (!(s > 0.0f) || !std::isfinite(s)) return 0.0;
+    *sigma_rel = s;
+  }
+  return at(v, u);
 }
 
 // Relative range factor on an inverse depth: r = (1 / lambda - D) / (rel D).
@@ -220,8 +234,9 @@ class SubspaceManifold final : public ceres::Manifold {
 struct Estimator::Observation {
   Vec2 px = Vec2::Zero();  // as measured
   Vec3 bearing = Vec3::UnitZ();
-  double range = 0.0;  // from a depth source, 0 = none
-  int age = 1;         // frames its feature had been tracked in, this one included
+  double range = 0.0;            // from a depth source, 0 = none
+  double range_sigma_rel = 0.0;  // the source's relative sigma of it, 0 = not given
+  int age = 1;                   // frames its feature had been tracked in, this one included
   // The same landmark seen by other cameras of this frame (cross-camera matches).
   struct CrossView {
     int camera = 0;
@@ -237,8 +252,9 @@ struct Estimator::Track {
   double inv_depth = 0.1;
   bool solved = false;
   bool from_depth = false;
-  bool reborn = false;  // its birth observation has left the window: reads no range again
-  int over_slide = 0;   // consecutive solves whose newest observation was beyond the slide limit
+  bool range_counted = false;  // its birth range is in depth_hook_counts_
+  bool reborn = false;         // its birth observation has left the window: reads no range again
+  int over_slide = 0;  // consecutive solves whose newest observation was beyond the slide limit
   // Rays on the landmark: its own camera's and every cross-camera view.
   int Views() const {
     int n = static_cast<int>(obs.size());
@@ -432,7 +448,7 @@ void Estimator::AddFrame(const FeatureFrame& ff, const std::vector<cv::Mat>& dep
     if (!ob.bearing.allFinite()) continue;
     if (options_.use_depth && static_cast<size_t>(o.camera) < depth.size()) {
       ob.range = SampleRange(depth[o.camera], o.px, options_.depth_edge_rel,
-                             options_.depth_edge_radius_px);
+                             options_.depth_edge_radius_px, &ob.range_sigma_rel);
     }
     auto it = tracks_.find(o.id);
     if (it != tracks_.end() && (it->second.start + static_cast<int>(it->second.obs.size()) != idx ||
@@ -875,9 +891,9 @@ void Estimator::Optimize(int iterations) {
       problem.AddResidualBlock(x.cost, loss_.get(), x.blocks);
     }
     for (CrossFactor& x : CrossFactors(t)) problem.AddResidualBlock(x.cost, loss_.get(), x.blocks);
-    if (options_.depth_sigma_rel > 0 && t.from_depth) {
+    if (const double rel = DepthFactorSigma(t); rel > 0) {
       problem.AddResidualBlock(new ceres::AutoDiffCostFunction<DepthResidual, 1, 1>(
-                                   new DepthResidual(t.obs[0].range, options_.depth_sigma_rel)),
+                                   new DepthResidual(t.obs[0].range, rel)),
                                depth_loss_.get(), &t.inv_depth);
     }
     problem.SetParameterLowerBound(&t.inv_depth, 0, 1.0 / options_.max_depth);
@@ -1335,10 +1351,26 @@ bool Estimator::RangeAgreesWithTrack(const Track& t, double D) const {
   return true;
 }
 
-void Estimator::AdoptAnchorRange(Track& t) const {
+double Estimator::DepthFactorSigma(const Track& t) const {
+  if (!t.from_depth) return 0.0;
+  const double source = t.obs[0].range_sigma_rel;
+  if (options_.depth_sigma_from_source && source > 0.0)
+    return std::max(source, options_.depth_sigma_rel);
+  return options_.depth_sigma_rel;
+}
+
+void Estimator::AdoptAnchorRange(Track& t) {
   if (t.reborn) return;
   const double D = t.obs[0].range;
-  t.from_depth = options_.use_depth && D > 0.0 && D < options_.depth_delta;
+  const bool refused_sigma =
+      options_.depth_max_sigma_rel > 0.0 && t.obs[0].range_sigma_rel > options_.depth_max_sigma_rel;
+  t.from_depth = options_.use_depth && D > 0.0 && D < options_.depth_delta && !refused_sigma;
+  const bool first = options_.use_depth && D > 0.0 && !t.range_counted;
+  if (first) {
+    t.range_counted = true;
+    ++depth_hook_counts_.offered;
+    if (refused_sigma) ++depth_hook_counts_.refused_sigma;
+  }
   if (t.from_depth && !t.solved) {
     if (!RangeAgreesWithTrack(t, D)) {
       t.from_depth = false;
@@ -1346,6 +1378,7 @@ void Estimator::AdoptAnchorRange(Track& t) const {
     }
     t.inv_depth = 1.0 / D;
     t.solved = true;
+    ++depth_hook_counts_.adopted;
   }
 }
 
@@ -1393,10 +1426,10 @@ void Estimator::MarginalizeOldest() {
       }
       for (CrossFactor& x : CrossFactors(t))
         res.push_back({std::shared_ptr<ceres::CostFunction>(x.cost), loss, x.blocks});
-      if (options_.depth_sigma_rel > 0 && t.from_depth) {
+      if (const double rel = DepthFactorSigma(t); rel > 0) {
         res.push_back({std::shared_ptr<ceres::CostFunction>(
                            new ceres::AutoDiffCostFunction<DepthResidual, 1, 1>(
-                               new DepthResidual(t.obs[0].range, options_.depth_sigma_rel))),
+                               new DepthResidual(t.obs[0].range, rel))),
                        depth_loss,
                        {&t.inv_depth}});
       }

@@ -152,7 +152,12 @@ struct EstimatorOptions {
   bool use_depth = false;
   double depth_delta = 20.0;     // [m] a range is adopted when 0 < D < delta
   double depth_sigma_rel = 0.0;  // > 0: depth factor with sigma = rel * D (0: init only)
-  double depth_huber = 1.0;      // Huber scale of the depth factor, in sigmas (0: none)
+  // A source that says how uncertain each range is (the learned network's uncertainty output):
+  // with depth_sigma_from_source the depth factor takes that sigma (depth_sigma_rel then its
+  // floor), and a range whose sigma exceeds depth_max_sigma_rel (> 0) is not adopted at all.
+  bool depth_sigma_from_source = false;
+  double depth_max_sigma_rel = 0.0;
+  double depth_huber = 1.0;  // Huber scale of the depth factor, in sigmas (0: none)
   // > 0: once the window is initialized, a range initializes a track only when the track has
   // this many observations and the later ones reproject within depth_check_px of it. This
   // keeps moving people and cars out, but needs a window whose scale is already right, so it
@@ -250,6 +255,13 @@ struct TrackRejections {
   int slide_vetoed_frames = 0;
 };
 
+// What the depth hook did with the ranges it was offered, once per track at its birth.
+struct DepthHookCounts {
+  int offered = 0;        // tracks born with a range (0 < D, no depth edge under the pixel)
+  int adopted = 0;        // of those, initialized from it (0 < D < delta, sigma gate passed)
+  int refused_sigma = 0;  // refused by depth_max_sigma_rel (the source's own uncertainty)
+};
+
 struct EstimatorState {
   bool initialized = false;
   int64_t t_ns = 0;
@@ -287,7 +299,8 @@ class Estimator {
 
   // IMU samples must arrive in time order and cover each frame before the frame is added.
   void AddImu(const ImuSample& sample);
-  // One frontend frame; `depth[c]` (optional, CV_32F range [m]) per camera.
+  // One frontend frame; `depth[c]` (optional) per camera: CV_32F range [m], or CV_32FC2 (range,
+  // the source's relative standard deviation of that range).
   void AddFrame(const FeatureFrame& frame, const std::vector<cv::Mat>& depth = {});
 
   EstimatorState State() const;                      // the newest frame
@@ -297,6 +310,7 @@ class Estimator {
   const EstimatorTimings& timings() const { return timings_; }
   const ImuConsistency& imu_consistency() const { return imu_consistency_; }
   const TrackRejections& track_rejections() const { return track_rejections_; }
+  const DepthHookCounts& depth_hook_counts() const { return depth_hook_counts_; }
   // The ids slide_px ended since the last call, in the order they ended.
   std::vector<uint64_t> TakeEndedTracks() { return std::exchange(newly_ended_, {}); }
   // Initialization attempts, resets and other notable moments, in order.
@@ -371,7 +385,9 @@ class Estimator {
 
   SE3 BodyPose(size_t k) const;
   SE3 CameraPose(size_t k, int camera) const;
-  void AdoptAnchorRange(Track& t) const;
+  void AdoptAnchorRange(Track& t);
+  // The relative sigma of a track's depth factor (0: no factor).
+  double DepthFactorSigma(const Track& t) const;
   // Whether the track's later observations agree with range D at its anchor (once the window
   // has poses): a feature on a moving person or car has a range but no fixed point.
   bool RangeAgreesWithTrack(const Track& t, double D) const;
@@ -422,6 +438,7 @@ class Estimator {
   EstimatorTimings timings_;
   ImuConsistency imu_consistency_;
   TrackRejections track_rejections_;
+  DepthHookCounts depth_hook_counts_;
   std::vector<EstimatorEvent> events_;
   int64_t last_init_event_ns_ = 0;
 };

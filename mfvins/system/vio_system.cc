@@ -217,7 +217,18 @@ VioSystem::Tracked VioSystem::Track(const FrameBundle& frame, const Vec3& gyro_b
   if (feature_filter) feature_filter(frame, &t.features);
   if (learned_depth_) {
     t0 = std::chrono::steady_clock::now();
-    t.ranges = learned_depth_->Infer(frame.images);
+    const bool with_sigma =
+        learned_depth_->has_uncertainty() &&
+        (config_.estimator.depth_sigma_from_source || config_.estimator.depth_max_sigma_rel > 0);
+    std::vector<cv::Mat> sigmas;
+    t.ranges = learned_depth_->Infer(frame.images, with_sigma ? &sigmas : nullptr);
+    // The estimator reads (range, relative sigma) from a two-channel map.
+    for (size_t i = 0; i < sigmas.size(); ++i) {
+      if (t.ranges[i].empty() || sigmas[i].empty()) continue;
+      cv::Mat both;
+      cv::merge(std::vector<cv::Mat>{t.ranges[i], sigmas[i]}, both);
+      t.ranges[i] = both;
+    }
     timings_.depth_ms += MsSince(t0);
     for (const cv::Mat& r : t.ranges) timings_.depth_images += r.empty() ? 0 : 1;
   }

@@ -6,8 +6,10 @@
 // frames carry the same fields the frontend fills (pixel, bearing, velocity).
 
 #include <algorithm>
+#include <cmath>
 #include <map>
 #include <memory>
+#include <opencv2/core.hpp>
 #include <random>
 #include <set>
 #include <vector>
@@ -59,6 +61,30 @@ class SyntheticTracks {
     length_.resize(o.cameras.size());
   }
   const CameraRig& rig() const { return rig_; }
+
+  // What a depth source would give for frame `ff` (taken at t_cam by Frame): per camera a
+  // CV_32FC2 map (range [m] times range_factor, sigma_rel) holding each feature's true range in
+  // the 3 x 3 pixels around its pixel, 0 elsewhere.
+  std::vector<cv::Mat> RangeMaps(const FeatureFrame& ff, double t_cam, float sigma_rel,
+                                 double range_factor = 1.0) const {
+    std::vector<cv::Mat> maps;
+    for (const CameraCalibration& cal : rig_.cameras)
+      maps.emplace_back(cal.height, cal.width, CV_32FC2, cv::Scalar::all(0));
+    for (const FeatureObservation& o : ff.features) {
+      const CameraCalibration& cal = rig_.cameras[o.camera];
+      const SE3 T_c_w =
+          (sim_.trajectory().Pose(t_cam + cal.timeshift_cam_imu) * cal.T_b_c()).Inverse();
+      const float r = static_cast<float>(range_factor * (T_c_w * points_[o.id / 16]).norm());
+      const int u = static_cast<int>(std::lround(o.px.x())),
+                v = static_cast<int>(std::lround(o.px.y()));
+      cv::Mat& m = maps[o.camera];
+      for (int dv = -1; dv <= 1; ++dv)
+        for (int du = -1; du <= 1; ++du)
+          if (u + du >= 0 && v + dv >= 0 && u + du < m.cols && v + dv < m.rows)
+            m.at<cv::Vec2f>(v + dv, u + du) = cv::Vec2f(r, sigma_rel);
+    }
+    return maps;
+  }
 
   FeatureFrame Frame(double t_cam) {
     FeatureFrame ff;
