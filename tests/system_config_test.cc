@@ -74,6 +74,9 @@ TEST(SystemConfig, DepthRowsAreTheirBaseRowsWithDepth) {
     EXPECT_EQ(a.estimator.robust_loss, d.estimator.robust_loss) << base;
     EXPECT_EQ(a.estimator.init_max_scale_sigma, d.estimator.init_max_scale_sigma) << base;
     EXPECT_EQ(a.estimator.max_iterations, d.estimator.max_iterations) << base;
+    // The learned depth rows weigh each range by the network's own uncertainty.
+    EXPECT_TRUE(d.estimator.depth_sigma_from_source) << base;
+    EXPECT_GT(d.estimator.depth_max_sigma_rel, 0.0) << base;
   }
 }
 

@@ -301,23 +301,23 @@ TEST_F(VioSmoke, EstimatorOnExactTracksGetsNoWorseWithMoreFeatures) {
 }
 
 // MFVINS(D) on the front camera alone: the learned depth (models/fisheye_depth.pt, trained on
-// other garages) initializes feature depths. The single-camera run is chaotic: on the host of
-// 2026-12-14 it measured 0.774 m (front: 1.62 m); on an AVX-512 host, whose OpenCV and Embree
-// kernels round differently, 1.914 m pipelined and 0.928 m sequential (front: 2.40 m pipelined,
-// 0.778 m sequential). Over noise seeds 0-4 it beats front on 3 of 5 seeds (medians 1.495 and
-// 1.409 m on seeds 0-2). So no gain over front is held here (docs/results.md,
-// "Learned depth"). The RGB-D pinhole baseline (front_pinhole_depth) had a test here too: on the
-// AVX-512 host neither it nor front_pinhole initializes on this smoke run (structure from motion on
-// the central 90 degrees fails during the 5 s of acceleration), so it is measured by `mfvins bench
-// --table 2 --quick` until its initialization is made robust.
+// other garages) initializes feature depths and keeps each as a factor of the network's own
+// uncertainty. Without that factor the single-camera run was chaotic (medians 1.4-1.5 m over
+// seeds 0-2, against front's 1.409 m; on an AVX-512 host, whose OpenCV and Embree kernels round
+// differently, 0.9-1.9 m). With it the network's ranges carry the metric scale the single
+// camera lacks, so the bound below is a gain over front, by about 3x. The RGB-D pinhole
+// baseline (front_pinhole_depth) had a test here too: on the AVX-512 host neither it nor
+// front_pinhole initializes on this smoke run (structure from motion on the central 90 degrees
+// fails during the 5 s of acceleration), so it is measured by `mfvins bench --table 2 --quick`
+// until its initialization is made robust.
 TEST_F(VioSmoke, FrontWithLearnedDepthTracksDrivingCase1) {
   const SmokeMedians m = RunSeeds("front_depth");
   EXPECT_LT(m.init_after_s, 3.0);  // 2.25 s on every seed
   EXPECT_EQ(m.max_resets, 0);      // none on any seed
-  // 0.454 / 1.043 / 1.323 m on seeds 0-2 with the network trained on front-surface targets
-  // (2026-12-25; 1.831 / 1.150 / 2.385 m with the one before, since ranges are read at birth
-  // only; front without depth: 1.409 m).
-  EXPECT_LT(m.ate_m, 2.5);
+  // 0.152 / 0.176 / 0.031 m on seeds 0-2 with each range kept as a factor of the network's own
+  // uncertainty (2026-12-25, docs/results.md "Depth that says how sure it is"); 0.454 / 1.043 /
+  // 1.323 m when the network only initialized a depth; front without depth: median 1.409 m.
+  EXPECT_LT(m.ate_m, 0.5);
 }
 
 // The depth hook judged apart from the network: omni with the renderer's exact range, kept as
