@@ -22,7 +22,7 @@ std::string Write(const std::string& name, const std::string& text) {
 
 TEST(SystemConfig, ShippedConfigurationsLoad) {
   for (const char* name : {"front_pinhole", "front", "front_rear", "omni", "front_rear_depth",
-                           "omni_depth", "euroc_stereo", "omni_overlap"}) {
+                           "omni_depth", "euroc_stereo", "omni_overlap", "omni_overlap_depth"}) {
     const SystemConfig c = LoadSystemConfig(test::SourceDir() + "/config/" + name + ".yaml");
     EXPECT_EQ(c.name, name);
     EXPECT_FALSE(c.cameras.empty());
@@ -56,7 +56,7 @@ TEST(SystemConfig, ShippedConfigurationsLoad) {
 // frontend and estimator of before three later changes, so omni_depth against omni measured
 // those changes as much as the depth.
 TEST(SystemConfig, DepthRowsAreTheirBaseRowsWithDepth) {
-  for (const std::string base : {"front", "front_rear", "omni"}) {
+  for (const std::string base : {"front", "front_rear", "omni", "omni_overlap"}) {
     const SystemConfig a = LoadSystemConfig(test::SourceDir() + "/config/" + base + ".yaml");
     const SystemConfig d = LoadSystemConfig(test::SourceDir() + "/config/" + base + "_depth.yaml");
     EXPECT_FALSE(a.estimator.use_depth) << base;
