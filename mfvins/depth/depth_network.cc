@@ -95,7 +95,7 @@ struct DepthNetwork::Impl {
                         const DepthAugmentation& a) {
     torch::Tensor g = gray * Uniform(a.gain_min, a.gain_max);
     // Saturation: a bright lamp or a sunlit patch clips at the sensor's top.
-    g = torch::clamp_max(g, Uniform(1.5, 4.0));
+    g = torch::clamp_max(g, Uniform(a.clip_min, a.clip_max));
     g = g + torch::randn_like(g) * Uniform(0.0, a.noise_max);
     if (Uniform(0.0, 1.0) < a.blur_probability)
       g = F::avg_pool2d(g.unsqueeze(0),

@@ -39,10 +39,12 @@ struct DepthNetworkOptions {
 
 // Photometric augmentation of the training images, drawn per image and step (the inputs are
 // already normalized by their own mean and spread, so a plain gain or offset changes nothing):
-// a contrast change, Gaussian read noise, and a blur (motion or defocus).
+// a contrast change, a clip at the top (a saturated lamp), Gaussian read noise, and a blur
+// (motion or defocus).
 struct DepthAugmentation {
   bool enabled = false;
-  double gain_min = 0.7, gain_max = 1.3;  // of the normalized image, then clipped at +-3
+  double gain_min = 0.7, gain_max = 1.3;  // of the normalized image
+  double clip_min = 1.5, clip_max = 4.0;  // then clipped above, uniform in [clip_min, clip_max]
   double noise_max = 0.1;                 // sigma, uniform in [0, noise_max], of the spread
   double blur_probability = 0.3;          // a 3 x 3 box blur
 };

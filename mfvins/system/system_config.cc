@@ -362,9 +362,10 @@ SystemConfig LoadSystemConfig(const std::string& path, const std::vector<std::st
   es.Get("depth_sigma_rel", &e.depth_sigma_rel);
   es.Get("depth_sigma_from_source", &e.depth_sigma_from_source);
   es.Get("depth_max_sigma_rel", &e.depth_max_sigma_rel);
-  if (!(e.depth_sigma_rel >= 0) || !(e.depth_max_sigma_rel >= 0))
-    throw ConfigError(path, "estimator.depth_max_sigma_rel",
-                      "depth_sigma_rel and depth_max_sigma_rel must be >= 0");
+  if (!(e.depth_sigma_rel >= 0))
+    throw ConfigError(path, "estimator.depth_sigma_rel", "must be >= 0");
+  if (!(e.depth_max_sigma_rel >= 0))
+    throw ConfigError(path, "estimator.depth_max_sigma_rel", "must be >= 0 (0: no gate)");
   es.Get("depth_huber", &e.depth_huber);
   es.Get("depth_check_observations", &e.depth_check_observations);
   es.Get("depth_check_px", &e.depth_check_px);

@@ -53,6 +53,13 @@ VioSystem::VioSystem(const CameraRig& rig, const ImuCalibration& imu, const Syst
     depth::DepthNetwork::SetThreads(config.depth.threads);
     learned_depth_ =
         std::make_unique<depth::LearnedDepth>(depth::DepthNetwork::Load(config.depth.model), ptrs);
+    if (!learned_depth_->has_uncertainty() &&
+        (config.estimator.depth_sigma_from_source || config.estimator.depth_max_sigma_rel > 0))
+      std::fprintf(stderr,
+                   "warning: %s has no uncertainty output: its ranges pass "
+                   "estimator.depth_max_sigma_rel unchecked and get no depth_sigma_from_source "
+                   "factor (retrain it with `mfvins depth train`)\n",
+                   config.depth.model.c_str());
   }
   if (config.loop.enabled) {
     for (size_t k = 0; k < config.cameras.size(); ++k)
