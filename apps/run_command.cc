@@ -60,6 +60,11 @@ void AddRunCommand(CLI::App& app) {
                   "on a surface; the others get their true pixels plus --track-noise-px")
       ->capture_default_str()
       ->check(CLI::IsMember({"all", "outline", "surface"}));
+  cmd->add_option("--track-error-cameras", o->track_error_cameras,
+                  "--track-oracle subset, flipped, along, across: keep the tracker's error only "
+                  "on these cameras' tracks (indices; the others get their true pixels plus "
+                  "--track-noise-px); default: every camera")
+      ->delimiter(',');
   cmd->add_option("--track-max-range-spread", o->track_max_range_spread,
                   "--track-oracle: lift (and pass) only features whose first pixel's 3x3 range "
                   "spans at most this, relative (0.02: none on depth edges; default: no limit)")

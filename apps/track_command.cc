@@ -71,9 +71,33 @@ std::vector<DriftReading> DriftReadings(const TrackAccuracy& accuracy, int camer
   return out;
 }
 
+// The frontend's per-frame counts of ended tracks, summed per camera.
+struct TrackEnds {
+  struct Counts {
+    int64_t lost_klt = 0, rejected_fb = 0, rejected_tau = 0, rejected_ransac = 0;
+    int64_t rejected_reference = 0, rejected_long_baseline = 0, rereferenced = 0;
+  };
+  std::vector<Counts> per_camera;
+  void Add(const FeatureFrame& ff) {
+    if (per_camera.size() < ff.cameras.size()) per_camera.resize(ff.cameras.size());
+    for (size_t c = 0; c < ff.cameras.size(); ++c) {
+      const CameraFrontendDebug& d = ff.cameras[c];
+      Counts& e = per_camera[c];
+      e.lost_klt += d.lost_klt;
+      e.rejected_fb += d.rejected_fb;
+      e.rejected_tau += d.rejected_tau;
+      e.rejected_ransac += d.rejected_ransac;
+      e.rejected_reference += d.rejected_reference;
+      e.rejected_long_baseline += d.rejected_long_baseline;
+      e.rereferenced += d.rereferenced;
+    }
+  }
+};
+
 void WriteJson(const std::string& path, const TrackOptions& o, const FrontendOptions& fo,
                const FrontendMetrics& m, double seconds, const TrackAccuracy* accuracy,
-               const std::vector<DriftReading>& drift, const CornerDensity& density) {
+               const std::vector<DriftReading>& drift, const CornerDensity& density,
+               const TrackEnds& ends) {
   FILE* f = std::fopen(path.c_str(), "w");
   if (!f) throw std::runtime_error(path + ": cannot write");
   std::fprintf(f, "{\n  \"input\": \"%s\",\n  \"config\": \"%s\",\n  \"detector\": \"%s\",\n",
@@ -105,6 +129,21 @@ void WriteJson(const std::string& path, const TrackOptions& o, const FrontendOpt
                fo.detector.fast_threshold);
   for (size_t c = 0; c < density.masks.size(); ++c)
     std::fprintf(f, "%s%.2f", c ? ", " : "", density.Mean(c));
+  std::fprintf(f, "]");
+  // Why tracks ended (or took a new reference), summed over the frames, per camera.
+  std::fprintf(f, ",\n  \"track_ends\": [");
+  for (size_t c = 0; c < ends.per_camera.size(); ++c) {
+    const auto& e = ends.per_camera[c];
+    std::fprintf(
+        f,
+        "%s\n    {\"camera\": %zu, \"lost_klt\": %lld, \"rejected_fb\": %lld, "
+        "\"rejected_tau\": %lld, \"rejected_ransac\": %lld, \"rejected_reference\": %lld, "
+        "\"rejected_long_baseline\": %lld, \"rereferenced\": %lld}",
+        c ? "," : "", c, static_cast<long long>(e.lost_klt), static_cast<long long>(e.rejected_fb),
+        static_cast<long long>(e.rejected_tau), static_cast<long long>(e.rejected_ransac),
+        static_cast<long long>(e.rejected_reference),
+        static_cast<long long>(e.rejected_long_baseline), static_cast<long long>(e.rereferenced));
+  }
   std::fprintf(f, "]");
   if (!m.cross_pairs.empty()) {
     std::fprintf(f, ",\n  \"cross_camera\": [");
@@ -253,12 +292,12 @@ void AddTrackCommand(CLI::App& app) {
         if (!o->errors_csv.empty()) {
           auto csv = std::make_shared<std::ofstream>(o->errors_csv);
           if (!*csv) throw std::runtime_error(o->errors_csv + ": cannot write");
-          *csv << "t_ns,id,camera,age,u,v,u_true,v_true,error_px,corner_strength\n";
+          *csv << "t_ns,id,camera,age,u,v,u_true,v_true,error_px,corner_strength,scale\n";
           accuracy->on_error = [csv](int64_t t_ns, const FeatureObservation& ob, const Vec2& tp,
-                                     double e) {
+                                     double e, double scale) {
             *csv << t_ns << ',' << ob.id << ',' << ob.camera << ',' << ob.track_length - 1 << ','
                  << ob.px.x() << ',' << ob.px.y() << ',' << tp.x() << ',' << tp.y() << ',' << e
-                 << ',' << ob.corner_strength << '\n';
+                 << ',' << ob.corner_strength << ',' << scale << '\n';
           };
         }
       }
@@ -285,8 +324,10 @@ void AddTrackCommand(CLI::App& app) {
     }
     fs::create_directories(o->out);
     CornerDensity density(stream->rig(), fo);
+    TrackEnds ends;
     const FrontendFrameCallback on_frame = [&](const FrameBundle& b, const FeatureFrame& ff) {
       density.Add(b, fo.detector.fast_threshold);
+      ends.Add(ff);
       if (accuracy) accuracy->Add(ff, b.depth);
     };
     const FrontendRun run = RunFrontend(*stream, fo, o->debug_frames, "track", on_frame);
@@ -296,7 +337,7 @@ void AddTrackCommand(CLI::App& app) {
     const std::vector<DriftReading> drift =
         accuracy ? DriftReadings(*accuracy, static_cast<int>(m.detection_calls.size()))
                  : std::vector<DriftReading>{};
-    WriteJson(json, *o, fo, m, seconds, accuracy.get(), drift, density);
+    WriteJson(json, *o, fo, m, seconds, accuracy.get(), drift, density, ends);
     std::printf(
         "%d frames: detection %.3f ms/camera, %lld detected, %lld untracked (%.2f %%, %.1f per 100 "
         "s), "

@@ -268,6 +268,7 @@ VioRunOutput RunVioJob(const VioRunInput& in) {
     oo.max_error_px = in.track_max_error_px;
     oo.max_range_spread = in.track_max_range_spread;
     oo.error_on = ParseTrackErrorOn(in.track_error_on);
+    oo.error_cameras = in.track_error_cameras;
     oo.seed = sim::NoiseSeedFor(1, noise_seed > 0 ? noise_seed : 0);  // a draw per noise seed
     if (exact_depth_stream)
       throw std::runtime_error(

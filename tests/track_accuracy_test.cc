@@ -326,7 +326,8 @@ TEST(TrackAccuracy, AnErrorSplitsAlongAndAcrossTheTrueFlow) {
 // offset); returns each feature's handed pixel minus its true one, frame by frame.
 std::map<uint64_t, std::vector<Vec2>> Transplanted(TrackOracleMode mode, const Vec2& shift,
                                                    TrackErrorOn error_on = TrackErrorOn::kAll,
-                                                   int edge_column = 1000, double noise_px = 0.0) {
+                                                   int edge_column = 1000, double noise_px = 0.0,
+                                                   std::vector<int> error_cameras = {}) {
   const CameraRig rig = OneCamera();
   const CameraCalibration& cal = rig.cameras[0];
   const std::vector<StampedPose> gt = TruthTo(400);
@@ -335,6 +336,7 @@ std::map<uint64_t, std::vector<Vec2>> Transplanted(TrackOracleMode mode, const V
   oo.seed = 7;
   oo.error_on = error_on;
   oo.noise_px = noise_px;
+  oo.error_cameras = std::move(error_cameras);
   TrackOracle oracle(rig, gt, oo);
   const auto model = MakeCameraModel(cal, "test");
   std::vector<Vec2> first;
@@ -408,6 +410,22 @@ TEST(TrackOracle, TransplantsTheTrackersErrorFlippedOrSplitByTheFlow) {
     }
     EXPECT_EQ(kept, on == TrackErrorOn::kOutline ? 5 : 35);
   }
+}
+
+// error_cameras: the tracker's error stays on the listed cameras' tracks; the others' pixels
+// are the truth's (the rig here has one camera, 0).
+TEST(TrackOracle, KeepsTheTrackersErrorOnTheListedCamerasOnly) {
+  const Vec2 shift(-0.3, 0.2);
+  const auto listed =
+      Transplanted(TrackOracleMode::kSubset, shift, TrackErrorOn::kAll, 1000, 0.0, {0});
+  const auto other =
+      Transplanted(TrackOracleMode::kSubset, shift, TrackErrorOn::kAll, 1000, 0.0, {1, 2});
+  ASSERT_EQ(listed.size(), 40u);
+  ASSERT_EQ(other.size(), 40u);
+  for (const auto& [id, e] : listed)
+    for (const Vec2& x : e) EXPECT_NEAR((x - shift).norm(), 0.0, 1e-9) << id;
+  for (const auto& [id, e] : other)
+    for (const Vec2& x : e) EXPECT_NEAR(x.norm(), 0.0, 1e-9) << id;
 }
 
 TEST(TrackOracle, AWalkStartsAtTheBirthAndGrowsAsTheRootOfTheAge) {

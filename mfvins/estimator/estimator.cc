@@ -1014,6 +1014,17 @@ Estimator::CrossFactor Estimator::TrackFactor(Track& t, size_t j) {
     cost = MakeWhitenedFactor(
         cost, AlongFlowWhitening(t.obs[j].bearing, d, options_.along_flow_sigma_factor));
   }
+  if (options_.pixel_whitening) {
+    // The factor's residual is on the tangent plane in units of sigma_px / f; the lens maps
+    // a tangent step d to J B^T d pixels, so J B^T / f takes it to units of sigma_px in the
+    // image (the identity at the centre of an ideal lens).
+    Mat23 J;
+    if (models_[t.camera]->Project(t.obs[j].bearing, &J)) {
+      const Eigen::Matrix2d W =
+          J * TangentBasis(t.obs[j].bearing).transpose() / rig_.cameras[t.camera].intrinsics[0];
+      if (W.allFinite() && std::abs(W.determinant()) > 1e-6) cost = MakeWhitenedFactor(cost, W);
+    }
+  }
   return {cost, blocks};
 }
 

@@ -65,6 +65,11 @@ struct EstimatorOptions {
   // from depth (docs/results.md, "Which part of the tracker's error does the damage").
   // 1: off, as in every configuration.
   double along_flow_sigma_factor = 1.0;
+  // true: a track's own factor is whitened in pixels, by the lens's Jacobian at the observed
+  // bearing (the tracker's noise is sigma_px in the image, not sigma_px / f on the sphere):
+  // near a fisheye's rim one pixel across the radius spans less angle than one along it.
+  // false: isotropic on the sphere at sigma_px / f.
+  bool pixel_whitening = false;
   double robust_px = 1.5;  // Huber threshold [px] (Cauchy: its scale)
   // The visual factors' robust loss: "huber" (linear beyond robust_px: a residual of any size
   // still pulls with the same force) or "cauchy" (its pull falls off beyond robust_px, as

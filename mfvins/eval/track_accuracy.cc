@@ -124,6 +124,8 @@ void TrackAccuracy::Add(const FeatureFrame& frame, const std::vector<cv::Mat>& r
       if (const auto P_w = truth_.Lift(o.camera, frame.t_ns, o.px, r)) {
         f.P_w = *P_w;
         f.ok = true;
+        if (const auto T_w_c = truth_.CameraPose(o.camera, frame.t_ns))
+          f.birth_range = (*P_w - T_w_c->translation()).norm();
       }
       f.ok ? ++lifted_ : ++skipped_;
       if (f.ok && sighting) {
@@ -162,7 +164,11 @@ void TrackAccuracy::Add(const FeatureFrame& frame, const std::vector<cv::Mat>& r
     }
     f.has_last = true;
     f.last_true_px = *px;
-    if (on_error) on_error(frame.t_ns, o, *px, e);
+    if (on_error) {
+      const auto T_w_c = truth_.CameraPose(o.camera, frame.t_ns);
+      const double range = T_w_c ? (f.P_w - T_w_c->translation()).norm() : 0.0;
+      on_error(frame.t_ns, o, *px, e, range > 0.0 ? f.birth_range / range : 0.0);
+    }
   }
   ++frames_;
   if (!frame.cross.empty()) {

@@ -139,8 +139,11 @@ class TrackAccuracy {
   std::vector<CrossPairAccuracy> CrossPairs() const;
   int64_t frames() const { return frames_; }
   int64_t lifted() const { return lifted_; }
-  // Called with every judged observation, its true pixel and its error [px] (a debug dump).
-  std::function<void(int64_t t_ns, const FeatureObservation&, const Vec2& truth_px, double error)>
+  // Called with every judged observation, its true pixel, its error [px] and its scale: the
+  // point's range at its first sighting over its range now (> 1: nearer, its patch has grown
+  // by that factor since birth; a debug dump).
+  std::function<void(int64_t t_ns, const FeatureObservation&, const Vec2& truth_px, double error,
+                     double scale)>
       on_error;
   int64_t skipped() const { return skipped_; }  // first pixels on a depth edge or without range
   // First pixels on a jump of the range (TrackTruth::OnRangeJump), of all features, and of
@@ -156,6 +159,7 @@ class TrackAccuracy {
     bool jump = false;  // the first pixel is on a jump of the range
     bool has_last = false;
     Vec2 last_true_px = Vec2::Zero();  // for FlowBiasBins
+    double birth_range = 0.0;          // [m] from the camera at the first sighting
   };
 
   // Every observation, for SpeedDriftWindows: its true camera pose and body position.

@@ -1,5 +1,6 @@
 #include "mfvins/eval/track_oracle.h"
 
+#include <algorithm>
 #include <limits>
 #include <set>
 #include <stdexcept>
@@ -96,8 +97,12 @@ void TrackOracle::Apply(FeatureFrame* frame, const std::vector<cv::Mat>& range) 
     f.last_truth_px = *truth_px;
     f.has_truth = true;
     TrackOracleMode mode = options_.mode;
-    const bool keeps_error = options_.error_on == TrackErrorOn::kAll ||
-                             (options_.error_on == TrackErrorOn::kOutline) == f.outline;
+    const bool on_camera = options_.error_cameras.empty() ||
+                           std::find(options_.error_cameras.begin(), options_.error_cameras.end(),
+                                     o.camera) != options_.error_cameras.end();
+    const bool keeps_error =
+        on_camera && (options_.error_on == TrackErrorOn::kAll ||
+                      (options_.error_on == TrackErrorOn::kOutline) == f.outline);
     if (!keeps_error && mode != TrackOracleMode::kInliers) mode = TrackOracleMode::kExact;
     switch (mode) {
       case TrackOracleMode::kSubset:

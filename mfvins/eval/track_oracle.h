@@ -24,8 +24,8 @@
 // The last four change the camera's own pixels only; cross-camera matches stay the
 // tracker's (as in subset). In subset, flipped, along and across, `error_on` can keep the
 // tracker's error to the tracks born on an outline (a jump of the range under their first
-// pixel, TrackTruth::OnRangeJump) or to those born on a surface; the others are handed as in
-// exact.
+// pixel, TrackTruth::OnRangeJump) or to those born on a surface, and `error_cameras` to the
+// tracks of the cameras listed; the others are handed as in exact.
 #include <cstdint>
 #include <limits>
 #include <map>
@@ -52,6 +52,7 @@ struct TrackOracleOptions {
   double max_error_px = 2.0;  // inliers: a track ends beyond this
   uint64_t seed = 1;          // exact: the noise's draw; flipped: which tracks are negated
   TrackErrorOn error_on = TrackErrorOn::kAll;  // subset, flipped, along, across: see above
+  std::vector<int> error_cameras;              // the same, by camera; empty: every camera
   // A first pixel is lifted only where its 3x3 range neighbourhood spans at most this (relative);
   // 0.02 keeps the corners on smooth surfaces and drops those on depth edges (T-junctions).
   double max_range_spread = std::numeric_limits<double>::infinity();

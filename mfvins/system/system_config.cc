@@ -246,6 +246,7 @@ SystemConfig LoadSystemConfig(const std::string& path, const std::vector<std::st
                     "sigma_px",
                     "sigma_px_per_frame",
                     "along_flow_sigma_factor",
+                    "pixel_whitening",
                     "robust_px",
                     "robust_loss",
                     "keyframe_parallax_px",
@@ -316,6 +317,7 @@ SystemConfig LoadSystemConfig(const std::string& path, const std::vector<std::st
   es.Get("sigma_px", &e.sigma_px);
   es.Get("sigma_px_per_frame", &e.sigma_px_per_frame);
   es.Get("along_flow_sigma_factor", &e.along_flow_sigma_factor);
+  es.Get("pixel_whitening", &e.pixel_whitening);
   es.Get("robust_px", &e.robust_px);
   es.Get("robust_loss", &e.robust_loss);
   if (e.robust_loss != "huber" && e.robust_loss != "cauchy")
