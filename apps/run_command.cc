@@ -60,6 +60,11 @@ void AddRunCommand(CLI::App& app) {
                   "on a surface; the others get their true pixels plus --track-noise-px")
       ->capture_default_str()
       ->check(CLI::IsMember({"all", "outline", "surface"}));
+  cmd->add_option("--track-max-scale-change", o->track_max_scale_change,
+                  "--track-oracle: a track ends once its point's true range has changed by more "
+                  "than this factor since its birth (> 1; 0: off)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("--track-error-cameras", o->track_error_cameras,
                   "--track-oracle subset, flipped, along, across: keep the tracker's error only "
                   "on these cameras' tracks (indices; the others get their true pixels plus "

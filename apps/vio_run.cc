@@ -269,6 +269,7 @@ VioRunOutput RunVioJob(const VioRunInput& in) {
     oo.max_range_spread = in.track_max_range_spread;
     oo.error_on = ParseTrackErrorOn(in.track_error_on);
     oo.error_cameras = in.track_error_cameras;
+    oo.max_scale_change = in.track_max_scale_change;
     oo.seed = sim::NoiseSeedFor(1, noise_seed > 0 ? noise_seed : 0);  // a draw per noise seed
     if (exact_depth_stream)
       throw std::runtime_error(
@@ -524,7 +525,8 @@ VioRunOutput RunVioJob(const VioRunInput& in) {
               ? std::to_string(oracle->options().max_range_spread)
               : std::string("null"))
       << ", \"features\": " << st.features << ", \"passed\": " << st.passed
-      << ", \"observations\": " << st.observations << ", \"cut\": " << st.cut << "},\n";
+      << ", \"observations\": " << st.observations << ", \"cut\": " << st.cut
+      << ", \"cut_by_scale\": " << st.cut_by_scale << "},\n";
   }
   j << "  \"cameras\": " << config.cameras.size() << ",\n  \"frames\": " << vt.frames
     << ",\n  \"data_duration_s\": " << out.data_s << ",\n  \"wall_time_s\": " << out.wall_s
@@ -576,7 +578,8 @@ VioRunOutput RunVioJob(const VioRunInput& in) {
       << ", \"solves_above_100\": " << ic.above_100 << "},\n";
     const TrackRejections& tr = vio.estimator().track_rejections();
     j << "  \"tracks_rejected\": {\"outliers\": " << tr.outliers << ", \"slid\": " << tr.slid
-      << ", \"slide_vetoed_frames\": " << tr.slide_vetoed_frames << "},\n";
+      << ", \"slide_vetoed_frames\": " << tr.slide_vetoed_frames << ", \"scaled\": " << tr.scaled
+      << "},\n";
     const DepthHookCounts& dh = vio.estimator().depth_hook_counts();
     j << "  \"depth_hook\": {\"offered\": " << dh.offered << ", \"adopted\": " << dh.adopted
       << ", \"refused_sigma\": " << dh.refused_sigma << "},\n";

@@ -42,6 +42,7 @@ struct VioRunInput {
   double track_max_error_px = 2.0;  // inliers: a track ends beyond this [px]
   double track_max_range_spread = std::numeric_limits<double>::infinity();  // see TrackOracle
   std::string track_error_on = "all";                                       // see TrackOracle
+  double track_max_scale_change = 0.0;   // --track-max-scale-change; 0: off
   std::vector<int> track_error_cameras;  // --track-error-cameras; empty: every camera
   // Polled after every frame: a non-zero value (the signal received) stops the run there; what
   // it computed is written as after a whole run, and result.json says "interrupted".

@@ -306,6 +306,34 @@ TEST(EstimatorBackend, SlidingTracksEndWhereTheyLeaveTheirLandmark) {
   EXPECT_LT(clean_cauchy.eval.ate_rmse_m, 1.2 * clean_off.eval.ate_rmse_m + 0.02);
 }
 
+// max_scale_change: a track ends once its landmark's range has changed by more than the factor
+// since its first solved sighting (a patch grown or shrunk that much). On a straight drive the
+// front and rear cameras' tracks change range the most; a looser factor ends fewer of them, and
+// off, none ends. Measured: 119 ended at 1.4, 60 at 2.0; ATE 0.131 m off, 0.132 / 0.130 m on.
+// (On the rendered smoke scenarios it does not pay: docs/results.md, "Tracks that shrink".)
+TEST(EstimatorBackend, ATrackEndsOnceItsRangeHasChangedByTheFactor) {
+  test::SyntheticTrackOptions to;
+  to.per_camera = 40;
+  to.pixel_sigma = 0.3;
+  EstimatorOptions eo;
+  const BackendRun off = RunBackend("driving_case1_smoke.yaml", 12.0, to, eo);
+  eo.max_scale_change = 1.4;
+  const BackendRun tight = RunBackend("driving_case1_smoke.yaml", 12.0, to, eo);
+  eo.max_scale_change = 2.0;
+  const BackendRun loose = RunBackend("driving_case1_smoke.yaml", 12.0, to, eo);
+  std::printf("ended by range change: %d at 1.4, %d at 2.0; ATE %.3f / %.3f / %.3f m\n",
+              tight.rejected.scaled, loose.rejected.scaled, off.eval.ate_rmse_m,
+              tight.eval.ate_rmse_m, loose.eval.ate_rmse_m);
+  ASSERT_GE(off.init_after_s, 0.0);
+  ASSERT_GE(tight.init_after_s, 0.0);
+  EXPECT_EQ(off.rejected.scaled, 0);
+  EXPECT_GT(tight.rejected.scaled, 50);
+  EXPECT_GT(loose.rejected.scaled, 0);
+  EXPECT_LT(loose.rejected.scaled, tight.rejected.scaled);
+  // Exact landmarks lose only observations: the estimate stays where it was.
+  EXPECT_LT(tight.eval.ate_rmse_m, 1.5 * off.eval.ate_rmse_m + 0.03);
+}
+
 // The loss is named in the options; a name the estimator does not know is refused in one line,
 // not run as Huber.
 TEST(EstimatorBackend, AnUnknownRobustLossIsRefused) {

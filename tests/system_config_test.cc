@@ -164,6 +164,8 @@ TEST(SystemConfig, MistakesNameTheFileAndTheKey) {
       Write("mfvins_along.yaml", "estimator: {along_flow_sigma_factor: 0.5}\n");
   EXPECT_NE(message(along).find("estimator.along_flow_sigma_factor"), std::string::npos)
       << message(along);
+  const std::string scale = Write("mfvins_scale.yaml", "estimator: {max_scale_change: 0.7}\n");
+  EXPECT_NE(message(scale).find("estimator.max_scale_change"), std::string::npos) << message(scale);
   const std::string ref = Write("mfvins_ref.yaml", "estimator: {slide_reference: landmark}\n");
   EXPECT_NE(message(ref).find("anchor or best_point"), std::string::npos) << message(ref);
   const std::string upd = Write("mfvins_upd.yaml", "estimator: {extrinsic_update: some}\n");

@@ -255,6 +255,8 @@ struct Estimator::Track {
   bool range_counted = false;  // its birth range is in depth_hook_counts_
   bool reborn = false;         // its birth observation has left the window: reads no range again
   int over_slide = 0;  // consecutive solves whose newest observation was beyond the slide limit
+  bool has_birth_centre = false;     // max_scale_change: birth_centre is set
+  Vec3 birth_centre = Vec3::Zero();  // the camera centre at its first solved sighting
   // Rays on the landmark: its own camera's and every cross-camera view.
   int Views() const {
     int n = static_cast<int>(obs.size());
@@ -1150,6 +1152,7 @@ void Estimator::RejectOutliers() {
   const size_t newest = frames_.size() - 1;
   std::vector<std::pair<uint64_t, Track*>> live;  // solved tracks seen in the newest frame
   std::vector<double> live_px;                    // their newest observation's residual [px]
+  std::vector<uint64_t> scaled;                   // max_scale_change: to end here
   for (auto it = tracks_.begin(); it != tracks_.end();) {
     Track& t = it->second;
     bool bad = false;
@@ -1166,6 +1169,19 @@ void Estimator::RejectOutliers() {
           const Vec3 f = Bearing(t, j, P_w);
           last_px = std::atan2(P_c.cross(f).norm(), P_c.dot(f)) * fx;
           if (last_px > options_.outlier_px) bad = true;
+        }
+        if (!bad && options_.max_scale_change > 1.0 && !ended_.count(it->first)) {
+          if (!t.has_birth_centre && !t.reborn) {
+            t.birth_centre = CameraPose(t.start, t.camera).translation();
+            t.has_birth_centre = true;
+          }
+          const size_t last = t.start + t.obs.size() - 1;
+          if (t.has_birth_centre && last == newest) {
+            const double now = (P_w - CameraPose(last, t.camera).translation()).norm();
+            const double s = (P_w - t.birth_centre).norm() / std::max(now, 1e-9);
+            if (s > options_.max_scale_change || s * options_.max_scale_change < 1.0)
+              scaled.push_back(it->first);
+          }
         }
         if (!bad && options_.slide_px > 0 && t.obs.size() >= 3 &&
             t.start + t.obs.size() - 1 == newest) {
@@ -1195,6 +1211,14 @@ void Estimator::RejectOutliers() {
     } else {
       ++it;
     }
+  }
+  // Grown or shrunk beyond max_scale_change: its observations so far stay, the rest are not
+  // taken.
+  for (uint64_t id : scaled) {
+    if (!tracks_.count(id)) continue;
+    ended_.insert(id);
+    newly_ended_.push_back(id);
+    ++track_rejections_.scaled;
   }
   // Sliding off its landmark: a track whose newest observation is more than slide_px off (and,
   // with slide_median_factor, stands out from the newest frame's other tracks) on slide_frames

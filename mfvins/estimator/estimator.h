@@ -102,6 +102,13 @@ struct EstimatorOptions {
   // A frame of ordinary tracking ends under 10 % of them. (While an IMU gap is bridged in the
   // window, none ends either, whatever this is.)
   double slide_max_fraction = 1.0;
+  // > 1: a track whose landmark's range from the camera has changed by more than this factor
+  // since the track's first solved sighting (range then / range now beyond [1/f, f]) ends
+  // there, as a slider does (with frontend.end_slid_tracks its cell takes a new corner). A
+  // translation-only tracker holds a patch that has shrunk or grown that much by a window
+  // that now reaches onto other surfaces, and its track falls short of the point's flow
+  // (docs/results.md, "Tracks that shrink"). 0: off.
+  double max_scale_change = 0.0;
   // What the slide test measures a track's newest observation against:
   //  "anchor": its landmark as the window solved it, a depth along the anchor's ray. The
   //    anchor's own pixel noise is never fitted away, so against white noise of sigma s the
@@ -255,6 +262,7 @@ struct ImuConsistency {
 // range), and ended where they began to slide (slide_px).
 struct TrackRejections {
   int outliers = 0, slid = 0;
+  int scaled = 0;  // ended by max_scale_change
   // Frames where slide_px would have ended tracks but the newest pose was judged off instead
   // (an IMU gap bridged in the window, or slide_max_fraction).
   int slide_vetoed_frames = 0;

@@ -79,6 +79,8 @@ void TrackOracle::Apply(FeatureFrame* frame, const std::vector<cv::Mat>& range) 
         if (const auto P_w = truth_.Lift(o.camera, frame->t_ns, o.px, r)) {
           f.ok = true;
           f.P_w = *P_w;
+          if (const auto T_w_c = truth_.CameraPose(o.camera, frame->t_ns))
+            f.birth_range = (*P_w - T_w_c->translation()).norm();
           // Drawn in every mode but exact, whose noise stream stays the one it had before
           // the flipped mode existed (its figures and tests reproduce to the last digit).
           if (options_.mode != TrackOracleMode::kExact) f.sign = coin(rng_) ? 1.0 : -1.0;
@@ -92,6 +94,15 @@ void TrackOracle::Apply(FeatureFrame* frame, const std::vector<cv::Mat>& range) 
     if (!f.ok) continue;
     const auto truth_px = truth_.Project(o.camera, frame->t_ns, f.P_w);
     if (!truth_px) continue;  // behind the camera or off the lens: this frame only
+    if (options_.max_scale_change > 1.0 && f.birth_range > 0.0) {
+      const auto T_w_c = truth_.CameraPose(o.camera, frame->t_ns);
+      const double s = T_w_c ? f.birth_range / (f.P_w - T_w_c->translation()).norm() : 1.0;
+      if (s > options_.max_scale_change || s * options_.max_scale_change < 1.0) {
+        f.ok = false;
+        ++stats_.cut_by_scale;
+        continue;
+      }
+    }
     // The true flow since this track's last handed-on frame, for along and across.
     const Vec2 flow = f.has_truth ? Vec2(*truth_px - f.last_truth_px) : Vec2::Zero();
     f.last_truth_px = *truth_px;

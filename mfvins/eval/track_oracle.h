@@ -53,6 +53,9 @@ struct TrackOracleOptions {
   uint64_t seed = 1;          // exact: the noise's draw; flipped: which tracks are negated
   TrackErrorOn error_on = TrackErrorOn::kAll;  // subset, flipped, along, across: see above
   std::vector<int> error_cameras;              // the same, by camera; empty: every camera
+  // > 1: a track ends once its point's true range has changed by more than this factor since
+  // its birth (its patch has shrunk or grown that much), in every mode. 0: off.
+  double max_scale_change = 0.0;
   // A first pixel is lifted only where its 3x3 range neighbourhood spans at most this (relative);
   // 0.02 keeps the corners on smooth surfaces and drops those on depth edges (T-junctions).
   double max_range_spread = std::numeric_limits<double>::infinity();
@@ -62,6 +65,7 @@ struct TrackOracleStats {
   int64_t features = 0, passed = 0;  // features seen, and those whose first pixel was lifted
   int64_t observations = 0;          // observations handed on
   int64_t cut = 0;                   // inliers: tracks ended against the truth
+  int64_t cut_by_scale = 0;          // max_scale_change: tracks ended
 };
 
 class TrackOracle {
@@ -78,6 +82,7 @@ class TrackOracle {
     bool ok = false;       // lifted, and not cut
     bool outline = false;  // its first pixel lies on a jump of the range
     Vec3 P_w = Vec3::Zero();
+    double birth_range = 0.0;           // [m] from the camera at birth
     Vec2 last_px = Vec2::Zero();        // the pixel handed on last
     Vec2 last_truth_px = Vec2::Zero();  // the true pixel there
     bool has_truth = false;             // last_truth_px is set

@@ -261,6 +261,7 @@ SystemConfig LoadSystemConfig(const std::string& path, const std::vector<std::st
                     "slide_frames",
                     "slide_median_factor",
                     "slide_max_fraction",
+                    "max_scale_change",
                     "slide_reference",
                     "marginalize_live_tracks",
                     "time_offset_compensation",
@@ -335,6 +336,9 @@ SystemConfig LoadSystemConfig(const std::string& path, const std::vector<std::st
   if (e.slide_frames < 1) throw ConfigError(path, "estimator.slide_frames", "must be at least 1");
   es.Get("slide_median_factor", &e.slide_median_factor);
   es.Get("slide_max_fraction", &e.slide_max_fraction);
+  es.Get("max_scale_change", &e.max_scale_change);
+  if (!(e.max_scale_change == 0.0 || e.max_scale_change > 1.0))
+    throw ConfigError(path, "estimator.max_scale_change", "must be 0 (off) or more than 1");
   if (!(e.slide_max_fraction > 0 && e.slide_max_fraction <= 1))
     throw ConfigError(path, "estimator.slide_max_fraction", "must be within (0, 1]");
   es.Get("slide_reference", &e.slide_reference);
