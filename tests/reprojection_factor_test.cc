@@ -6,6 +6,7 @@
 
 #include <random>
 
+#include "mfvins/camera/kannala_brandt.h"
 #include "mfvins/imu/imu_factor.h"
 #include "mfvins/io/kalibr_yaml.h"
 #include "support/test_paths.h"
@@ -256,6 +257,37 @@ TEST(ReprojectionFactor, AnalyticJacobiansMatchAutomaticDifferentiation) {
 // The along-flow whitening: the residual's part along the given tangent direction shrinks by
 // the factor, the part across stays, and the Jacobians follow the residual (a numeric
 // derivative of the wrapped factor's residual matches them).
+// pixel_whitening: on the axis of a fisheye the whitening is a rotation (a pixel is 1 / fx rad
+// either way); 80 deg off it, the direction across the radius weighs theta_d / sin(theta) of
+// the angle's weight and the radial one d(theta_d) / d(theta), as the lens maps them.
+TEST(ReprojectionFactor, PixelWhiteningFollowsTheLensAtTheRim) {
+  Kb4Intrinsics in;
+  in.fx = in.fy = 196.05;
+  in.cx = 319.5;
+  in.cy = 179.5;
+  in.k = {0.015, -0.004, 0.0006, -0.00004};
+  const KannalaBrandt4 lens(640, 360, in);
+  Mat23 J;
+  const Vec3 axis = Vec3::UnitZ();
+  ASSERT_TRUE(lens.Project(axis, &J));
+  const Eigen::Matrix2d W0 = PixelWhitening(axis, J, in.fx);
+  EXPECT_LT((W0.transpose() * W0 - Eigen::Matrix2d::Identity()).norm(), 1e-9);
+  const double th = 80.0 * M_PI / 180.0;
+  const Vec3 f(std::sin(th), 0.0, std::cos(th));
+  ASSERT_TRUE(lens.Project(f, &J));
+  const Eigen::Matrix2d W = PixelWhitening(f, J, in.fx);
+  double td = 0.0, dtd = 0.0;
+  for (int i = 0; i < 5; ++i) {
+    const double k = i == 0 ? 1.0 : in.k[i - 1];
+    td += k * std::pow(th, 2 * i + 1);
+    dtd += k * (2 * i + 1) * std::pow(th, 2 * i);
+  }
+  const Eigen::JacobiSVD<Eigen::Matrix2d> svd(W);
+  EXPECT_NEAR(svd.singularValues()(0), std::max(td / std::sin(th), dtd), 1e-6);
+  EXPECT_NEAR(svd.singularValues()(1), std::min(td / std::sin(th), dtd), 1e-6);
+  EXPECT_GT(td / std::sin(th), 1.4);  // the rim's tangential gain is not small
+}
+
 TEST(ReprojectionFactor, AlongFlowWhiteningScalesOnlyTheAlongPart) {
   std::mt19937 rng(3);
   std::normal_distribution<double> n;

@@ -1017,13 +1017,10 @@ Estimator::CrossFactor Estimator::TrackFactor(Track& t, size_t j) {
         cost, AlongFlowWhitening(t.obs[j].bearing, d, options_.along_flow_sigma_factor));
   }
   if (options_.pixel_whitening) {
-    // The factor's residual is on the tangent plane in units of sigma_px / f; the lens maps
-    // a tangent step d to J B^T d pixels, so J B^T / f takes it to units of sigma_px in the
-    // image (the identity at the centre of an ideal lens).
     Mat23 J;
     if (models_[t.camera]->Project(t.obs[j].bearing, &J)) {
       const Eigen::Matrix2d W =
-          J * TangentBasis(t.obs[j].bearing).transpose() / rig_.cameras[t.camera].intrinsics[0];
+          PixelWhitening(t.obs[j].bearing, J, rig_.cameras[t.camera].intrinsics[0]);
       if (W.allFinite() && std::abs(W.determinant()) > 1e-6) cost = MakeWhitenedFactor(cost, W);
     }
   }
@@ -1214,8 +1211,7 @@ void Estimator::RejectOutliers() {
   }
   // Grown or shrunk beyond max_scale_change: its observations so far stay, the rest are not
   // taken.
-  for (uint64_t id : scaled) {
-    if (!tracks_.count(id)) continue;
+  for (uint64_t id : scaled) {  // only tracks kept above
     ended_.insert(id);
     newly_ended_.push_back(id);
     ++track_rejections_.scaled;

@@ -464,4 +464,9 @@ Eigen::Matrix2d AlongFlowWhitening(const Vec3& f_j, const Vec3& d, double factor
   return Eigen::Matrix2d::Identity() + (1.0 / factor - 1.0) * u * u.transpose();
 }
 
+Eigen::Matrix2d PixelWhitening(const Vec3& f_j, const Eigen::Matrix<double, 2, 3>& d_px_d_p,
+                               double fx) {
+  return d_px_d_p * TangentBasis(f_j).transpose() / fx;
+}
+
 }  // namespace mfvins

@@ -77,6 +77,12 @@ ceres::CostFunction* MakeFixedRigDepthTimeOffsetFactor(const Vec3& f_a, const Ve
 // any length) by `factor`, and leaves the part across it.
 ceres::CostFunction* MakeWhitenedFactor(ceres::CostFunction* inner, const Eigen::Matrix2d& W);
 Eigen::Matrix2d AlongFlowWhitening(const Vec3& f_j, const Vec3& d, double factor);
+// estimator.pixel_whitening: the W that takes a factor whitened on the sphere at sigma_px / fx
+// to one whitened in the image at sigma_px, from the lens's 2 x 3 Jacobian d_px_d_p at the
+// unit bearing f_j: J B(f_j)^T / fx (orthonormal at the centre of an ideal lens; near a
+// fisheye's rim it weighs the direction across the radius up to theta_d / sin(theta) more).
+Eigen::Matrix2d PixelWhitening(const Vec3& f_j, const Eigen::Matrix<double, 2, 3>& d_px_d_p,
+                               double fx);
 
 // The whitened residual at given states (tests, consistency checks).
 Vec2 ReprojectionResidualAt(const Vec3& f_i, const Vec3& f_j, double sigma_rad,

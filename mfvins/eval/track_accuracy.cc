@@ -101,7 +101,8 @@ void TrackAccuracy::Add(const FeatureFrame& frame, const std::vector<cv::Mat>& r
   for (const FeatureObservation& o : frame.features) {
     if (o.camera < 0 || o.camera >= static_cast<int>(truth_.cameras())) continue;
     Sighting* sighting = nullptr;
-    if (const auto T_w_c = truth_.CameraPose(o.camera, frame.t_ns)) {
+    const std::optional<SE3> T_w_c = truth_.CameraPose(o.camera, frame.t_ns);
+    if (T_w_c) {
       auto r = rays_.find(o.id);
       if (const auto p_w_b = truth_.BodyPosition(o.camera, frame.t_ns)) {
         sightings_.push_back(Sighting{frame.t_ns, o.id, o.camera, *T_w_c, *p_w_b, o.px});
@@ -124,8 +125,7 @@ void TrackAccuracy::Add(const FeatureFrame& frame, const std::vector<cv::Mat>& r
       if (const auto P_w = truth_.Lift(o.camera, frame.t_ns, o.px, r)) {
         f.P_w = *P_w;
         f.ok = true;
-        if (const auto T_w_c = truth_.CameraPose(o.camera, frame.t_ns))
-          f.birth_range = (*P_w - T_w_c->translation()).norm();
+        if (T_w_c) f.birth_range = (*P_w - T_w_c->translation()).norm();
       }
       f.ok ? ++lifted_ : ++skipped_;
       if (f.ok && sighting) {
@@ -165,7 +165,6 @@ void TrackAccuracy::Add(const FeatureFrame& frame, const std::vector<cv::Mat>& r
     f.has_last = true;
     f.last_true_px = *px;
     if (on_error) {
-      const auto T_w_c = truth_.CameraPose(o.camera, frame.t_ns);
       const double range = T_w_c ? (f.P_w - T_w_c->translation()).norm() : 0.0;
       on_error(frame.t_ns, o, *px, e, range > 0.0 ? f.birth_range / range : 0.0);
     }
